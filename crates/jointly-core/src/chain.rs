@@ -1,0 +1,485 @@
+//! A serial chain from a base link to a tip link, with runs of fixed joints
+//! merged away and every link on the path still addressable by name.
+
+use nalgebra::{Matrix3, Vector3};
+
+use crate::error::{Error, Result};
+use crate::frame::{Frame, skew};
+use crate::joint::{JointKind, Limits, Mimic};
+use crate::robot::{Robot, TreeIndex};
+
+/// How URDF `<mimic>` joints on the chain are treated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum MimicMode {
+    /// Every mimic joint stays a variable of q; the model turns each mimic
+    /// into a `Linear` equality constraint.
+    #[default]
+    Constraint,
+    /// Mimic joints are removed from q: their value is computed from their
+    /// source and their Jacobian column is folded into the source's column,
+    /// multiplier applied (as Pinocchio does).
+    Eliminate,
+}
+
+/// A movable joint of a chain.
+#[derive(Debug, Clone)]
+pub struct ChainJoint {
+    /// Joint name.
+    pub name: String,
+    /// Revolute, continuous or prismatic.
+    pub kind: JointKind,
+    /// Unit axis in the joint frame.
+    pub axis: Vector3<f64>,
+    /// Pose of the joint frame in the previous movable joint's frame (fixed
+    /// joints in between merged in).
+    pub origin: Frame,
+    /// Limits of the joint itself.
+    pub limits: Limits,
+    /// Mimic relation from the URDF, if any.
+    pub mimic: Option<Mimic>,
+    /// The variable of q that drives this joint.
+    pub variable: usize,
+    /// `joint value = multiplier · q[variable] + offset`.
+    pub multiplier: f64,
+    /// See `multiplier`.
+    pub offset: f64,
+    // Precomputed pieces of origin · motion(q):
+    // revolute: R = a + cos(q)·b + sin(q)·c ; prismatic: R = origin.rotation.
+    a: Matrix3<f64>,
+    b: Matrix3<f64>,
+    c: Matrix3<f64>,
+    /// origin.rotation · axis
+    axis_in_parent: Vector3<f64>,
+}
+
+/// A link on the chain: the frame of movable joint `after` (or the base when
+/// `None`) composed with a fixed offset.
+#[derive(Debug, Clone)]
+pub struct ChainLink {
+    /// Link name.
+    pub name: String,
+    /// Index of the last movable joint above this link, `None` for links
+    /// fixed to the base.
+    pub after: Option<usize>,
+    /// Fixed offset from that joint's frame to the link frame.
+    pub offset: Frame,
+}
+
+/// Index of a link on a chain, obtained from [`Chain::link_id`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct LinkId(pub usize);
+
+/// A kinematic chain from base to tip. Immutable after construction; share
+/// it freely between threads.
+#[derive(Debug, Clone)]
+pub struct Chain {
+    base: String,
+    tip: String,
+    joints: Vec<ChainJoint>,
+    variables: Vec<usize>,
+    variable_limits: Vec<Limits>,
+    links: Vec<ChainLink>,
+    tip_offset: Frame,
+    mimic_mode: MimicMode,
+    warnings: Vec<String>,
+}
+
+/// The kinematic state of a chain at one q: every joint frame, the world axes
+/// and the tip frame. Built once with [`Chain::state`], filled in place by
+/// [`Chain::update`]; no allocation after construction.
+#[derive(Debug, Clone)]
+pub struct KinematicState {
+    q: Vec<f64>,
+    joint_values: Vec<f64>,
+    /// frames[0] = base, frames[i + 1] = frame of movable joint i after its motion.
+    frames: Vec<Frame>,
+    /// World (base) axis of each movable joint.
+    axes: Vec<Vector3<f64>>,
+    tip: Frame,
+}
+
+impl KinematicState {
+    /// The variables q this state was computed at.
+    pub fn q(&self) -> &[f64] {
+        &self.q
+    }
+    /// The value of every movable joint (equals q unless mimics are eliminated).
+    pub fn joint_values(&self) -> &[f64] {
+        &self.joint_values
+    }
+    /// The tip frame in base coordinates.
+    pub fn tip(&self) -> &Frame {
+        &self.tip
+    }
+    /// The frame of movable joint `i` (after its motion) in base coordinates.
+    pub fn joint_frame(&self, i: usize) -> &Frame {
+        &self.frames[i + 1]
+    }
+    /// The axis of movable joint `i` in base coordinates.
+    pub fn joint_axis(&self, i: usize) -> &Vector3<f64> {
+        &self.axes[i]
+    }
+}
+
+impl Chain {
+    pub(crate) fn from_path(
+        robot: &Robot,
+        idx: &TreeIndex<'_>,
+        base: &str,
+        path: &[usize],
+        mimic_mode: MimicMode,
+    ) -> Result<Chain> {
+        let mut joints: Vec<ChainJoint> = Vec::new();
+        let mut links = vec![ChainLink {
+            name: base.to_string(),
+            after: None,
+            offset: Frame::identity(),
+        }];
+        let mut pending = Frame::identity();
+        for &ji in path {
+            let j = &robot.joints[ji];
+            if j.kind.is_movable() {
+                let origin = pending.compose(&j.origin);
+                pending = Frame::identity();
+                let axis = j.axis / j.axis.norm();
+                let r = origin.rotation;
+                let (a, b, c) = if j.kind.is_angular() {
+                    let a = r * axis * axis.transpose();
+                    (a, r - a, r * skew(&axis))
+                } else {
+                    (r, Matrix3::zeros(), Matrix3::zeros())
+                };
+                let limits = if j.kind == JointKind::Continuous {
+                    Limits {
+                        velocity: j.limits.velocity,
+                        ..Limits::UNLIMITED
+                    }
+                } else {
+                    j.limits
+                };
+                joints.push(ChainJoint {
+                    name: j.name.clone(),
+                    kind: j.kind.clone(),
+                    axis,
+                    origin,
+                    limits,
+                    mimic: j.mimic.clone(),
+                    variable: joints.len(),
+                    multiplier: 1.0,
+                    offset: 0.0,
+                    a,
+                    b,
+                    c,
+                    axis_in_parent: r * axis,
+                });
+                links.push(ChainLink {
+                    name: j.child.clone(),
+                    after: Some(joints.len() - 1),
+                    offset: Frame::identity(),
+                });
+            } else {
+                pending = pending.compose(&j.origin);
+                links.push(ChainLink {
+                    name: j.child.clone(),
+                    after: joints.len().checked_sub(1),
+                    offset: pending,
+                });
+            }
+        }
+        let tip = links.last().map(|l| l.name.clone()).unwrap_or_default();
+        let mut warnings = Vec::new();
+        // Variables: identity in constraint mode; mimic joints folded into
+        // their (root) source in eliminate mode.
+        let mut variables = Vec::new();
+        let names: Vec<String> = joints.iter().map(|cj| cj.name.clone()).collect();
+        let position = |name: &str| names.iter().position(|n| n == name);
+        let mut mapping = Vec::with_capacity(joints.len());
+        for cj in &joints {
+            let mut mult = 1.0;
+            let mut off = 0.0;
+            let mut source = cj.name.as_str();
+            if mimic_mode == MimicMode::Eliminate {
+                // Resolve transitively: value = mult · root + off.
+                let mut cur = robot.joints[idx.joint_index[cj.name.as_str()]].mimic.as_ref();
+                while let Some(m) = cur {
+                    mult *= m.multiplier;
+                    off = m.multiplier * off + m.offset;
+                    source = m.joint.as_str();
+                    cur = robot.joints[idx.joint_index[source]].mimic.as_ref();
+                }
+                if source != cj.name && position(source).is_none() {
+                    warnings.push(format!(
+                        "mimic joint '{}' follows '{}', which is not on the chain: kept as an independent joint",
+                        cj.name, source
+                    ));
+                    source = cj.name.as_str();
+                    mult = 1.0;
+                    off = 0.0;
+                }
+            }
+            mapping.push((source.to_string(), mult, off));
+        }
+        for (i, (source, _, _)) in mapping.iter().enumerate() {
+            if *source == joints[i].name {
+                variables.push(i);
+            }
+        }
+        for (i, (source, mult, off)) in mapping.into_iter().enumerate() {
+            let src_joint = position(&source).unwrap_or(i);
+            let var = variables.iter().position(|&v| v == src_joint).unwrap_or(0);
+            joints[i].variable = var;
+            joints[i].multiplier = mult;
+            joints[i].offset = off;
+        }
+        let variable_limits = variables.iter().map(|&ji| joints[ji].limits).collect();
+        for cj in &joints {
+            if let Some(m) = &cj.mimic
+                && mimic_mode == MimicMode::Constraint
+                && position(&m.joint).is_none()
+            {
+                warnings.push(format!(
+                    "mimic joint '{}' follows '{}', which is not on the chain: left uncoupled",
+                    cj.name, m.joint
+                ));
+            }
+        }
+        Ok(Chain {
+            base: base.to_string(),
+            tip,
+            joints,
+            variables,
+            variable_limits,
+            links,
+            tip_offset: pending,
+            mimic_mode,
+            warnings,
+        })
+    }
+
+    /// Base link name.
+    pub fn base(&self) -> &str {
+        &self.base
+    }
+    /// Tip link name.
+    pub fn tip(&self) -> &str {
+        &self.tip
+    }
+    /// Number of variables (the length of q).
+    pub fn dof(&self) -> usize {
+        self.variables.len()
+    }
+    /// Movable joints on the path, base to tip (including eliminated mimics).
+    pub fn joints(&self) -> &[ChainJoint] {
+        &self.joints
+    }
+    /// The joint driving variable `v`.
+    pub fn variable_joint(&self, v: usize) -> &ChainJoint {
+        &self.joints[self.variables[v]]
+    }
+    /// Names of the variables of q, base to tip.
+    pub fn variable_names(&self) -> impl Iterator<Item = &str> {
+        self.variables.iter().map(|&i| self.joints[i].name.as_str())
+    }
+    /// Index of the variable named `name`.
+    pub fn variable_index(&self, name: &str) -> Option<usize> {
+        self.variables
+            .iter()
+            .position(|&i| self.joints[i].name == name)
+    }
+    /// Limits of each variable.
+    pub fn limits(&self) -> &[Limits] {
+        &self.variable_limits
+    }
+    /// Every link on the path, base first.
+    pub fn links(&self) -> &[ChainLink] {
+        &self.links
+    }
+    /// Looks up a link on the path by name.
+    pub fn link_id(&self, name: &str) -> Option<LinkId> {
+        self.links.iter().position(|l| l.name == name).map(LinkId)
+    }
+    /// Fixed transform from the last movable joint's frame to the tip.
+    pub fn tip_offset(&self) -> &Frame {
+        &self.tip_offset
+    }
+    /// The mimic mode the chain was built with.
+    pub fn mimic_mode(&self) -> MimicMode {
+        self.mimic_mode
+    }
+    /// Warnings found while building the chain.
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    /// A state sized for this chain, at q = 0.
+    pub fn state(&self) -> KinematicState {
+        let n = self.joints.len();
+        let mut s = KinematicState {
+            q: vec![0.0; self.dof()],
+            joint_values: vec![0.0; n],
+            frames: vec![Frame::identity(); n + 1],
+            axes: vec![Vector3::zeros(); n],
+            tip: Frame::identity(),
+        };
+        self.update_unchecked(&mut s);
+        s
+    }
+
+    /// Forward kinematics of every frame at `q`, in place.
+    ///
+    /// # Errors
+    /// A q of the wrong length or with a non-finite value.
+    pub fn update(&self, state: &mut KinematicState, q: &[f64]) -> Result<()> {
+        crate::error::check_vector("q", q, self.dof())?;
+        if state.frames.len() != self.joints.len() + 1 || state.q.len() != q.len() {
+            *state = self.state();
+        }
+        state.q.copy_from_slice(q);
+        self.update_unchecked(state);
+        Ok(())
+    }
+
+    fn update_unchecked(&self, s: &mut KinematicState) {
+        for (i, j) in self.joints.iter().enumerate() {
+            let v = j.multiplier * s.q[j.variable] + j.offset;
+            s.joint_values[i] = v;
+            let parent = s.frames[i];
+            let (rot, trans) = if j.kind.is_angular() {
+                let (sn, cs) = v.sin_cos();
+                (j.a + j.b * cs + j.c * sn, j.origin.translation)
+            } else {
+                (j.a, j.origin.translation + j.axis_in_parent * v)
+            };
+            s.axes[i] = parent.rotation * j.axis_in_parent;
+            s.frames[i + 1] = Frame {
+                rotation: parent.rotation * rot,
+                translation: parent.translation + parent.rotation * trans,
+            };
+        }
+        s.tip = s.frames[self.joints.len()].compose(&self.tip_offset);
+    }
+
+    /// The frame of a link on the chain, in base coordinates.
+    pub fn link_frame(&self, state: &KinematicState, link: LinkId) -> Frame {
+        let l = &self.links[link.0];
+        let f = match l.after {
+            Some(i) => &state.frames[i + 1],
+            None => &state.frames[0],
+        };
+        f.compose(&l.offset)
+    }
+
+    /// The origin of a link on the chain, in base coordinates (cheaper than
+    /// [`Chain::link_frame`]).
+    #[inline]
+    pub fn link_origin(&self, state: &KinematicState, link: LinkId) -> Vector3<f64> {
+        let l = &self.links[link.0];
+        let f = match l.after {
+            Some(i) => &state.frames[i + 1],
+            None => &state.frames[0],
+        };
+        f.transform_point(&l.offset.translation)
+    }
+
+    /// Number of movable joints that move a link (those at or above it).
+    #[inline]
+    pub fn joints_above(&self, link: LinkId) -> usize {
+        self.links[link.0].after.map_or(0, |i| i + 1)
+    }
+
+    /// Geometric Jacobian (6 × dof, rows vx vy vz wx wy wz, base axes) of the
+    /// tip origin, written into `out` (column-major, length 6·dof).
+    pub fn tip_jacobian_into(&self, state: &KinematicState, out: &mut [f64]) {
+        let p = state.tip.translation;
+        self.point_jacobian_into(state, self.joints.len(), &p, out);
+    }
+
+    /// Geometric Jacobian of a point fixed in `link` (`point` in link
+    /// coordinates), written into `out` (column-major 6 × dof).
+    pub fn link_jacobian_into(
+        &self,
+        state: &KinematicState,
+        link: LinkId,
+        point: &Vector3<f64>,
+        out: &mut [f64],
+    ) {
+        let w = self.link_frame(state, link).transform_point(point);
+        self.point_jacobian_into(state, self.joints_above(link), &w, out);
+    }
+
+    /// Jacobian of the world point `w` moved by the first `upto` joints.
+    fn point_jacobian_into(
+        &self,
+        state: &KinematicState,
+        upto: usize,
+        w: &Vector3<f64>,
+        out: &mut [f64],
+    ) {
+        out.fill(0.0);
+        for (i, j) in self.joints[..upto].iter().enumerate() {
+            let z = &state.axes[i];
+            let col = &mut out[6 * j.variable..6 * j.variable + 6];
+            let m = j.multiplier;
+            if j.kind.is_angular() {
+                let r = w - state.frames[i + 1].translation;
+                let l = z.cross(&r);
+                col[0] += m * l.x;
+                col[1] += m * l.y;
+                col[2] += m * l.z;
+                col[3] += m * z.x;
+                col[4] += m * z.y;
+                col[5] += m * z.z;
+            } else {
+                col[0] += m * z.x;
+                col[1] += m * z.y;
+                col[2] += m * z.z;
+            }
+        }
+    }
+
+    /// Convenience: the tip frame at q (allocates a state).
+    ///
+    /// # Errors
+    /// A q of the wrong length or with a non-finite value.
+    pub fn fk(&self, q: &[f64]) -> Result<Frame> {
+        let mut s = self.state();
+        self.update(&mut s, q)?;
+        Ok(s.tip)
+    }
+
+    /// Convenience: the tip Jacobian at q as a 6 × dof matrix (allocates).
+    ///
+    /// # Errors
+    /// A q of the wrong length or with a non-finite value.
+    pub fn jacobian(&self, q: &[f64]) -> Result<nalgebra::Matrix6xX<f64>> {
+        let mut s = self.state();
+        self.update(&mut s, q)?;
+        let mut j = nalgebra::Matrix6xX::zeros(self.dof());
+        self.tip_jacobian_into(&s, j.as_mut_slice());
+        Ok(j)
+    }
+
+    /// Checks that a name is a variable of the chain, with a helpful error.
+    pub fn require_variable(&self, name: &str) -> Result<usize> {
+        if let Some(v) = self.variable_index(name) {
+            return Ok(v);
+        }
+        let hint = if self.joints.iter().any(|j| j.name == name) {
+            " (it is an eliminated mimic joint)".to_string()
+        } else if self.links.iter().any(|l| l.name == name) {
+            " (that is a link name)".to_string()
+        } else {
+            String::new()
+        };
+        Err(Error::NotOnChain {
+            joint: name.to_string(),
+            hint,
+        })
+    }
+
+    /// Checks that a name is a link on the chain.
+    pub fn require_link(&self, name: &str) -> Result<LinkId> {
+        self.link_id(name)
+            .ok_or_else(|| Error::LinkNotOnChain(name.to_string()))
+    }
+}

@@ -1,0 +1,200 @@
+//! A validated set of constraints on one chain.
+
+use std::sync::Arc;
+
+use nalgebra::{DMatrix, DVector};
+
+use super::JointEquality;
+use crate::chain::{Chain, KinematicState};
+use crate::error::{Error, Result};
+
+/// The constraints of a model, validated together: no joint is dependent
+/// twice, none is coupled to itself, and explicit joint dependencies form no
+/// cycle.
+#[derive(Debug, Clone, Default)]
+pub struct ConstraintSet {
+    items: Vec<Arc<dyn JointEquality>>,
+    names: Arc<[String]>,
+}
+
+impl ConstraintSet {
+    /// An empty set.
+    pub fn empty() -> Self {
+        Self::default()
+    }
+
+    /// Validates `items` on `chain`.
+    ///
+    /// # Errors
+    /// [`Error::DependentTwice`], [`Error::SelfCoupling`],
+    /// [`Error::ConstraintCycle`], or a dependent index out of range.
+    pub fn new(chain: &Chain, items: Vec<Box<dyn JointEquality>>) -> Result<Self> {
+        let n = chain.dof();
+        let mut owner: Vec<Option<usize>> = vec![None; n];
+        for (k, c) in items.iter().enumerate() {
+            let d = c.dependent();
+            if d >= n {
+                return Err(Error::NotOnChain {
+                    joint: c.name().to_string(),
+                    hint: String::new(),
+                });
+            }
+            if let Some(prev) = owner[d] {
+                return Err(Error::DependentTwice {
+                    joint: chain.variable_joint(d).name.clone(),
+                    first: items[prev].name().to_string(),
+                    second: c.name().to_string(),
+                });
+            }
+            if c.sources().contains(&d) {
+                return Err(Error::SelfCoupling(chain.variable_joint(d).name.clone()));
+            }
+            if c.sources().iter().any(|&s| s >= n) {
+                return Err(Error::NotOnChain {
+                    joint: c.name().to_string(),
+                    hint: " (a source is out of range)".into(),
+                });
+            }
+            owner[d] = Some(k);
+        }
+        // Cycle detection over "dependent -> source that is itself dependent".
+        // 0 = unvisited, 1 = on stack, 2 = done.
+        let mut mark = vec![0u8; items.len()];
+        let mut stack_path: Vec<usize> = Vec::new();
+        fn visit(
+            k: usize,
+            items: &[Box<dyn JointEquality>],
+            owner: &[Option<usize>],
+            mark: &mut [u8],
+            path: &mut Vec<usize>,
+            chain: &Chain,
+        ) -> Result<()> {
+            mark[k] = 1;
+            path.push(k);
+            for &s in items[k].sources() {
+                if let Some(o) = owner[s] {
+                    if mark[o] == 1 {
+                        let start = path.iter().position(|&p| p == o).unwrap_or(0);
+                        let mut names: Vec<String> = path[start..]
+                            .iter()
+                            .map(|&p| chain.variable_joint(items[p].dependent()).name.clone())
+                            .collect();
+                        names.push(chain.variable_joint(items[o].dependent()).name.clone());
+                        return Err(Error::ConstraintCycle(names.join(" <- ")));
+                    }
+                    if mark[o] == 0 {
+                        visit(o, items, owner, mark, path, chain)?;
+                    }
+                }
+            }
+            path.pop();
+            mark[k] = 2;
+            Ok(())
+        }
+        for k in 0..items.len() {
+            if mark[k] == 0 {
+                visit(k, &items, &owner, &mut mark, &mut stack_path, chain)?;
+            }
+        }
+        let names: Arc<[String]> = items.iter().map(|c| c.name().to_string()).collect();
+        Ok(Self {
+            items: items.into_iter().map(Arc::from).collect(),
+            names,
+        })
+    }
+
+    /// Number of constraints.
+    pub fn len(&self) -> usize {
+        self.items.len()
+    }
+    /// True when there is no constraint.
+    pub fn is_empty(&self) -> bool {
+        self.items.is_empty()
+    }
+    /// The constraints.
+    pub fn iter(&self) -> impl Iterator<Item = &dyn JointEquality> {
+        self.items.iter().map(|c| c.as_ref())
+    }
+    /// The constraint names, shared (cloning the `Arc` does not allocate).
+    pub fn names(&self) -> &Arc<[String]> {
+        &self.names
+    }
+
+    /// Residuals into `out` (length = len()).
+    pub fn residuals_into(&self, chain: &Chain, state: &KinematicState, out: &mut [f64]) {
+        for (c, o) in self.items.iter().zip(out.iter_mut()) {
+            *o = c.residual(chain, state);
+        }
+    }
+
+    /// Residuals and the constraint Jacobian C (row-major, len() × dof).
+    pub fn jacobian_into(
+        &self,
+        chain: &Chain,
+        state: &KinematicState,
+        residuals: &mut [f64],
+        rows: &mut [f64],
+    ) {
+        let n = chain.dof();
+        for (k, c) in self.items.iter().enumerate() {
+            residuals[k] = c.residual_gradient(chain, state, &mut rows[k * n..(k + 1) * n]);
+        }
+    }
+
+    /// Largest |residual| at the state.
+    pub fn max_abs_residual(&self, chain: &Chain, state: &KinematicState) -> f64 {
+        self.items
+            .iter()
+            .map(|c| c.residual(chain, state).abs())
+            .fold(0.0, f64::max)
+    }
+
+    /// Moves q onto the constraints by changing only the dependent joints
+    /// (Newton on c(q) = 0 over the dependent variables, independent joints
+    /// kept as given). Falls back to a minimum-norm step over all joints if
+    /// the dependent block is singular. Not for hot paths (allocates).
+    ///
+    /// # Errors
+    /// A q of the wrong length or non-finite; `BadConstraint` if it does not
+    /// converge to |c| < `tol` in 100 iterations.
+    pub fn project(&self, chain: &Chain, q: &mut [f64], tol: f64) -> Result<()> {
+        let p = self.len();
+        if p == 0 {
+            return crate::error::check_vector("q", q, chain.dof());
+        }
+        let n = chain.dof();
+        let mut state = chain.state();
+        let mut res = vec![0.0; p];
+        let mut rows = vec![0.0; p * n];
+        let deps: Vec<usize> = self.items.iter().map(|c| c.dependent()).collect();
+        for _ in 0..100 {
+            chain.update(&mut state, q)?;
+            self.jacobian_into(chain, &state, &mut res, &mut rows);
+            if res.iter().all(|r| r.abs() < tol) {
+                return Ok(());
+            }
+            let c = DMatrix::from_row_slice(p, n, &rows);
+            let r = DVector::from_column_slice(&res);
+            let block = DMatrix::from_fn(p, p, |i, j| c[(i, deps[j])]);
+            if let Some(step) = block.lu().solve(&r) {
+                for (j, &d) in deps.iter().enumerate() {
+                    q[d] -= step[j];
+                }
+            } else {
+                let cct = &c * c.transpose() + DMatrix::identity(p, p) * 1e-12;
+                let y = cct.lu().solve(&r).unwrap_or_else(|| DVector::zeros(p));
+                let step = c.transpose() * y;
+                for (v, s) in q.iter_mut().zip(step.iter()) {
+                    *v -= s;
+                }
+            }
+            if q.iter().any(|v| !v.is_finite()) {
+                break;
+            }
+        }
+        Err(Error::BadConstraint {
+            joint: self.names.join(", "),
+            message: "could not project the posture onto the constraints".into(),
+        })
+    }
+}

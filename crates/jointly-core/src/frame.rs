@@ -1,0 +1,152 @@
+//! Rigid transforms: a rotation matrix and a translation, composed as in URDF.
+
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+
+/// A rigid transform `x_parent = rotation · x_child + translation`.
+///
+/// Kept as a plain rotation matrix (not a quaternion) because composing and
+/// applying matrices is what forward kinematics does most.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Frame {
+    /// Rotation matrix (orthonormal, det +1).
+    pub rotation: Matrix3<f64>,
+    /// Translation (metres).
+    pub translation: Vector3<f64>,
+}
+
+impl Default for Frame {
+    fn default() -> Self {
+        Self::identity()
+    }
+}
+
+impl Frame {
+    /// The identity transform.
+    pub fn identity() -> Self {
+        Self {
+            rotation: Matrix3::identity(),
+            translation: Vector3::zeros(),
+        }
+    }
+
+    /// A transform from a translation and a rotation matrix.
+    pub fn new(rotation: Matrix3<f64>, translation: Vector3<f64>) -> Self {
+        Self {
+            rotation,
+            translation,
+        }
+    }
+
+    /// A URDF `<origin xyz rpy>`: translation `xyz`, then rotation
+    /// `R = Rz(yaw) · Ry(pitch) · Rx(roll)`.
+    ///
+    /// # Examples
+    /// ```
+    /// use jointly_core::Frame;
+    /// let f = Frame::from_xyz_rpy([1.0, 0.0, 0.0], [0.0, 0.0, std::f64::consts::FRAC_PI_2]);
+    /// let p = f.transform_point(&nalgebra::Vector3::new(1.0, 0.0, 0.0));
+    /// assert!((p - nalgebra::Vector3::new(1.0, 1.0, 0.0)).norm() < 1e-12);
+    /// ```
+    pub fn from_xyz_rpy(xyz: [f64; 3], rpy: [f64; 3]) -> Self {
+        Self {
+            rotation: rpy_matrix(rpy),
+            translation: Vector3::new(xyz[0], xyz[1], xyz[2]),
+        }
+    }
+
+    /// Composition `self ∘ other` (apply `other` first, then `self`).
+    #[inline]
+    pub fn compose(&self, other: &Frame) -> Frame {
+        Frame {
+            rotation: self.rotation * other.rotation,
+            translation: self.translation + self.rotation * other.translation,
+        }
+    }
+
+    /// The inverse transform.
+    pub fn inverse(&self) -> Frame {
+        let rt = self.rotation.transpose();
+        Frame {
+            rotation: rt,
+            translation: -(rt * self.translation),
+        }
+    }
+
+    /// Maps a point from the child frame to the parent frame.
+    #[inline]
+    pub fn transform_point(&self, p: &Vector3<f64>) -> Vector3<f64> {
+        self.rotation * p + self.translation
+    }
+
+    /// The rotation as a unit quaternion.
+    pub fn quaternion(&self) -> UnitQuaternion<f64> {
+        UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(self.rotation))
+    }
+
+    /// True when every entry is finite.
+    pub fn is_finite(&self) -> bool {
+        self.rotation.iter().all(|v| v.is_finite()) && self.translation.iter().all(|v| v.is_finite())
+    }
+}
+
+/// `Rz(yaw) · Ry(pitch) · Rx(roll)` as in URDF.
+pub fn rpy_matrix(rpy: [f64; 3]) -> Matrix3<f64> {
+    let (sr, cr) = rpy[0].sin_cos();
+    let (sp, cp) = rpy[1].sin_cos();
+    let (sy, cy) = rpy[2].sin_cos();
+    Matrix3::new(
+        cy * cp,
+        cy * sp * sr - sy * cr,
+        cy * sp * cr + sy * sr,
+        sy * cp,
+        sy * sp * sr + cy * cr,
+        sy * sp * cr - cy * sr,
+        -sp,
+        cp * sr,
+        cp * cr,
+    )
+}
+
+/// The skew-symmetric matrix `[a]×` with `[a]× b = a × b`.
+#[inline]
+pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
+}
+
+/// The rotation vector (axis · angle, angle in [0, π]) of a rotation matrix:
+/// the matrix logarithm. Robust near 0 and π.
+pub fn rotation_log(r: &Matrix3<f64>) -> Vector3<f64> {
+    let rot = Rotation3::from_matrix_unchecked(*r);
+    rot.scaled_axis()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rpy_matches_axis_composition() {
+        let rpy = [0.3, -0.7, 1.9];
+        let expected = Rotation3::from_axis_angle(&Vector3::z_axis(), rpy[2])
+            * Rotation3::from_axis_angle(&Vector3::y_axis(), rpy[1])
+            * Rotation3::from_axis_angle(&Vector3::x_axis(), rpy[0]);
+        assert!((rpy_matrix(rpy) - expected.matrix()).norm() < 1e-14);
+    }
+
+    #[test]
+    fn compose_inverse_is_identity() {
+        let f = Frame::from_xyz_rpy([0.1, -2.0, 3.0], [0.4, 0.5, -0.6]);
+        let i = f.compose(&f.inverse());
+        assert!((i.rotation - Matrix3::identity()).norm() < 1e-14);
+        assert!(i.translation.norm() < 1e-14);
+    }
+
+    #[test]
+    fn log_of_small_and_half_turn() {
+        let r = Rotation3::from_axis_angle(&Vector3::y_axis(), 1e-9);
+        assert!((rotation_log(r.matrix()) - Vector3::new(0.0, 1e-9, 0.0)).norm() < 1e-15);
+        let r = Rotation3::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI - 1e-7);
+        let v = rotation_log(r.matrix());
+        assert!((v.norm() - (std::f64::consts::PI - 1e-7)).abs() < 1e-9);
+    }
+}
