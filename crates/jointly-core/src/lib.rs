@@ -26,3 +26,5 @@ pub use constraint::{ConstraintSet, JointEquality};
 
 pub mod model;
 pub use model::{Model, TaskKind};
+
+pub mod solver;

@@ -1,0 +1,64 @@
+//! Inverse kinematics behind one API: the [`Solver`] trait, [`Target`],
+//! [`Settings`] and [`Report`].
+//!
+//! The differential solvers of the paper (J-IK, PG-IK, CPG-IK) and the
+//! task-priority solver share one implementation, [`DiffIk`], selected by
+//! [`Method`]. The QP solver lives in `jointly-qp` and implements the same
+//! trait on the same [`Workspace`].
+
+mod diff;
+pub mod linalg;
+mod report;
+mod settings;
+mod target;
+mod workspace;
+
+pub use diff::{DiffIk, Method, PgMode};
+pub use linalg::Pinv;
+pub use report::{ConstraintErrors, Infeasibility, Report, Status, StepInfo};
+pub use settings::Settings;
+pub use target::Target;
+pub use workspace::Workspace;
+
+use crate::error::Result;
+use crate::model::Model;
+
+/// An IK solver bound to one model. Build it once; `step` and `solve_into`
+/// allocate nothing afterwards (QP excepted: Clarabel allocates internally,
+/// measured in README).
+pub trait Solver: Send {
+    /// Short name (`jik`, `pg`, `cpg`, `priority`, `qp`).
+    fn name(&self) -> &'static str;
+
+    /// The model.
+    fn model(&self) -> &Model;
+
+    /// The settings in use.
+    fn settings(&self) -> &Settings;
+
+    /// One iteration at `q` towards `target`, applied to `q` in place (for a
+    /// real-time loop). Returns the errors measured at `q` before the step.
+    ///
+    /// # Errors
+    /// q of the wrong length or non-finite, or a target that does not match
+    /// the model's task.
+    fn step(&mut self, q: &mut [f64], target: &Target) -> Result<StepInfo>;
+
+    /// Iterates from `q` until convergence (or a stop condition), writing the
+    /// result into `q` and the outcome into `report` (reused: no allocation).
+    /// On failure `q` holds the best iterate found.
+    ///
+    /// # Errors
+    /// As [`Solver::step`].
+    fn solve_into(&mut self, q: &mut [f64], target: &Target, report: &mut Report) -> Result<()>;
+
+    /// Convenience form of [`Solver::solve_into`] returning a new report.
+    ///
+    /// # Errors
+    /// As [`Solver::step`].
+    fn solve(&mut self, q: &mut [f64], target: &Target) -> Result<Report> {
+        let mut report = Report::for_model(self.model());
+        self.solve_into(q, target, &mut report)?;
+        Ok(report)
+    }
+}

@@ -1,0 +1,87 @@
+//! Solvers on a programmatic Harmony-like chain (8 joints, SHR polynomial on
+//! an elevation input + mirror), tracking a circle.
+
+use std::sync::Arc;
+
+use jointly_core::constraint::{Elevation, Input, JointEquality, Mirror, Polynomial, Units};
+use jointly_core::solver::{DiffIk, Method, Settings, Solver, Target};
+use jointly_core::{ConstraintSet, Frame, Joint, JointKind, Limits, MimicMode, Model, Robot, TaskKind};
+
+fn deg(lo: f64, hi: f64) -> Limits {
+    Limits::position(lo.to_radians(), hi.to_radians())
+}
+
+fn harmony_like() -> Model {
+    let o = |x: f64, y: f64, z: f64| Frame::from_xyz_rpy([x, y, z], [0.0; 3]);
+    let mut r = Robot::new("harmony-like");
+    for l in [
+        "base", "scapula", "protraction", "gh", "abd", "rot", "upper_arm", "elbow", "wrist", "hand",
+    ] {
+        r = r.with_link(l);
+    }
+    let j = |n: &str, p: &str, c: &str| Joint::new(n, JointKind::Revolute, p, c);
+    r = r
+        .with_joint(j("elev", "base", "scapula").with_origin(o(0.0, -0.03, 0.0)).with_axis([-1.0, 0.0, 0.0]).with_limits(deg(-10.0, 60.0)))
+        .with_joint(j("prot", "scapula", "protraction").with_axis([0.0, 0.0, 1.0]).with_limits(deg(-20.0, 20.0)))
+        .with_joint(j("prot_v", "protraction", "gh").with_origin(o(0.0, -0.17, 0.0)).with_axis([0.0, 0.0, 1.0]).with_limits(deg(-20.0, 20.0)))
+        .with_joint(j("abd", "gh", "abd").with_axis([1.0, 0.0, 0.0]).with_limits(deg(-30.0, 100.0)))
+        .with_joint(j("rot", "abd", "rot").with_axis([0.0, 0.0, -1.0]).with_limits(deg(-90.0, 90.0)))
+        .with_joint(j("flex", "rot", "upper_arm").with_axis([0.0, -1.0, 0.0]).with_limits(deg(-30.0, 150.0)))
+        .with_joint(j("elbow", "upper_arm", "elbow").with_origin(o(0.0, 0.0, -0.30)).with_axis([0.0, 1.0, 0.0]).with_limits(deg(-135.0, 0.0)))
+        .with_joint(j("wrist", "elbow", "wrist").with_origin(o(0.0, 0.0, -0.25)).with_axis([0.0, 0.0, 1.0]).with_limits(deg(-90.0, 90.0)))
+        .with_joint(Joint::new("hand_fixed", JointKind::Fixed, "wrist", "hand").with_origin(o(0.0, 0.0, -0.08)));
+    let chain = r.chain(None, "hand", MimicMode::Constraint).expect("chain");
+    let shr = Polynomial::new(
+        &chain,
+        "elev",
+        &[0.0, 0.085, 0.0036],
+        Units::Degrees,
+        Input::Elevation(Elevation::new(&chain, "gh", "elbow", [0.0, 0.0, -1.0]).expect("elev")),
+    )
+    .expect("shr");
+    let mirror = Mirror::new(&chain, "prot_v", "prot").expect("mirror");
+    let items: Vec<Box<dyn JointEquality>> = vec![Box::new(shr), Box::new(mirror)];
+    let set = ConstraintSet::new(&chain, items).expect("set");
+    let home = vec![0.0, 0.0, 0.0, 0.3, 0.0, 0.5, -1.4, 0.0];
+    Model::new("harmony-like", chain, set, TaskKind::Position, Some(home)).expect("model")
+}
+
+fn track(method: Method) -> (Vec<usize>, f64, f64) {
+    let model = Arc::new(harmony_like());
+    let mut solver = DiffIk::new(Arc::clone(&model), method, Settings::default());
+    let mut q = model.home.clone();
+    let start = model.chain.fk(&q).expect("fk").translation;
+    let n = 200;
+    let r = 0.075;
+    let mut iters = Vec::new();
+    let mut max_e: f64 = 0.0;
+    let mut max_c: f64 = 0.0;
+    for k in 1..=n {
+        let s = k as f64 / n as f64 * std::f64::consts::TAU;
+        // frontal plane (y, z), starting at the home hand position
+        let p = [start.x, start.y + r - r * s.cos(), start.z - r * s.sin()];
+        let rep = solver.solve(&mut q, &Target::position(p)).expect("solve");
+        iters.push(rep.iterations);
+        max_e = max_e.max(rep.position_error);
+        max_c = max_c.max(rep.constraint_errors.max_abs());
+    }
+    (iters, max_e, max_c)
+}
+
+#[test]
+fn all_methods_track_a_frontal_circle() {
+    for m in [Method::Jik, Method::Pg, Method::Cpg, Method::Priority] {
+        let (it, e, c) = track(m);
+        let mut sorted = it.clone();
+        sorted.sort_unstable();
+        println!(
+            "{:9} median iters {} max {} e3d {:.4} mm  max|c| {:.6} deg",
+            m.as_str(),
+            sorted[sorted.len() / 2],
+            sorted[sorted.len() - 1],
+            e * 1e3,
+            c.to_degrees()
+        );
+        assert!(e < 2e-5, "{m:?} task error {e}");
+    }
+}
