@@ -202,8 +202,10 @@ impl Chain {
                 // Resolve transitively: value = mult · root + off.
                 let mut cur = robot.joints[idx.joint_index[cj.name.as_str()]].mimic.as_ref();
                 while let Some(m) = cur {
+                    // value = mult·src + off with src = m·src' + o
+                    // => value = (mult·m)·src' + (mult·o + off).
+                    off += mult * m.offset;
                     mult *= m.multiplier;
-                    off = m.multiplier * off + m.offset;
                     source = m.joint.as_str();
                     cur = robot.joints[idx.joint_index[source]].mimic.as_ref();
                 }

@@ -114,10 +114,42 @@ pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
 }
 
 /// The rotation vector (axis · angle, angle in [0, π]) of a rotation matrix:
-/// the matrix logarithm. Robust near 0 and π.
+/// the matrix logarithm. Robust near 0 (no `acos` of a value rounded past 1)
+/// and near π (axis from the symmetric part).
 pub fn rotation_log(r: &Matrix3<f64>) -> Vector3<f64> {
-    let rot = Rotation3::from_matrix_unchecked(*r);
-    rot.scaled_axis()
+    let s = Vector3::new(
+        0.5 * (r[(2, 1)] - r[(1, 2)]),
+        0.5 * (r[(0, 2)] - r[(2, 0)]),
+        0.5 * (r[(1, 0)] - r[(0, 1)]),
+    );
+    let sin_t = s.norm();
+    let cos_t = (0.5 * (r.trace() - 1.0)).clamp(-1.0, 1.0);
+    let theta = sin_t.atan2(cos_t);
+    if cos_t > -0.5 {
+        // θ < 120°: s = sin θ · axis is well conditioned.
+        if sin_t < 1e-15 {
+            return s;
+        }
+        return s * (theta / sin_t);
+    }
+    // Near π: (R + Rᵀ)/2 − cos θ·I = (1 − cos θ)·a aᵀ.
+    let b = (r + r.transpose()) * 0.5 - Matrix3::identity() * cos_t;
+    let mut k = 0;
+    for i in 1..3 {
+        if b[(i, i)] > b[(k, k)] {
+            k = i;
+        }
+    }
+    let col = b.column(k).into_owned();
+    let norm = col.norm();
+    if norm < 1e-300 {
+        return Vector3::zeros();
+    }
+    let mut axis = col / norm;
+    if axis.dot(&s) < 0.0 {
+        axis = -axis;
+    }
+    axis * theta
 }
 
 #[cfg(test)]
@@ -148,5 +180,23 @@ mod tests {
         let r = Rotation3::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI - 1e-7);
         let v = rotation_log(r.matrix());
         assert!((v.norm() - (std::f64::consts::PI - 1e-7)).abs() < 1e-9);
+        assert!((v.normalize() - Vector3::x()).norm() < 1e-9);
+    }
+
+    #[test]
+    fn log_matches_axis_angle_everywhere() {
+        for k in 0..200 {
+            let angle = std::f64::consts::PI * f64::from(k) / 199.0;
+            let axis = nalgebra::Unit::new_normalize(Vector3::new(0.3, -0.5, 0.8 + f64::from(k) * 0.01));
+            let r = Rotation3::from_axis_angle(&axis, angle);
+            let v = rotation_log(r.matrix());
+            assert!(v.iter().all(|x| x.is_finite()));
+            assert!((v - axis.into_inner() * angle).norm() < 1e-7 || angle > 3.14159, "{k}");
+            assert!((v.norm() - angle).abs() < 1e-9, "{k}");
+        }
+        // rounding past the identity must not give NaN
+        let mut r = Matrix3::identity();
+        r[(0, 0)] = 1.0 + 1e-15;
+        assert!(rotation_log(&r).iter().all(|x| x.is_finite()));
     }
 }

@@ -9,6 +9,8 @@
 //! (frames at q, filled in place) → Jacobians and constraint residuals →
 //! solvers.
 
+#![forbid(unsafe_code)]
+
 pub mod chain;
 pub mod error;
 pub mod frame;

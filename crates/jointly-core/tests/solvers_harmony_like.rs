@@ -70,8 +70,10 @@ fn track(method: Method) -> (Vec<usize>, f64, f64) {
 
 #[test]
 fn all_methods_track_a_frontal_circle() {
+    let mut worst = Vec::new();
     for m in [Method::Jik, Method::Pg, Method::Cpg, Method::Priority] {
         let (it, e, c) = track(m);
+        worst.push(c);
         let mut sorted = it.clone();
         sorted.sort_unstable();
         println!(
@@ -84,4 +86,9 @@ fn all_methods_track_a_frontal_circle() {
         );
         assert!(e < 2e-5, "{m:?} task error {e}");
     }
+    let [jik, pg, cpg, priority] = [worst[0], worst[1], worst[2], worst[3]];
+    assert!(jik.to_degrees() > 1.0, "J-IK drifts by degrees: {jik}");
+    assert!(pg * 10.0 < jik, "PG at least 10x below J-IK: {pg} vs {jik}");
+    assert!(cpg <= 0.05f64.to_radians(), "CPG within 0.05°: {cpg}");
+    assert!(priority.to_degrees() <= 1e-4, "priority holds the constraints: {priority}");
 }

@@ -21,15 +21,12 @@
 //!   already within tolerance costs 0 iterations (a trajectory point never is).
 
 use std::sync::Arc;
-use std::time::Instant;
 
+use super::driver::{IkSolver, StepRule};
 use super::linalg::{GramPinv, Pinv};
-use super::report::{Report, Status, StepInfo};
+use super::report::Status;
 use super::settings::Settings;
-use super::target::Target;
 use super::workspace::Workspace;
-use super::{ConstraintErrors, Solver};
-use crate::error::Result;
 use crate::model::Model;
 
 /// The perturbation Δq projected into the null space by PG and CPG.
@@ -68,7 +65,44 @@ impl Method {
     }
 }
 
-/// A differential IK solver. Build once per model and thread; reuse.
+/// The step rule of J-IK, PG, CPG and priority (see [`Method`]).
+#[derive(Debug, Clone)]
+pub struct Differential {
+    method: Method,
+    pinv: GramPinv,
+    cpinv: GramPinv,
+    dq: Vec<f64>,
+    tmp: Vec<f64>,
+    projected: Vec<f64>,
+    rhs: [f64; 6],
+    cy: Vec<f64>,
+}
+
+impl Differential {
+    /// Buffers for `model`.
+    pub fn new(model: &Model, method: Method) -> Self {
+        let n = model.dof();
+        let p = model.constraints.len();
+        Self {
+            method,
+            pinv: GramPinv::new(6),
+            cpinv: GramPinv::new(p),
+            dq: vec![0.0; n],
+            tmp: vec![0.0; n],
+            projected: vec![0.0; 6 * n],
+            rhs: [0.0; 6],
+            cy: vec![0.0; p.max(1)],
+        }
+    }
+
+    /// The method.
+    pub fn method(&self) -> Method {
+        self.method
+    }
+}
+
+/// A differential IK solver (J-IK, PG, CPG or priority). Build once per
+/// model and thread; reuse.
 ///
 /// # Examples
 /// ```
@@ -91,118 +125,67 @@ impl Method {
 /// assert!(report.position_error < 1e-5);
 /// # Ok::<(), jointly_core::Error>(())
 /// ```
-#[derive(Debug, Clone)]
-pub struct DiffIk {
-    model: Arc<Model>,
-    settings: Settings,
-    method: Method,
-    ws: Workspace,
-    pinv: GramPinv,
-    cpinv: GramPinv,
-    dtheta: Vec<f64>,
-    dq: Vec<f64>,
-    tmp: Vec<f64>,
-    projected: Vec<f64>,
-    rhs: [f64; 6],
-    cy: Vec<f64>,
-    best_q: Vec<f64>,
-}
+pub type DiffIk = IkSolver<Differential>;
 
-impl DiffIk {
-    /// A solver for `model` (allocates its workspace once).
+impl IkSolver<Differential> {
+    /// A differential solver for `model` (allocates its workspace once).
     pub fn new(model: impl Into<Arc<Model>>, method: Method, settings: Settings) -> Self {
         let model = model.into();
-        let n = model.dof();
-        let p = model.constraints.len();
-        Self {
-            ws: Workspace::new(&model),
-            pinv: GramPinv::new(6),
-            cpinv: GramPinv::new(p),
-            dtheta: vec![0.0; n],
-            dq: vec![0.0; n],
-            tmp: vec![0.0; n],
-            projected: vec![0.0; 6 * n],
-            rhs: [0.0; 6],
-            cy: vec![0.0; p.max(1)],
-            best_q: vec![0.0; n],
-            model,
-            settings,
-            method,
-        }
+        let rule = Differential::new(&model, method);
+        IkSolver::with_rule(model, rule, settings)
     }
 
     /// The method.
     pub fn method(&self) -> Method {
-        self.method
+        self.rule().method
+    }
+}
+
+impl StepRule for Differential {
+    fn name(&self) -> &'static str {
+        self.method.as_str()
     }
 
-    /// The workspace after the last evaluation.
-    pub fn workspace(&self) -> &Workspace {
-        &self.ws
-    }
-
-    /// Replaces the settings.
-    pub fn set_settings(&mut self, settings: Settings) {
-        self.settings = settings;
-    }
-
-    fn constraint_tolerance(&self) -> f64 {
+    fn constraint_tolerance(&self, settings: &Settings) -> Option<f64> {
         match self.method {
-            Method::Priority => self.settings.constraint_tolerance,
-            _ => self.settings.joint_tolerance,
+            Method::Jik | Method::Pg => None,
+            Method::Cpg => Some(settings.joint_tolerance),
+            Method::Priority => Some(settings.constraint_tolerance),
         }
     }
 
-    fn task_ok(&self) -> bool {
-        self.ws.position_error < self.settings.task_tolerance
-            && self.ws.orientation_error < self.settings.orientation_tolerance
-    }
-
-    fn converged(&self) -> bool {
-        match self.method {
-            Method::Jik | Method::Pg => self.task_ok(),
-            Method::Cpg | Method::Priority => {
-                self.task_ok() && self.ws.max_residual() < self.constraint_tolerance()
-            }
-        }
-    }
-
-    fn merit(&self) -> f64 {
-        let s = &self.settings;
-        let task = self.ws.position_error / s.task_tolerance
-            + self.ws.orientation_error / s.orientation_tolerance;
-        match self.method {
-            Method::Jik | Method::Pg => task,
-            _ => task + self.ws.max_residual() / self.constraint_tolerance(),
-        }
-    }
-
-    /// Computes dθ at the evaluated workspace into `self.dtheta`.
-    fn compute_step(&mut self) {
-        let n = self.model.dof();
-        let r = self.ws.rows;
-        let p = self.model.constraints.len();
-        let a = &self.ws.task[..r * n];
-        let e = &self.ws.task_error[..r];
+    fn compute(
+        &mut self,
+        model: &Model,
+        ws: &Workspace,
+        _q: &[f64],
+        settings: &Settings,
+        dtheta: &mut [f64],
+    ) -> Result<(), Status> {
+        let n = model.dof();
+        let r = ws.rows;
+        let p = model.constraints.len();
+        let a = &ws.task[..r * n];
+        let e = &ws.task_error[..r];
         match self.method {
             Method::Jik => {
-                self.pinv.factor(a, r, n, self.settings.pinv);
-                self.pinv.apply(a, e, &mut self.dtheta);
+                self.pinv.factor(a, r, n, settings.pinv);
+                self.pinv.apply(a, e, dtheta);
             }
             Method::Pg | Method::Cpg => {
-                self.pinv.factor(a, r, n, self.settings.pinv);
-                self.pinv.apply(a, e, &mut self.dtheta);
-                let k = self.settings.gain;
+                self.pinv.factor(a, r, n, settings.pinv);
+                self.pinv.apply(a, e, dtheta);
+                let k = settings.gain;
                 self.dq.fill(0.0);
-                match self.settings.pg_mode {
+                match settings.pg_mode {
                     PgMode::Paper => {
-                        for (c, res) in self.model.constraints.iter().zip(&self.ws.residuals) {
+                        for (c, res) in model.constraints.iter().zip(&ws.residuals) {
                             self.dq[c.dependent()] -= k * res;
                         }
                     }
                     PgMode::ExactGradient => {
-                        for (j, res) in self.ws.residuals.iter().enumerate() {
-                            let row = &self.ws.constraint_rows[j * n..(j + 1) * n];
+                        for (j, res) in ws.residuals.iter().enumerate() {
+                            let row = &ws.constraint_rows[j * n..(j + 1) * n];
                             for (d, g) in self.dq.iter_mut().zip(row) {
                                 *d -= k * res * g;
                             }
@@ -210,158 +193,51 @@ impl DiffIk {
                     }
                 }
                 // (I − J⁺J)Δq = Δq − J⁺(JΔq)
-                for i in 0..r {
+                for (i, rhs) in self.rhs[..r].iter_mut().enumerate() {
                     let row = &a[i * n..(i + 1) * n];
-                    self.rhs[i] = row.iter().zip(&self.dq).map(|(x, y)| x * y).sum();
+                    *rhs = dot(row, &self.dq);
                 }
                 self.pinv.apply(a, &self.rhs[..r], &mut self.tmp);
-                for i in 0..n {
-                    self.dtheta[i] += self.dq[i] - self.tmp[i];
+                for ((d, q), t) in dtheta.iter_mut().zip(&self.dq).zip(&self.tmp) {
+                    *d += q - t;
                 }
             }
             Method::Priority => {
-                let cr = &self.ws.constraint_rows[..p * n];
-                self.cpinv.factor(
-                    cr,
-                    p,
-                    n,
-                    Pinv::Svd {
-                        threshold: self.settings.regularization.sqrt().max(1e-12),
-                    },
-                );
+                let cr = &ws.constraint_rows[..p * n];
+                let threshold = settings.regularization.sqrt().max(1e-12);
+                self.cpinv.factor(cr, p, n, Pinv::Svd { threshold });
                 // dθ1 = C⁺(−c)
-                for (y, c) in self.cy.iter_mut().zip(&self.ws.residuals) {
+                for (y, c) in self.cy.iter_mut().zip(&ws.residuals) {
                     *y = -c;
                 }
                 self.cpinv.apply(cr, &self.cy[..p], &mut self.dq);
                 // Task rows projected into null(C): row − C⁺(C row).
                 for i in 0..r {
                     let row = &a[i * n..(i + 1) * n];
-                    for j in 0..p {
-                        let crow = &cr[j * n..(j + 1) * n];
-                        self.cy[j] = crow.iter().zip(row).map(|(x, y)| x * y).sum();
+                    for (j, y) in self.cy[..p].iter_mut().enumerate() {
+                        *y = dot(&cr[j * n..(j + 1) * n], row);
                     }
                     self.cpinv.apply(cr, &self.cy[..p], &mut self.tmp);
-                    for col in 0..n {
-                        self.projected[i * n + col] = row[col] - self.tmp[col];
+                    let out = &mut self.projected[i * n..(i + 1) * n];
+                    for ((o, x), t) in out.iter_mut().zip(row).zip(&self.tmp) {
+                        *o = x - t;
                     }
-                    // remaining task error after the constraint step
-                    let moved: f64 = row.iter().zip(&self.dq).map(|(x, y)| x * y).sum();
-                    self.rhs[i] = e[i] - moved;
+                    // task error left after the constraint step
+                    self.rhs[i] = e[i] - dot(row, &self.dq);
                 }
                 let jt = &self.projected[..r * n];
-                self.pinv.factor(jt, r, n, self.settings.pinv);
-                self.pinv.apply(jt, &self.rhs[..r], &mut self.dtheta);
-                for i in 0..n {
-                    self.dtheta[i] += self.dq[i];
+                self.pinv.factor(jt, r, n, settings.pinv);
+                self.pinv.apply(jt, &self.rhs[..r], dtheta);
+                for (d, q) in dtheta.iter_mut().zip(&self.dq) {
+                    *d += q;
                 }
             }
         }
-    }
-
-    /// Applies dθ to q: step cap, NaN guard, joint limits.
-    fn apply_step(&mut self, q: &mut [f64]) -> f64 {
-        let mut norm = self.dtheta.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-        if !norm.is_finite() {
-            self.dtheta.fill(0.0);
-            return 0.0;
-        }
-        if norm > self.settings.max_step {
-            let s = self.settings.max_step / norm;
-            for d in &mut self.dtheta {
-                *d *= s;
-            }
-            norm = self.settings.max_step;
-        }
-        let limits = self.model.chain.limits();
-        for i in 0..q.len() {
-            q[i] += self.dtheta[i];
-            if self.settings.respect_limits {
-                q[i] = limits[i].clamp(q[i]);
-            }
-        }
-        norm
+        Ok(())
     }
 }
 
-impl Solver for DiffIk {
-    fn name(&self) -> &'static str {
-        self.method.as_str()
-    }
-
-    fn model(&self) -> &Model {
-        &self.model
-    }
-
-    fn settings(&self) -> &Settings {
-        &self.settings
-    }
-
-    fn step(&mut self, q: &mut [f64], target: &Target) -> Result<StepInfo> {
-        self.ws.check(q, target)?;
-        let model = Arc::clone(&self.model);
-        self.ws.evaluate(&model, q, target)?;
-        self.compute_step();
-        let step_norm = self.apply_step(q);
-        Ok(StepInfo {
-            position_error: self.ws.position_error,
-            orientation_error: self.ws.orientation_error,
-            constraint_error: self.ws.max_residual(),
-            step_norm,
-        })
-    }
-
-    fn solve_into(&mut self, q: &mut [f64], target: &Target, report: &mut Report) -> Result<()> {
-        let start = Instant::now();
-        self.ws.check(q, target)?;
-        let model = Arc::clone(&self.model);
-        if report.constraint_errors.values().len() != model.constraints.len() {
-            report.constraint_errors = ConstraintErrors::for_model(&model);
-        }
-        let mut best = f64::INFINITY;
-        let mut stalled = 0;
-        let mut iterations = 0;
-        self.best_q.copy_from_slice(q);
-        let status = loop {
-            self.ws.evaluate(&model, q, target)?;
-            if self.converged() {
-                break Status::Converged;
-            }
-            let merit = self.merit();
-            if merit < best * (1.0 - 1e-3) {
-                stalled = 0;
-            } else {
-                stalled += 1;
-            }
-            if merit < best {
-                best = merit;
-                self.best_q.copy_from_slice(q);
-            }
-            if iterations >= self.settings.max_iterations {
-                break Status::MaxIterations;
-            }
-            if stalled >= self.settings.stall_iterations {
-                break Status::Unreachable;
-            }
-            if let Some(us) = self.settings.deadline_us
-                && start.elapsed().as_micros() >= u128::from(us)
-            {
-                break Status::Deadline;
-            }
-            self.compute_step();
-            self.apply_step(q);
-            iterations += 1;
-        };
-        if !status.is_converged() {
-            q.copy_from_slice(&self.best_q);
-            self.ws.evaluate_errors(&model, q, target)?;
-        }
-        report.status = status;
-        report.iterations = iterations;
-        report.position_error = self.ws.position_error;
-        report.orientation_error = self.ws.orientation_error;
-        report.constraint_errors.set(&self.ws.residuals);
-        report.time = start.elapsed();
-        Ok(())
-    }
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }

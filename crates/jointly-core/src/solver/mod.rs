@@ -1,19 +1,22 @@
 //! Inverse kinematics behind one API: the [`Solver`] trait, [`Target`],
 //! [`Settings`] and [`Report`].
 //!
-//! The differential solvers of the paper (J-IK, PG-IK, CPG-IK) and the
-//! task-priority solver share one implementation, [`DiffIk`], selected by
-//! [`Method`]. The QP solver lives in `jointly-qp` and implements the same
-//! trait on the same [`Workspace`].
+//! Every solver is one loop, [`IkSolver`], around a [`StepRule`] that turns
+//! the evaluated [`Workspace`] (FK, task Jacobian and error, constraint
+//! residuals and Jacobian) into a joint step. The paper's J-IK, PG-IK and
+//! CPG-IK and the task-priority solver are the rule [`Differential`]
+//! ([`DiffIk`], selected by [`Method`]); the QP rule lives in `jointly-qp`.
 
 mod diff;
+mod driver;
 pub mod linalg;
 mod report;
 mod settings;
 mod target;
 mod workspace;
 
-pub use diff::{DiffIk, Method, PgMode};
+pub use diff::{DiffIk, Differential, Method, PgMode};
+pub use driver::{IkSolver, StepRule};
 pub use linalg::Pinv;
 pub use report::{ConstraintErrors, Infeasibility, Report, Status, StepInfo};
 pub use settings::Settings;

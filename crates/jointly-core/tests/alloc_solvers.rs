@@ -1,0 +1,78 @@
+//! `step` and `solve_into` of J-IK, PG, CPG and priority allocate nothing
+//! after construction (a counting global allocator).
+#![allow(unsafe_code)] // test-only: a GlobalAlloc wrapper must be `unsafe impl`.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use jointly_core::constraint::{Input, JointEquality, Linear, Polynomial, Units};
+use jointly_core::solver::{DiffIk, Method, PgMode, Report, Settings, Solver, Target};
+use jointly_core::{ConstraintSet, Frame, Joint, JointKind, MimicMode, Model, Robot, TaskKind};
+
+struct Counting;
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+// SAFETY: forwards every call to `System` unchanged; only counts.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn model() -> Arc<Model> {
+    let mut r = Robot::new("arm").with_link("l0");
+    for i in 0..8 {
+        let axis = if i % 2 == 0 { [0.0, 0.0, 1.0] } else { [0.0, 1.0, 0.0] };
+        r = r.with_link(&format!("l{}", i + 1)).with_joint(
+            Joint::new(&format!("j{i}"), JointKind::Revolute, &format!("l{i}"), &format!("l{}", i + 1))
+                .with_origin(Frame::from_xyz_rpy([0.0, 0.0, 0.15], [0.0; 3]))
+                .with_axis(axis),
+        );
+    }
+    let chain = r.chain(None, "l8", MimicMode::Constraint).expect("chain");
+    let lin = Linear::new(&chain, "j1", &[("j3", -1.0)], 0.0).expect("lin");
+    let poly = Polynomial::new(&chain, "j5", &[0.0, 0.5, 0.1], Units::Degrees, Input::joint(&chain, "j2").expect("in"))
+        .expect("poly");
+    let items: Vec<Box<dyn JointEquality>> = vec![Box::new(lin), Box::new(poly)];
+    let set = ConstraintSet::new(&chain, items).expect("set");
+    Arc::new(Model::new("arm", chain, set, TaskKind::Position, Some(vec![0.1; 8])).expect("model"))
+}
+
+#[test]
+fn steps_and_solves_allocate_nothing_after_construction() {
+    let model = model();
+    for m in [Method::Jik, Method::Pg, Method::Cpg, Method::Priority] {
+        for mode in [PgMode::Paper, PgMode::ExactGradient] {
+            let mut s = DiffIk::new(Arc::clone(&model), m, Settings::default().with_pg_mode(mode));
+            let mut q = model.home.clone();
+            let mut report = Report::for_model(&model);
+            let t = Target::position([0.05, 0.05, 1.0]);
+            let pose = Target::frame(&model.chain.fk(&model.home).expect("fk"));
+            let before = ALLOCS.load(Ordering::SeqCst);
+            for _ in 0..10 {
+                let info = s.step(&mut q, &t).expect("step");
+                assert!(q.iter().all(|v| v.is_finite()), "{m:?} step {info:?} {q:?}");
+                s.solve_into(&mut q, &t, &mut report).expect("solve");
+                assert!(q.iter().all(|v| v.is_finite()), "{m:?} solve {report:?} {q:?}");
+                s.solve_into(&mut q, &pose, &mut report).expect("solve pose");
+            }
+            let after = ALLOCS.load(Ordering::SeqCst);
+            assert_eq!(after - before, 0, "{m:?}/{mode:?} allocated {} times", after - before);
+        }
+    }
+}
