@@ -200,7 +200,9 @@ impl Chain {
             let mut source = cj.name.as_str();
             if mimic_mode == MimicMode::Eliminate {
                 // Resolve transitively: value = mult · root + off.
-                let mut cur = robot.joints[idx.joint_index[cj.name.as_str()]].mimic.as_ref();
+                let mut cur = robot.joints[idx.joint_index[cj.name.as_str()]]
+                    .mimic
+                    .as_ref();
                 while let Some(m) = cur {
                     // value = mult·src + off with src = m·src' + o
                     // => value = (mult·m)·src' + (mult·o + off).
@@ -483,5 +485,262 @@ impl Chain {
     pub fn require_link(&self, name: &str) -> Result<LinkId> {
         self.link_id(name)
             .ok_or_else(|| Error::LinkNotOnChain(name.to_string()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+
+    use std::f64::consts::FRAC_PI_2;
+
+    use super::*;
+    use crate::joint::Joint;
+
+    /// Planar arm: l1 = 1, l2 = 0.5, both axes z, tip on a fixed joint.
+    fn planar() -> Chain {
+        Robot::new("planar")
+            .with_link("base")
+            .with_link("upper")
+            .with_link("fore")
+            .with_link("tip")
+            .with_joint(Joint::new("shoulder", JointKind::Revolute, "base", "upper"))
+            .with_joint(
+                Joint::new("elbow", JointKind::Revolute, "upper", "fore")
+                    .with_origin(Frame::from_xyz_rpy([1.0, 0.0, 0.0], [0.0; 3])),
+            )
+            .with_joint(
+                Joint::new("tip_fixed", JointKind::Fixed, "fore", "tip")
+                    .with_origin(Frame::from_xyz_rpy([0.5, 0.0, 0.0], [0.0; 3])),
+            )
+            .chain(None, "tip", MimicMode::Constraint)
+            .unwrap()
+    }
+
+    fn assert_close(a: &[f64], b: &[f64], tol: f64) {
+        assert_eq!(a.len(), b.len());
+        for (i, (x, y)) in a.iter().zip(b).enumerate() {
+            assert!((x - y).abs() <= tol, "index {i}: {x} vs {y}\n{a:?}\n{b:?}");
+        }
+    }
+
+    #[test]
+    fn golden_planar_arm_tip_positions() {
+        let chain = planar();
+        assert_eq!(chain.dof(), 2);
+        assert_eq!(chain.base(), "base");
+        assert_eq!(chain.tip(), "tip");
+        for (q, p) in [
+            ([0.0, 0.0], [1.5, 0.0, 0.0]),
+            ([FRAC_PI_2, 0.0], [0.0, 1.5, 0.0]),
+            ([FRAC_PI_2, -FRAC_PI_2], [0.5, 1.0, 0.0]),
+        ] {
+            let f = chain.fk(&q).unwrap();
+            assert_close(f.translation.as_slice(), &p, 1e-12);
+        }
+    }
+
+    #[test]
+    fn golden_planar_arm_jacobian_by_hand() {
+        let chain = planar();
+        // q = (π/2, −π/2): tip (0.5, 1, 0), elbow (0, 1, 0).
+        // col 1 = z × (tip − 0) = (−1, 0.5, 0); col 2 = z × (tip − elbow) = (0, 0.5, 0).
+        let j = chain.jacobian(&[FRAC_PI_2, -FRAC_PI_2]).unwrap();
+        let expected = [-1.0, 0.5, 0.0, 0.0, 0.0, 1.0, 0.0, 0.5, 0.0, 0.0, 0.0, 1.0];
+        assert_close(j.as_slice(), &expected, 1e-12);
+        // q = 0: col 1 = (0, 1.5, 0), col 2 = (0, 0.5, 0).
+        let j = chain.jacobian(&[0.0, 0.0]).unwrap();
+        let expected = [0.0, 1.5, 0.0, 0.0, 0.0, 1.0, 0.0, 0.5, 0.0, 0.0, 0.0, 1.0];
+        assert_close(j.as_slice(), &expected, 1e-12);
+    }
+
+    #[test]
+    fn fixed_runs_are_merged_and_every_link_is_addressable() {
+        let o1 = Frame::from_xyz_rpy([0.1, 0.2, 0.3], [0.4, -0.5, 0.6]);
+        let o2 = Frame::from_xyz_rpy([-0.3, 0.1, 0.7], [-1.0, 0.2, 2.0]);
+        let o3 = Frame::from_xyz_rpy([0.0, 0.5, -0.2], [0.3, 0.3, -0.3]);
+        let o4 = Frame::from_xyz_rpy([0.2, 0.0, 0.1], [0.0, 1.0, 0.0]);
+        let chain = Robot::new("r")
+            .with_link("base")
+            .with_link("a")
+            .with_link("b")
+            .with_link("c")
+            .with_link("d")
+            .with_link("tip")
+            .with_joint(
+                Joint::new("j1", JointKind::Revolute, "base", "a").with_axis([1.0, 0.0, 0.0]),
+            )
+            .with_joint(Joint::new("f1", JointKind::Fixed, "a", "b").with_origin(o1))
+            .with_joint(Joint::new("f2", JointKind::Fixed, "b", "c").with_origin(o2))
+            .with_joint(
+                Joint::new("j2", JointKind::Prismatic, "c", "d")
+                    .with_origin(o3)
+                    .with_axis([0.0, 2.0, 0.0]),
+            )
+            .with_joint(Joint::new("f3", JointKind::Fixed, "d", "tip").with_origin(o4))
+            .chain(None, "tip", MimicMode::Constraint)
+            .unwrap();
+        assert_eq!(chain.dof(), 2);
+        assert_eq!(chain.joints().len(), 2);
+        let names: Vec<&str> = chain.links().iter().map(|l| l.name.as_str()).collect();
+        assert_eq!(names, ["base", "a", "b", "c", "d", "tip"]);
+        // The prismatic axis was normalised.
+        assert!((chain.joints()[1].axis - Vector3::y()).norm() < 1e-15);
+        let q = [0.7, 0.3];
+        let mut s = chain.state();
+        chain.update(&mut s, &q).unwrap();
+        let rx = Frame::new(
+            *nalgebra::Rotation3::from_axis_angle(&Vector3::x_axis(), 0.7).matrix(),
+            Vector3::zeros(),
+        );
+        let slide = Frame::new(Matrix3::identity(), Vector3::new(0.0, 0.3, 0.0));
+        let a = rx;
+        let b = a.compose(&o1);
+        let c = b.compose(&o2);
+        let d = c.compose(&o3).compose(&slide);
+        let tip = d.compose(&o4);
+        for (name, expected) in [
+            ("base", Frame::identity()),
+            ("a", a),
+            ("b", b),
+            ("c", c),
+            ("d", d),
+            ("tip", tip),
+        ] {
+            let f = chain.link_frame(&s, chain.link_id(name).unwrap());
+            assert!((f.rotation - expected.rotation).norm() < 1e-12, "{name}");
+            assert!(
+                (f.translation - expected.translation).norm() < 1e-12,
+                "{name}"
+            );
+            let o = chain.link_origin(&s, chain.link_id(name).unwrap());
+            assert!((o - expected.translation).norm() < 1e-12, "{name}");
+        }
+        assert!((s.tip().translation - tip.translation).norm() < 1e-12);
+        // Links between fixed joints move with j1 only.
+        assert_eq!(chain.joints_above(chain.link_id("b").unwrap()), 1);
+        assert_eq!(chain.joints_above(chain.link_id("base").unwrap()), 0);
+        assert_eq!(chain.joints_above(chain.link_id("tip").unwrap()), 2);
+    }
+
+    #[test]
+    fn continuous_joints_are_unlimited() {
+        let chain = Robot::new("r")
+            .with_link("a")
+            .with_link("b")
+            .with_joint(
+                Joint::new("c", JointKind::Continuous, "a", "b").with_limits(Limits {
+                    lower: 0.0,
+                    upper: 0.0,
+                    velocity: 2.0,
+                }),
+            )
+            .chain(None, "b", MimicMode::Constraint)
+            .unwrap();
+        assert_eq!(chain.limits()[0].lower, f64::NEG_INFINITY);
+        assert_eq!(chain.limits()[0].upper, f64::INFINITY);
+        assert_eq!(chain.limits()[0].velocity, 2.0);
+    }
+
+    /// Regression: transitive mimics composed their offsets in the wrong order
+    /// (j2 = 3·(2·j0 + 0.3) + 0.2 came out as 6·j0 + 0.7).
+    #[test]
+    fn regression_transitive_mimic_offsets() {
+        let robot = Robot::new("r")
+            .with_link("a")
+            .with_link("b")
+            .with_link("c")
+            .with_link("d")
+            .with_joint(Joint::new("j0", JointKind::Revolute, "a", "b"))
+            .with_joint(Joint::new("j1", JointKind::Revolute, "b", "c").with_mimic("j0", 2.0, 0.3))
+            .with_joint(Joint::new("j2", JointKind::Revolute, "c", "d").with_mimic("j1", 3.0, 0.2));
+        let chain = robot.chain(None, "d", MimicMode::Eliminate).unwrap();
+        assert_eq!(chain.dof(), 1);
+        assert_eq!(chain.variable_names().collect::<Vec<_>>(), ["j0"]);
+        let mut s = chain.state();
+        chain.update(&mut s, &[0.5]).unwrap();
+        assert_close(s.joint_values(), &[0.5, 1.3, 4.1], 1e-12);
+        let err = chain.require_variable("j2").unwrap_err();
+        assert!(
+            err.to_string().contains("'j2'") && err.to_string().contains("eliminated"),
+            "{err}"
+        );
+        // Constraint mode keeps all three as variables.
+        let full = robot.chain(None, "d", MimicMode::Constraint).unwrap();
+        assert_eq!(full.dof(), 3);
+    }
+
+    #[test]
+    fn mimic_of_a_joint_off_the_chain_is_a_warning() {
+        let robot = Robot::new("r")
+            .with_link("a")
+            .with_link("b")
+            .with_link("c")
+            .with_joint(Joint::new("off", JointKind::Revolute, "a", "c"))
+            .with_joint(
+                Joint::new("on", JointKind::Revolute, "a", "b").with_mimic("off", 1.0, 0.0),
+            );
+        for mode in [MimicMode::Constraint, MimicMode::Eliminate] {
+            let chain = robot.chain(None, "b", mode).unwrap();
+            assert_eq!(chain.dof(), 1);
+            assert!(
+                chain
+                    .warnings()
+                    .iter()
+                    .any(|w| w.contains("'on'") && w.contains("'off'")),
+                "{:?}",
+                chain.warnings()
+            );
+        }
+    }
+
+    #[test]
+    fn bad_q_and_unknown_names_are_errors_naming_the_culprit() {
+        let chain = planar();
+        let err = chain.fk(&[0.0]).unwrap_err();
+        assert_eq!(
+            err,
+            Error::Dimension {
+                what: "q",
+                expected: 2,
+                got: 1
+            }
+        );
+        assert!(err.to_string().contains("expected 2"), "{err}");
+        let err = chain.fk(&[0.0, f64::NAN]).unwrap_err();
+        assert_eq!(
+            err,
+            Error::NonFiniteInput {
+                what: "q",
+                index: 1
+            }
+        );
+        assert!(err.to_string().contains("index 1"), "{err}");
+        let err = chain.require_variable("wrist").unwrap_err();
+        assert!(
+            matches!(err, Error::NotOnChain { .. }) && err.to_string().contains("'wrist'"),
+            "{err}"
+        );
+        let err = chain.require_variable("upper").unwrap_err();
+        assert!(err.to_string().contains("link name"), "{err}");
+        let err = chain.require_variable("tip_fixed").unwrap_err();
+        assert!(err.to_string().contains("'tip_fixed'"), "{err}");
+        let err = chain.require_link("hand").unwrap_err();
+        assert_eq!(err, Error::LinkNotOnChain("hand".into()));
+        assert!(err.to_string().contains("'hand'"), "{err}");
+    }
+
+    #[test]
+    fn update_resizes_a_foreign_state() {
+        let chain = planar();
+        let other = Robot::new("one")
+            .with_link("a")
+            .with_link("b")
+            .with_joint(Joint::new("j", JointKind::Revolute, "a", "b"))
+            .chain(None, "b", MimicMode::Constraint)
+            .unwrap();
+        let mut s = other.state();
+        chain.update(&mut s, &[FRAC_PI_2, 0.0]).unwrap();
+        assert_close(s.tip().translation.as_slice(), &[0.0, 1.5, 0.0], 1e-12);
     }
 }

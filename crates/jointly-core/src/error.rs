@@ -58,7 +58,9 @@ pub enum Error {
         tip: String,
     },
     /// A joint type that cannot be on a chain.
-    #[error("joint '{joint}' of type '{kind}' on the chain is not supported (only revolute, continuous, prismatic, fixed)")]
+    #[error(
+        "joint '{joint}' of type '{kind}' on the chain is not supported (only revolute, continuous, prismatic, fixed)"
+    )]
     UnsupportedJoint {
         /// The joint.
         joint: String,

@@ -85,7 +85,8 @@ impl Frame {
 
     /// True when every entry is finite.
     pub fn is_finite(&self) -> bool {
-        self.rotation.iter().all(|v| v.is_finite()) && self.translation.iter().all(|v| v.is_finite())
+        self.rotation.iter().all(|v| v.is_finite())
+            && self.translation.iter().all(|v| v.is_finite())
     }
 }
 
@@ -187,11 +188,15 @@ mod tests {
     fn log_matches_axis_angle_everywhere() {
         for k in 0..200 {
             let angle = std::f64::consts::PI * f64::from(k) / 199.0;
-            let axis = nalgebra::Unit::new_normalize(Vector3::new(0.3, -0.5, 0.8 + f64::from(k) * 0.01));
+            let axis =
+                nalgebra::Unit::new_normalize(Vector3::new(0.3, -0.5, 0.8 + f64::from(k) * 0.01));
             let r = Rotation3::from_axis_angle(&axis, angle);
             let v = rotation_log(r.matrix());
             assert!(v.iter().all(|x| x.is_finite()));
-            assert!((v - axis.into_inner() * angle).norm() < 1e-7 || angle > 3.14159, "{k}");
+            assert!(
+                (v - axis.into_inner() * angle).norm() < 1e-7 || angle > 3.14159,
+                "{k}"
+            );
             assert!((v.norm() - angle).abs() < 1e-9, "{k}");
         }
         // rounding past the identity must not give NaN

@@ -249,3 +249,280 @@ fn validate_joint(j: &Joint) -> Result<()> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+
+    use super::*;
+    use crate::frame::Frame;
+    use crate::joint::Limits;
+
+    /// base -> j1 -> l1 -> j2 -> l2, and a second branch base -> k1 -> r1.
+    fn tree() -> Robot {
+        Robot::new("tree")
+            .with_link("base")
+            .with_link("l1")
+            .with_link("l2")
+            .with_link("r1")
+            .with_joint(Joint::new("j1", JointKind::Revolute, "base", "l1"))
+            .with_joint(Joint::new("j2", JointKind::Prismatic, "l1", "l2"))
+            .with_joint(Joint::new("k1", JointKind::Continuous, "base", "r1"))
+    }
+
+    /// The error of `robot.chain(base, tip)`, checked to name `culprits`.
+    #[track_caller]
+    fn chain_err(robot: &Robot, base: Option<&str>, tip: &str, culprits: &[&str]) -> Error {
+        let err = robot.chain(base, tip, MimicMode::Constraint).unwrap_err();
+        let msg = err.to_string();
+        for c in culprits {
+            assert!(
+                msg.contains(&format!("'{c}'")),
+                "message {msg:?} does not name '{c}'"
+            );
+        }
+        err
+    }
+
+    #[test]
+    fn a_valid_tree_gives_chains_on_both_branches() {
+        let r = tree();
+        r.validate().unwrap();
+        assert_eq!(r.root().unwrap(), "base");
+        assert_eq!(r.chain(None, "l2", MimicMode::Constraint).unwrap().dof(), 2);
+        assert_eq!(r.chain(None, "r1", MimicMode::Constraint).unwrap().dof(), 1);
+        assert_eq!(
+            r.chain(Some("l1"), "l2", MimicMode::Constraint)
+                .unwrap()
+                .dof(),
+            1
+        );
+        assert_eq!(
+            r.chain(Some("l2"), "l2", MimicMode::Constraint)
+                .unwrap()
+                .dof(),
+            0
+        );
+        assert!(r.joint("k1").is_some() && r.joint("nope").is_none());
+    }
+
+    #[test]
+    fn duplicate_link_and_joint() {
+        let r = tree().with_link("l1");
+        assert_eq!(
+            chain_err(&r, None, "l2", &["l1"]),
+            Error::DuplicateLink("l1".into())
+        );
+        let r = tree()
+            .with_link("x")
+            .with_joint(Joint::new("j2", JointKind::Fixed, "l2", "x"));
+        assert_eq!(
+            chain_err(&r, None, "l2", &["j2"]),
+            Error::DuplicateJoint("j2".into())
+        );
+    }
+
+    #[test]
+    fn unknown_parent_or_child_link() {
+        let r = tree().with_joint(Joint::new("bad", JointKind::Fixed, "ghost", "l2"));
+        let err = chain_err(&r, None, "l2", &["bad", "ghost"]);
+        assert!(err.to_string().contains("parent"), "{err}");
+        let r = tree().with_joint(Joint::new("bad", JointKind::Fixed, "l2", "ghost"));
+        let err = chain_err(&r, None, "l2", &["bad", "ghost"]);
+        assert!(err.to_string().contains("child"), "{err}");
+    }
+
+    #[test]
+    fn two_parents() {
+        let r = tree().with_joint(Joint::new("again", JointKind::Fixed, "r1", "l2"));
+        let err = chain_err(&r, None, "l2", &["l2", "j2", "again"]);
+        assert!(matches!(err, Error::TwoParents { .. }));
+    }
+
+    #[test]
+    fn link_cycle() {
+        // a -> b -> a, detached from the rooted tree.
+        let r = tree()
+            .with_link("a")
+            .with_link("b")
+            .with_joint(Joint::new("ab", JointKind::Fixed, "a", "b"))
+            .with_joint(Joint::new("ba", JointKind::Fixed, "b", "a"));
+        let err = r.validate().unwrap_err();
+        assert!(
+            err == Error::LinkCycle("a".into()) || err == Error::LinkCycle("b".into()),
+            "{err}"
+        );
+        chain_err(&r, None, "l2", &["a"]);
+    }
+
+    #[test]
+    fn no_root_and_several_roots() {
+        let err = Robot::new("empty").root().unwrap_err();
+        assert_eq!(err, Error::NoRoot);
+        assert!(err.to_string().contains("no root"), "{err}");
+        chain_err(&Robot::new("empty"), None, "x", &[]);
+        let r = tree().with_link("loose");
+        let err = chain_err(&r, None, "l2", &["base", "loose"]);
+        assert!(matches!(err, Error::SeveralRoots(..)));
+        // With an explicit base the loose link does not matter.
+        assert_eq!(
+            r.chain(Some("base"), "l2", MimicMode::Constraint)
+                .unwrap()
+                .dof(),
+            2
+        );
+    }
+
+    #[test]
+    fn unknown_base_or_tip_and_tip_not_below_base() {
+        let r = tree();
+        let err = chain_err(&r, Some("nowhere"), "l2", &["nowhere"]);
+        assert!(err.to_string().contains("base"), "{err}");
+        let err = chain_err(&r, None, "nowhere", &["nowhere"]);
+        assert!(err.to_string().contains("tip"), "{err}");
+        let err = chain_err(&r, Some("l1"), "r1", &["l1", "r1"]);
+        assert!(matches!(err, Error::TipNotBelowBase { .. }));
+        // Upwards is not below either.
+        chain_err(&r, Some("l2"), "base", &["l2", "base"]);
+    }
+
+    #[test]
+    fn unsupported_joint_is_an_error_on_the_chain_only() {
+        let r = tree().with_link("float").with_joint(Joint::new(
+            "free",
+            JointKind::Unsupported("floating".into()),
+            "l2",
+            "float",
+        ));
+        let err = chain_err(&r, None, "float", &["free"]);
+        assert!(err.to_string().contains("floating"), "{err}");
+        // Off the chain it is fine.
+        assert_eq!(r.chain(None, "r1", MimicMode::Constraint).unwrap().dof(), 1);
+        assert_eq!(r.chain(None, "l2", MimicMode::Constraint).unwrap().dof(), 2);
+    }
+
+    #[test]
+    fn zero_axis_only_matters_for_movable_joints() {
+        let r = tree()
+            .with_link("x")
+            .with_joint(Joint::new("zero", JointKind::Revolute, "l2", "x").with_axis([0.0; 3]));
+        assert_eq!(
+            chain_err(&r, None, "x", &["zero"]),
+            Error::ZeroAxis("zero".into())
+        );
+        let r = tree()
+            .with_link("x")
+            .with_joint(Joint::new("weld", JointKind::Fixed, "l2", "x").with_axis([0.0; 3]));
+        r.validate().unwrap();
+    }
+
+    #[test]
+    fn non_finite_origin_axis_and_limits() {
+        let add = |j: Joint| tree().with_link("x").with_joint(j);
+        let base = || Joint::new("bad", JointKind::Revolute, "l2", "x");
+        for (joint, field) in [
+            (
+                base().with_origin(Frame::from_xyz_rpy([f64::NAN, 0.0, 0.0], [0.0; 3])),
+                "origin",
+            ),
+            (
+                base().with_origin(Frame::from_xyz_rpy([0.0; 3], [0.0, f64::INFINITY, 0.0])),
+                "origin",
+            ),
+            (base().with_axis([0.0, f64::NAN, 1.0]), "axis"),
+            (base().with_limits(Limits::position(f64::NAN, 1.0)), "limit"),
+            (
+                base().with_limits(Limits::position(-1.0, f64::NAN)),
+                "limit",
+            ),
+            (
+                base().with_limits(Limits {
+                    velocity: f64::NAN,
+                    ..Limits::position(-1.0, 1.0)
+                }),
+                "limit",
+            ),
+            (
+                base().with_limits(Limits::position(f64::INFINITY, f64::INFINITY)),
+                "limit",
+            ),
+        ] {
+            let err = chain_err(&add(joint), None, "l2", &["bad"]);
+            assert_eq!(
+                err,
+                Error::NonFiniteJoint {
+                    joint: "bad".into(),
+                    field
+                },
+                "{err}"
+            );
+            assert!(err.to_string().contains(field), "{err}");
+        }
+        // Infinite bounds on the right side mean "unlimited" and are fine.
+        add(base().with_limits(Limits::UNLIMITED))
+            .validate()
+            .unwrap();
+    }
+
+    #[test]
+    fn lower_above_upper() {
+        let r = tree().with_link("x").with_joint(
+            Joint::new("inv", JointKind::Revolute, "l2", "x")
+                .with_limits(Limits::position(1.0, -1.0)),
+        );
+        let err = chain_err(&r, None, "x", &["inv"]);
+        assert!(
+            matches!(
+                err,
+                Error::InvertedLimits {
+                    lower: 1.0,
+                    upper: -1.0,
+                    ..
+                }
+            ),
+            "{err}"
+        );
+        // lower == upper is allowed (a locked joint).
+        let r = tree().with_link("x").with_joint(
+            Joint::new("eq", JointKind::Revolute, "l2", "x")
+                .with_limits(Limits::position(0.5, 0.5)),
+        );
+        r.validate().unwrap();
+    }
+
+    #[test]
+    fn mimic_errors() {
+        let r = tree().with_link("x").with_joint(
+            Joint::new("m", JointKind::Revolute, "l2", "x").with_mimic("ghost", 1.0, 0.0),
+        );
+        let err = chain_err(&r, None, "x", &["m", "ghost"]);
+        assert!(matches!(err, Error::UnknownMimicSource { .. }));
+
+        let r = tree()
+            .with_link("x")
+            .with_link("y")
+            .with_joint(Joint::new("m1", JointKind::Revolute, "l2", "x").with_mimic("m2", 1.0, 0.0))
+            .with_joint(Joint::new("m2", JointKind::Revolute, "x", "y").with_mimic("m1", 1.0, 0.0));
+        let err = chain_err(&r, None, "y", &["m1"]);
+        assert_eq!(err, Error::MimicCycle("m1".into()));
+        assert!(err.to_string().contains("cycle"), "{err}");
+        // A joint mimicking itself is a cycle too.
+        let r = tree().with_link("x").with_joint(
+            Joint::new("me", JointKind::Revolute, "l2", "x").with_mimic("me", 1.0, 0.0),
+        );
+        assert_eq!(
+            chain_err(&r, None, "x", &["me"]),
+            Error::MimicCycle("me".into())
+        );
+
+        for (m, o) in [(f64::NAN, 0.0), (1.0, f64::INFINITY)] {
+            let r = tree().with_link("x").with_joint(
+                Joint::new("nf", JointKind::Revolute, "l2", "x").with_mimic("j1", m, o),
+            );
+            assert_eq!(
+                chain_err(&r, None, "x", &["nf"]),
+                Error::NonFiniteMimic("nf".into())
+            );
+        }
+    }
+}

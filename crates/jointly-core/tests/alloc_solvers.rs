@@ -37,17 +37,32 @@ static GLOBAL: Counting = Counting;
 fn model() -> Arc<Model> {
     let mut r = Robot::new("arm").with_link("l0");
     for i in 0..8 {
-        let axis = if i % 2 == 0 { [0.0, 0.0, 1.0] } else { [0.0, 1.0, 0.0] };
+        let axis = if i % 2 == 0 {
+            [0.0, 0.0, 1.0]
+        } else {
+            [0.0, 1.0, 0.0]
+        };
         r = r.with_link(&format!("l{}", i + 1)).with_joint(
-            Joint::new(&format!("j{i}"), JointKind::Revolute, &format!("l{i}"), &format!("l{}", i + 1))
-                .with_origin(Frame::from_xyz_rpy([0.0, 0.0, 0.15], [0.0; 3]))
-                .with_axis(axis),
+            Joint::new(
+                &format!("j{i}"),
+                JointKind::Revolute,
+                &format!("l{i}"),
+                &format!("l{}", i + 1),
+            )
+            .with_origin(Frame::from_xyz_rpy([0.0, 0.0, 0.15], [0.0; 3]))
+            .with_axis(axis),
         );
     }
     let chain = r.chain(None, "l8", MimicMode::Constraint).expect("chain");
     let lin = Linear::new(&chain, "j1", &[("j3", -1.0)], 0.0).expect("lin");
-    let poly = Polynomial::new(&chain, "j5", &[0.0, 0.5, 0.1], Units::Degrees, Input::joint(&chain, "j2").expect("in"))
-        .expect("poly");
+    let poly = Polynomial::new(
+        &chain,
+        "j5",
+        &[0.0, 0.5, 0.1],
+        Units::Degrees,
+        Input::joint(&chain, "j2").expect("in"),
+    )
+    .expect("poly");
     let items: Vec<Box<dyn JointEquality>> = vec![Box::new(lin), Box::new(poly)];
     let set = ConstraintSet::new(&chain, items).expect("set");
     Arc::new(Model::new("arm", chain, set, TaskKind::Position, Some(vec![0.1; 8])).expect("model"))
@@ -58,7 +73,11 @@ fn steps_and_solves_allocate_nothing_after_construction() {
     let model = model();
     for m in [Method::Jik, Method::Pg, Method::Cpg, Method::Priority] {
         for mode in [PgMode::Paper, PgMode::ExactGradient] {
-            let mut s = DiffIk::new(Arc::clone(&model), m, Settings::default().with_pg_mode(mode));
+            let mut s = DiffIk::new(
+                Arc::clone(&model),
+                m,
+                Settings::default().with_pg_mode(mode),
+            );
             let mut q = model.home.clone();
             let mut report = Report::for_model(&model);
             let t = Target::position([0.05, 0.05, 1.0]);
@@ -68,11 +87,20 @@ fn steps_and_solves_allocate_nothing_after_construction() {
                 let info = s.step(&mut q, &t).expect("step");
                 assert!(q.iter().all(|v| v.is_finite()), "{m:?} step {info:?} {q:?}");
                 s.solve_into(&mut q, &t, &mut report).expect("solve");
-                assert!(q.iter().all(|v| v.is_finite()), "{m:?} solve {report:?} {q:?}");
-                s.solve_into(&mut q, &pose, &mut report).expect("solve pose");
+                assert!(
+                    q.iter().all(|v| v.is_finite()),
+                    "{m:?} solve {report:?} {q:?}"
+                );
+                s.solve_into(&mut q, &pose, &mut report)
+                    .expect("solve pose");
             }
             let after = ALLOCS.load(Ordering::SeqCst);
-            assert_eq!(after - before, 0, "{m:?}/{mode:?} allocated {} times", after - before);
+            assert_eq!(
+                after - before,
+                0,
+                "{m:?}/{mode:?} allocated {} times",
+                after - before
+            );
         }
     }
 }

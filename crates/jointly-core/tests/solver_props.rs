@@ -15,9 +15,17 @@ fn random_model(n: usize, params: &[f64]) -> Model {
         let p = &params[i * 6..i * 6 + 6];
         let axis = [p[0], p[1], p[2] + 0.1]; // never zero
         r = r.with_link(&format!("l{}", i + 1)).with_joint(
-            Joint::new(&format!("j{i}"), JointKind::Revolute, &format!("l{i}"), &format!("l{}", i + 1))
-                .with_origin(Frame::from_xyz_rpy([0.05, 0.1 * p[3], 0.15 + 0.05 * p[4]], [p[5], 0.3, -0.2]))
-                .with_axis(axis),
+            Joint::new(
+                &format!("j{i}"),
+                JointKind::Revolute,
+                &format!("l{i}"),
+                &format!("l{}", i + 1),
+            )
+            .with_origin(Frame::from_xyz_rpy(
+                [0.05, 0.1 * p[3], 0.15 + 0.05 * p[4]],
+                [p[5], 0.3, -0.2],
+            ))
+            .with_axis(axis),
         );
     }
     r = r.with_link("tip").with_joint(
@@ -42,10 +50,16 @@ fn random_model(n: usize, params: &[f64]) -> Model {
 fn setup(n: usize, params: &[f64], q: &[f64], noise: &[f64]) -> (Arc<Model>, Vec<f64>, Target) {
     let model = Arc::new(random_model(n, params));
     let mut goal = q[..n].to_vec();
-    model.constraints.project(&model.chain, &mut goal, 1e-13).expect("project");
+    model
+        .constraints
+        .project(&model.chain, &mut goal, 1e-13)
+        .expect("project");
     let target = Target::position(model.chain.fk(&goal).expect("fk").translation.into());
     let mut seed: Vec<f64> = goal.iter().zip(noise).map(|(g, e)| g + e).collect();
-    model.constraints.project(&model.chain, &mut seed, 1e-13).expect("project");
+    model
+        .constraints
+        .project(&model.chain, &mut seed, 1e-13)
+        .expect("project");
     (model, seed, target)
 }
 
@@ -126,7 +140,11 @@ proptest! {
 fn planar() -> Arc<Model> {
     let o = |x: f64| Frame::from_xyz_rpy([x, 0.0, 0.0], [0.0; 3]);
     let r = Robot::new("planar")
-        .with_link("base").with_link("a").with_link("b").with_link("c").with_link("tip")
+        .with_link("base")
+        .with_link("a")
+        .with_link("b")
+        .with_link("c")
+        .with_link("tip")
         .with_joint(Joint::new("j1", JointKind::Revolute, "base", "a"))
         .with_joint(Joint::new("j2", JointKind::Revolute, "a", "b").with_origin(o(0.5)))
         .with_joint(Joint::new("j3", JointKind::Revolute, "b", "c").with_origin(o(0.5)))
@@ -143,7 +161,9 @@ fn unreachable_target_ten_metres_away_is_reported_without_nan() {
     for m in [Method::Jik, Method::Pg, Method::Cpg, Method::Priority] {
         let mut s = DiffIk::new(Arc::clone(&model), m, Settings::default());
         let mut q = vec![0.1, 0.2, 0.2];
-        let rep = s.solve(&mut q, &Target::position([10.0, 1.0, 0.0])).expect("solve");
+        let rep = s
+            .solve(&mut q, &Target::position([10.0, 1.0, 0.0]))
+            .expect("solve");
         assert!(q.iter().all(|v| v.is_finite()), "{m:?} NaN");
         assert!(
             matches!(rep.status, Status::Unreachable | Status::MaxIterations),
@@ -152,7 +172,11 @@ fn unreachable_target_ten_metres_away_is_reported_without_nan() {
         );
         // best q: the arm points at the target, error ≈ |target| − reach
         let reach = (10.0f64.powi(2) + 1.0).sqrt() - 1.5;
-        assert!(rep.position_error < reach * 1.01, "{m:?} {}", rep.position_error);
+        assert!(
+            rep.position_error < reach * 1.01,
+            "{m:?} {}",
+            rep.position_error
+        );
         assert!(rep.position_error.is_finite());
     }
 }
@@ -169,7 +193,11 @@ fn singular_stretched_arm_target_on_the_boundary_stays_finite() {
             let rep = s.solve(&mut q, &Target::position(target)).expect("solve");
             assert!(q.iter().all(|v| v.is_finite()), "{m:?} NaN at {target:?}");
             assert!(rep.position_error.is_finite());
-            assert!(rep.position_error < 0.05, "{m:?} {target:?}: {}", rep.position_error);
+            assert!(
+                rep.position_error < 0.05,
+                "{m:?} {target:?}: {}",
+                rep.position_error
+            );
         }
     }
 }
@@ -183,7 +211,10 @@ fn non_finite_inputs_are_errors_not_nan() {
     let mut q = vec![0.0, 0.0];
     assert!(s.step(&mut q, &Target::position([1.0, 0.0, 0.0])).is_err());
     let mut q = vec![0.0, 0.0, 0.0];
-    assert!(s.solve(&mut q, &Target::position([f64::INFINITY, 0.0, 0.0])).is_err());
+    assert!(
+        s.solve(&mut q, &Target::position([f64::INFINITY, 0.0, 0.0]))
+            .is_err()
+    );
 }
 
 #[test]
@@ -192,7 +223,9 @@ fn exact_gradient_mode_also_converges() {
     let settings = Settings::default().with_pg_mode(jointly_core::solver::PgMode::ExactGradient);
     let mut s = DiffIk::new(Arc::clone(&model), Method::Cpg, settings);
     let mut q = vec![0.3, 0.4, 0.4];
-    let rep = s.solve(&mut q, &Target::position([0.9, 0.7, 0.0])).expect("solve");
+    let rep = s
+        .solve(&mut q, &Target::position([0.9, 0.7, 0.0]))
+        .expect("solve");
     assert!(rep.status.is_converged(), "{rep:?}");
     assert!((q[2] - q[1]).abs() < 0.05f64.to_radians());
 }

@@ -5,7 +5,9 @@ use std::sync::Arc;
 
 use jointly_core::constraint::{Elevation, Input, JointEquality, Mirror, Polynomial, Units};
 use jointly_core::solver::{DiffIk, Method, Settings, Solver, Target};
-use jointly_core::{ConstraintSet, Frame, Joint, JointKind, Limits, MimicMode, Model, Robot, TaskKind};
+use jointly_core::{
+    ConstraintSet, Frame, Joint, JointKind, Limits, MimicMode, Model, Robot, TaskKind,
+};
 
 fn deg(lo: f64, hi: f64) -> Limits {
     Limits::position(lo.to_radians(), hi.to_radians())
@@ -15,21 +17,69 @@ fn harmony_like() -> Model {
     let o = |x: f64, y: f64, z: f64| Frame::from_xyz_rpy([x, y, z], [0.0; 3]);
     let mut r = Robot::new("harmony-like");
     for l in [
-        "base", "scapula", "protraction", "gh", "abd", "rot", "upper_arm", "elbow", "wrist", "hand",
+        "base",
+        "scapula",
+        "protraction",
+        "gh",
+        "abd",
+        "rot",
+        "upper_arm",
+        "elbow",
+        "wrist",
+        "hand",
     ] {
         r = r.with_link(l);
     }
     let j = |n: &str, p: &str, c: &str| Joint::new(n, JointKind::Revolute, p, c);
     r = r
-        .with_joint(j("elev", "base", "scapula").with_origin(o(0.0, -0.03, 0.0)).with_axis([-1.0, 0.0, 0.0]).with_limits(deg(-10.0, 60.0)))
-        .with_joint(j("prot", "scapula", "protraction").with_axis([0.0, 0.0, 1.0]).with_limits(deg(-20.0, 20.0)))
-        .with_joint(j("prot_v", "protraction", "gh").with_origin(o(0.0, -0.17, 0.0)).with_axis([0.0, 0.0, 1.0]).with_limits(deg(-20.0, 20.0)))
-        .with_joint(j("abd", "gh", "abd").with_axis([1.0, 0.0, 0.0]).with_limits(deg(-30.0, 100.0)))
-        .with_joint(j("rot", "abd", "rot").with_axis([0.0, 0.0, -1.0]).with_limits(deg(-90.0, 90.0)))
-        .with_joint(j("flex", "rot", "upper_arm").with_axis([0.0, -1.0, 0.0]).with_limits(deg(-30.0, 150.0)))
-        .with_joint(j("elbow", "upper_arm", "elbow").with_origin(o(0.0, 0.0, -0.30)).with_axis([0.0, 1.0, 0.0]).with_limits(deg(-135.0, 0.0)))
-        .with_joint(j("wrist", "elbow", "wrist").with_origin(o(0.0, 0.0, -0.25)).with_axis([0.0, 0.0, 1.0]).with_limits(deg(-90.0, 90.0)))
-        .with_joint(Joint::new("hand_fixed", JointKind::Fixed, "wrist", "hand").with_origin(o(0.0, 0.0, -0.08)));
+        .with_joint(
+            j("elev", "base", "scapula")
+                .with_origin(o(0.0, -0.03, 0.0))
+                .with_axis([-1.0, 0.0, 0.0])
+                .with_limits(deg(-10.0, 60.0)),
+        )
+        .with_joint(
+            j("prot", "scapula", "protraction")
+                .with_axis([0.0, 0.0, 1.0])
+                .with_limits(deg(-20.0, 20.0)),
+        )
+        .with_joint(
+            j("prot_v", "protraction", "gh")
+                .with_origin(o(0.0, -0.17, 0.0))
+                .with_axis([0.0, 0.0, 1.0])
+                .with_limits(deg(-20.0, 20.0)),
+        )
+        .with_joint(
+            j("abd", "gh", "abd")
+                .with_axis([1.0, 0.0, 0.0])
+                .with_limits(deg(-30.0, 100.0)),
+        )
+        .with_joint(
+            j("rot", "abd", "rot")
+                .with_axis([0.0, 0.0, -1.0])
+                .with_limits(deg(-90.0, 90.0)),
+        )
+        .with_joint(
+            j("flex", "rot", "upper_arm")
+                .with_axis([0.0, -1.0, 0.0])
+                .with_limits(deg(-30.0, 150.0)),
+        )
+        .with_joint(
+            j("elbow", "upper_arm", "elbow")
+                .with_origin(o(0.0, 0.0, -0.30))
+                .with_axis([0.0, 1.0, 0.0])
+                .with_limits(deg(-135.0, 0.0)),
+        )
+        .with_joint(
+            j("wrist", "elbow", "wrist")
+                .with_origin(o(0.0, 0.0, -0.25))
+                .with_axis([0.0, 0.0, 1.0])
+                .with_limits(deg(-90.0, 90.0)),
+        )
+        .with_joint(
+            Joint::new("hand_fixed", JointKind::Fixed, "wrist", "hand")
+                .with_origin(o(0.0, 0.0, -0.08)),
+        );
     let chain = r.chain(None, "hand", MimicMode::Constraint).expect("chain");
     let shr = Polynomial::new(
         &chain,
@@ -90,5 +140,8 @@ fn all_methods_track_a_frontal_circle() {
     assert!(jik.to_degrees() > 1.0, "J-IK drifts by degrees: {jik}");
     assert!(pg * 10.0 < jik, "PG at least 10x below J-IK: {pg} vs {jik}");
     assert!(cpg <= 0.05f64.to_radians(), "CPG within 0.05°: {cpg}");
-    assert!(priority.to_degrees() <= 1e-4, "priority holds the constraints: {priority}");
+    assert!(
+        priority.to_degrees() <= 1e-4,
+        "priority holds the constraints: {priority}"
+    );
 }

@@ -90,7 +90,9 @@ pub enum CsvError {
         text: String,
     },
     /// A time stamp not greater than the previous one.
-    #[error("{file}:{line}: column 1 (`t`): time {t} is not greater than the previous time {previous}")]
+    #[error(
+        "{file}:{line}: column 1 (`t`): time {t} is not greater than the previous time {previous}"
+    )]
     NonIncreasingTime {
         /// File name.
         file: String,
@@ -172,7 +174,11 @@ pub fn parse_trajectory(file: &str, text: &str) -> Result<Trajectory, CsvError> 
             file: file.to_string(),
             line: hline,
             found: header.trim().to_string(),
-            expected: format!("`{}` or `{}`", POSITION_HEADER.join(","), POSE_HEADER.join(",")),
+            expected: format!(
+                "`{}` or `{}`",
+                POSITION_HEADER.join(","),
+                POSE_HEADER.join(",")
+            ),
         });
     };
 
@@ -384,6 +390,7 @@ fn push_row<'a>(out: &mut String, values: impl Iterator<Item = &'a f64>) {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
     use super::*;
     use proptest::prelude::*;
@@ -414,7 +421,10 @@ mod tests {
             err("t,x,y\n0,0,0\n"),
             "f.csv:1: bad header `t,x,y` (expected `t,x,y,z` or `t,x,y,z,qw,qx,qy,qz`)"
         );
-        assert_eq!(err("t,x,y,z\n0,0,0,0\n1,0,0\n"), "f.csv:3: expected 4 fields, found 3");
+        assert_eq!(
+            err("t,x,y,z\n0,0,0,0\n1,0,0\n"),
+            "f.csv:3: expected 4 fields, found 3"
+        );
         assert_eq!(
             err("t,x,y,z\n0,0,abc,0\n"),
             "f.csv:2: column 3 (`y`): `abc` is not a finite number"
@@ -446,7 +456,10 @@ mod tests {
     fn read_missing_file_names_it() {
         let p = std::env::temp_dir().join("jointly-eval-no-such-file-8f3a.csv");
         let e = read_trajectory(&p).unwrap_err().to_string();
-        assert!(e.contains("jointly-eval-no-such-file-8f3a.csv: cannot read"), "{e}");
+        assert!(
+            e.contains("jointly-eval-no-such-file-8f3a.csv: cannot read"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -459,9 +472,13 @@ mod tests {
         assert_eq!(jt.names, names);
         assert_eq!(jt.t, t);
         assert_eq!(jt.rows, rows);
-        let e = parse_joint_table("j.csv", "q,a\n0,1\n").unwrap_err().to_string();
+        let e = parse_joint_table("j.csv", "q,a\n0,1\n")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("j.csv:1: bad header"), "{e}");
-        let e = parse_joint_table("j.csv", "t,a\n0,1,2\n").unwrap_err().to_string();
+        let e = parse_joint_table("j.csv", "t,a\n0,1,2\n")
+            .unwrap_err()
+            .to_string();
         assert_eq!(e, "j.csv:2: expected 2 fields, found 3");
     }
 

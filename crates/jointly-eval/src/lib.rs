@@ -2,8 +2,8 @@
 //! performance metrics and the plots of the paper's experiments (section IV,
 //! Table I, Fig. 4).
 //!
-//! The modules take and return plain data (slices, arrays, maps), so they do not
-//! depend on the solver crates:
+//! [`solvers`] builds any solver by name, [`runner`] tracks a trajectory with
+//! it; the other modules take and return plain data (slices, arrays, maps):
 //! * [`trajectory`]: circle / square paths in the frontal, sagittal and horizontal
 //!   planes at constant or variable speed;
 //! * [`csv`]: trajectory and joint-table CSV files;
@@ -12,7 +12,13 @@
 //! * [`rng`]: a small deterministic RNG (SplitMix64).
 
 pub mod csv;
+pub mod experiment;
 pub mod metrics;
+pub mod output;
 pub mod plot;
 pub mod rng;
+pub mod runner;
+pub mod solvers;
 pub mod trajectory;
+
+pub use solvers::{SolverKind, UnknownSolver};

@@ -153,7 +153,9 @@ pub fn smoothness(t: &[f64], q: &[Vec<f64>]) -> f64 {
     if q.iter().any(|r| r.len() != joints) {
         return f64::NAN;
     }
-    if t.windows(2).any(|w| !(w[1] > w[0])) {
+    if t.windows(2)
+        .any(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
+    {
         return f64::NAN;
     }
     // Interval boundaries b_0 … b_{n-3} of the rectangle rule.
@@ -308,7 +310,11 @@ impl RunMetrics {
         for m in &singles {
             for (k, &v) in &m.constraint_errors_deg {
                 let e = constraint_errors_deg.entry(k.clone()).or_insert(0.0);
-                *e = if v.is_nan() || e.is_nan() { f64::NAN } else { e.max(v) };
+                *e = if v.is_nan() || e.is_nan() {
+                    f64::NAN
+                } else {
+                    e.max(v)
+                };
             }
         }
         let smoothness = if singles.is_empty() {
@@ -333,6 +339,7 @@ pub fn aggregate(runs: &[RunData]) -> RunMetrics {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
     use super::*;
     use crate::rng::SplitMix64;
@@ -379,7 +386,10 @@ mod tests {
 
     #[test]
     fn degenerate_inputs() {
-        assert_eq!(smoothness(&[0.0, 1.0, 2.0], &[vec![0.0], vec![1.0], vec![8.0]]), 0.0);
+        assert_eq!(
+            smoothness(&[0.0, 1.0, 2.0], &[vec![0.0], vec![1.0], vec![8.0]]),
+            0.0
+        );
         assert_eq!(smoothness(&[], &[]), 0.0);
         assert!(smoothness(&[0.0, 1.0], &[vec![0.0]]).is_nan());
         let t = [0.0, 1.0, 1.0, 2.0];
@@ -387,7 +397,10 @@ mod tests {
         let ragged = vec![vec![0.0], vec![0.0, 1.0], vec![0.0], vec![0.0]];
         assert!(smoothness(&[0.0, 1.0, 2.0, 3.0], &ragged).is_nan());
         // No joints.
-        assert_eq!(smoothness(&[0.0, 1.0, 2.0, 3.0], &[vec![], vec![], vec![], vec![]]), 0.0);
+        assert_eq!(
+            smoothness(&[0.0, 1.0, 2.0, 3.0], &[vec![], vec![], vec![], vec![]]),
+            0.0
+        );
     }
 
     #[test]
@@ -405,7 +418,9 @@ mod tests {
     fn sine_converges_to_analytic_value() {
         // θ = sin(t) on [0, 2π]: ∫|−cos t| dt = 4.
         let n = 2001;
-        let t: Vec<f64> = (0..n).map(|k| std::f64::consts::TAU * k as f64 / (n - 1) as f64).collect();
+        let t: Vec<f64> = (0..n)
+            .map(|k| std::f64::consts::TAU * k as f64 / (n - 1) as f64)
+            .collect();
         let q: Vec<Vec<f64>> = t.iter().map(|&t| vec![t.sin()]).collect();
         let s = smoothness(&t, &q);
         assert!((s - 4.0).abs() < 1e-3, "{s}");

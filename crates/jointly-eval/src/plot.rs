@@ -136,7 +136,9 @@ where
             .draw_series(LineSeries::new(pts.iter().copied(), style))
             .map_err(e)?
             .label(*label)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+            });
         if c.mark_start
             && let Some(&p) = pts.first()
         {
@@ -181,7 +183,9 @@ fn render(base: &Path, png_size: (u32, u32), c: &Chart<'_>) -> Result<(), PlotEr
 fn range(values: impl Iterator<Item = f64>, pad: f64) -> (f64, f64) {
     let (lo, hi) = values
         .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
     if lo > hi {
         return (0.0, 1.0);
     }
@@ -223,8 +227,10 @@ pub fn plot_series(
     y_label: &str,
     series: &[(String, Vec<(f64, f64)>)],
 ) -> Result<(), PlotError> {
-    let lines: Vec<(&str, Vec<(f64, f64)>)> =
-        series.iter().map(|(l, p)| (l.as_str(), finite(p))).collect();
+    let lines: Vec<(&str, Vec<(f64, f64)>)> = series
+        .iter()
+        .map(|(l, p)| (l.as_str(), finite(p)))
+        .collect();
     let x = range(lines.iter().flat_map(|(_, p)| p.iter().map(|q| q.0)), 0.0);
     let y = range(lines.iter().flat_map(|(_, p)| p.iter().map(|q| q.1)), 0.05);
     let chart = Chart {
@@ -281,12 +287,16 @@ pub fn plot_paths(
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
     use super::*;
 
     #[test]
     fn extension_is_appended() {
-        assert_eq!(with_ext(Path::new("a/b.c"), "svg"), PathBuf::from("a/b.c.svg"));
+        assert_eq!(
+            with_ext(Path::new("a/b.c"), "svg"),
+            PathBuf::from("a/b.c.svg")
+        );
     }
 
     #[test]

@@ -532,7 +532,7 @@ pub fn path_parameters(points: usize, speed: Speed, seed: u64) -> Vec<f64> {
 /// let traj = generate(&spec)?;
 /// assert_eq!(traj.len(), 201);
 /// assert_eq!(traj.positions[0], start); // begins exactly at the home hand position
-/// assert_eq!(*traj.positions.last().unwrap(), start); // and returns to it
+/// assert_eq!(traj.positions.last(), Some(&start)); // and returns to it
 /// // Frontal plane: x is constant, the centre is 7.5 cm along +y from the start.
 /// let c = spec.center_point();
 /// assert_eq!(c, [0.3, -0.2 + 0.075, 0.1]);
@@ -551,7 +551,13 @@ pub fn generate(spec: &TrajectorySpec) -> Result<Trajectory, TrajectoryError> {
     let dt = spec.duration / (spec.points - 1) as f64;
     let last = spec.points - 1;
     let t = (0..spec.points)
-        .map(|k| if k == last { spec.duration } else { k as f64 * dt })
+        .map(|k| {
+            if k == last {
+                spec.duration
+            } else {
+                k as f64 * dt
+            }
+        })
         .collect();
     let positions = s.iter().map(|&s| spec.point_at(s)).collect();
     Ok(Trajectory {
@@ -574,6 +580,7 @@ fn scale(a: [f64; 3], k: f64) -> [f64; 3] {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
     use super::*;
     use proptest::prelude::*;
@@ -590,10 +597,8 @@ mod tests {
         let du = p[iu] - s0[iu];
         let dv = p[iv] - s0[iv];
         let inside = du >= -tol && du <= a + tol && dv >= -tol && dv <= a + tol;
-        let on_edge = du.abs() <= tol
-            || (du - a).abs() <= tol
-            || dv.abs() <= tol
-            || (dv - a).abs() <= tol;
+        let on_edge =
+            du.abs() <= tol || (du - a).abs() <= tol || dv.abs() <= tol || (dv - a).abs() <= tol;
         inside && on_edge
     }
 
@@ -629,16 +634,35 @@ mod tests {
     #[test]
     fn errors_name_the_field() {
         let base = TrajectorySpec::default();
-        let e = generate(&TrajectorySpec { size: 0.0, ..base.clone() }).unwrap_err();
+        let e = generate(&TrajectorySpec {
+            size: 0.0,
+            ..base.clone()
+        })
+        .unwrap_err();
         assert!(e.to_string().contains("`size`"), "{e}");
-        let e = generate(&TrajectorySpec { size: f64::NAN, ..base.clone() }).unwrap_err();
+        let e = generate(&TrajectorySpec {
+            size: f64::NAN,
+            ..base.clone()
+        })
+        .unwrap_err();
         assert!(e.to_string().contains("`size`"), "{e}");
-        let e = generate(&TrajectorySpec { duration: -1.0, ..base.clone() }).unwrap_err();
+        let e = generate(&TrajectorySpec {
+            duration: -1.0,
+            ..base.clone()
+        })
+        .unwrap_err();
         assert!(e.to_string().contains("`duration`"), "{e}");
-        let e = generate(&TrajectorySpec { points: 3, ..base.clone() }).unwrap_err();
+        let e = generate(&TrajectorySpec {
+            points: 3,
+            ..base.clone()
+        })
+        .unwrap_err();
         assert!(e.to_string().contains("`points`"), "{e}");
-        let e = generate(&TrajectorySpec { start: [0.0, f64::INFINITY, 0.0], ..base.clone() })
-            .unwrap_err();
+        let e = generate(&TrajectorySpec {
+            start: [0.0, f64::INFINITY, 0.0],
+            ..base.clone()
+        })
+        .unwrap_err();
         assert!(e.to_string().contains("`start`"), "{e}");
         let e = generate(&base.clone().with_center([f64::NAN, 0.0, 0.0])).unwrap_err();
         assert!(e.to_string().contains("`center`"), "{e}");
@@ -672,7 +696,10 @@ mod tests {
         }
         // Leaves the start towards -v (z) ; the quarter point is at -v.
         let q = tr.positions[50];
-        assert!((q[0] - 0.075).abs() < 1e-12 && (q[2] + 0.075).abs() < 1e-12, "{q:?}");
+        assert!(
+            (q[0] - 0.075).abs() < 1e-12 && (q[2] + 0.075).abs() < 1e-12,
+            "{q:?}"
+        );
         // Half way: opposite side, +2r along u (x).
         let h = tr.positions[100];
         assert!((h[0] - 0.15).abs() < 1e-12 && h[2].abs() < 1e-12, "{h:?}");
@@ -709,13 +736,21 @@ mod tests {
 
     #[test]
     fn time_stamps_uniform_and_end_at_duration() {
-        let spec = TrajectorySpec { points: 7, duration: 3.0, ..TrajectorySpec::default() };
+        let spec = TrajectorySpec {
+            points: 7,
+            duration: 3.0,
+            ..TrajectorySpec::default()
+        };
         let tr = generate(&spec).unwrap();
         assert_eq!(tr.t, vec![0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0]);
     }
 
     fn plane_strategy() -> impl Strategy<Value = Plane> {
-        prop_oneof![Just(Plane::Frontal), Just(Plane::Sagittal), Just(Plane::Horizontal)]
+        prop_oneof![
+            Just(Plane::Frontal),
+            Just(Plane::Sagittal),
+            Just(Plane::Horizontal)
+        ]
     }
 
     fn speed_strategy() -> impl Strategy<Value = Speed> {

@@ -128,6 +128,10 @@ pub struct QpOptions {
     /// A constraint row counts as part of an infeasibility certificate when its dual value
     /// satisfies `|z_i| > certificate_threshold · max_j |z_j|` (default `1e-6`).
     pub certificate_threshold: f64,
+    /// Reduce the rows read from the infeasibility certificate to an irreducible
+    /// infeasible set with a deletion filter (a few extra solves, only when infeasible;
+    /// default `true`). `false` reports the thresholded certificate rows as they are.
+    pub minimize_infeasible_set: bool,
     /// Keep the Clarabel solver alive and update its data in place (default `true`).
     /// `false` rebuilds the solver (and its symbolic factorisation) on every solve; it
     /// exists to measure the difference.
@@ -143,6 +147,7 @@ impl Default for QpOptions {
             accept_almost_solved: true,
             almost_solved_tolerance: 1e-8,
             certificate_threshold: 1e-6,
+            minimize_infeasible_set: true,
             reuse_solver: true,
         }
     }
@@ -245,12 +250,23 @@ impl QpStep {
     /// Like [`new`](Self::new) with explicit options.
     pub fn with_options(n: usize, m: usize, p: usize, options: QpOptions) -> Result<Self, QpError> {
         if n == 0 {
-            return Err(QpError::Dimension { what: "n", expected: 1, got: 0 });
+            return Err(QpError::Dimension {
+                what: "n",
+                expected: 1,
+                got: 0,
+            });
         }
         if m == 0 {
-            return Err(QpError::Dimension { what: "m", expected: 1, got: 0 });
+            return Err(QpError::Dimension {
+                what: "m",
+                expected: 1,
+                got: 0,
+            });
         }
-        let overflow = |what| QpError::InvalidParameter { what, reason: "size overflows usize" };
+        let overflow = |what| QpError::InvalidParameter {
+            what,
+            reason: "size overflows usize",
+        };
         let wj_len = m.checked_mul(n).ok_or(overflow("m*n"))?;
         let p_nnz = n
             .checked_add(1)
@@ -445,7 +461,8 @@ impl QpStep {
         if status == SolverStatus::AlmostSolved {
             let equality_residual = problem.equality_residual(&self.d);
             if !self.options.accept_almost_solved
-                || !(equality_residual <= self.options.almost_solved_tolerance)
+                || equality_residual.is_nan()
+                || equality_residual > self.options.almost_solved_tolerance
             {
                 return Err(QpError::AlmostSolved { equality_residual });
             }
@@ -475,7 +492,11 @@ impl QpStep {
             if s.len() == expected {
                 Ok(())
             } else {
-                Err(QpError::Dimension { what, expected, got: s.len() })
+                Err(QpError::Dimension {
+                    what,
+                    expected,
+                    got: s.len(),
+                })
             }
         };
         len("jacobian", pr.jacobian, self.wj.len())?;
@@ -499,17 +520,37 @@ impl QpStep {
         }
         finite("eq_jacobian", pr.eq_jacobian)?;
         finite("eq_residual", pr.eq_residual)?;
-        if let Some(index) = pr.lower.iter().position(|&x| x.is_nan() || x == f64::INFINITY) {
-            return Err(QpError::NonFinite { what: "lower", index });
+        if let Some(index) = pr
+            .lower
+            .iter()
+            .position(|&x| x.is_nan() || x == f64::INFINITY)
+        {
+            return Err(QpError::NonFinite {
+                what: "lower",
+                index,
+            });
         }
-        if let Some(index) = pr.upper.iter().position(|&x| x.is_nan() || x == f64::NEG_INFINITY) {
-            return Err(QpError::NonFinite { what: "upper", index });
+        if let Some(index) = pr
+            .upper
+            .iter()
+            .position(|&x| x.is_nan() || x == f64::NEG_INFINITY)
+        {
+            return Err(QpError::NonFinite {
+                what: "upper",
+                index,
+            });
         }
         if !pr.damping.is_finite() {
-            return Err(QpError::NonFinite { what: "damping", index: 0 });
+            return Err(QpError::NonFinite {
+                what: "damping",
+                index: 0,
+            });
         }
         if pr.damping < 0.0 {
-            return Err(QpError::InvalidParameter { what: "damping", reason: "must be >= 0" });
+            return Err(QpError::InvalidParameter {
+                what: "damping",
+                reason: "must be >= 0",
+            });
         }
         Ok(())
     }
@@ -559,8 +600,16 @@ impl QpStep {
             idx += p;
             let lo = pr.lower[j];
             let hi = pr.upper[j];
-            let (a_lo, b_lo) = if lo > -INFINITE_BOUND { (-1.0, -lo) } else { (0.0, 1.0) };
-            let (a_hi, b_hi) = if hi < INFINITE_BOUND { (1.0, hi) } else { (0.0, 1.0) };
+            let (a_lo, b_lo) = if lo > -INFINITE_BOUND {
+                (-1.0, -lo)
+            } else {
+                (0.0, 1.0)
+            };
+            let (a_hi, b_hi) = if hi < INFINITE_BOUND {
+                (1.0, hi)
+            } else {
+                (0.0, 1.0)
+            };
             self.a_nz[idx] = a_lo;
             self.a_nz[idx + 1] = a_hi;
             idx += 2;
@@ -573,30 +622,120 @@ impl QpStep {
     }
 
     /// Reads the rows involved in a primal-infeasibility certificate from the duals `z`.
-    fn certificate(&self, pr: &QpProblem<'_>) -> QpError {
+    ///
+    /// 1. Rows of absent bounds are ignored, and for each variable the common part
+    ///    `min(z_lo, z_hi)` of its two bound multipliers is removed (it cancels in `Aᵀz`
+    ///    and only weakens `bᵀz`, so the reduced vector is still a certificate).
+    /// 2. Rows with `|z_i| > certificate_threshold · max|z|` are the candidates.
+    /// 3. With [`QpOptions::minimize_infeasible_set`], a deletion filter re-solves with
+    ///    only the candidate rows enabled, then drops each candidate whose removal keeps
+    ///    the problem infeasible (bounds first, smallest multiplier first), leaving an
+    ///    irreducible infeasible set. This costs a few extra solves, on the error path only.
+    fn certificate(&mut self, pr: &QpProblem<'_>) -> QpError {
         let (n, p) = (self.n, self.p);
-        let z: &[f64] = self.solver.as_ref().map_or(&[], |s| s.solution.z.as_slice());
-        let live = |row: usize| -> bool {
-            if row < p {
-                true
-            } else if row < p + n {
-                pr.lower[row - p] > -INFINITE_BOUND
-            } else {
-                pr.upper[row - p - n] < INFINITE_BOUND
-            }
+        let rows = p + 2 * n;
+        let mut z: Vec<f64> = match self.solver.as_ref() {
+            Some(s) => s.solution.z.clone(),
+            None => Vec::new(),
         };
-        let zmax = z
-            .iter()
-            .enumerate()
-            .filter(|&(r, zr)| live(r) && zr.is_finite())
-            .fold(0.0_f64, |acc, (_, zr)| acc.max(zr.abs()));
-        let thr = self.options.certificate_threshold * zmax;
-        let hit = |r: usize| z.get(r).is_some_and(|zr| zr.abs() > thr) && zmax > 0.0 && live(r);
-        QpError::Infeasible {
-            equality_rows: (0..p).filter(|&k| hit(k)).collect(),
-            lower_bound_vars: (0..n).filter(|&i| hit(p + i)).collect(),
-            upper_bound_vars: (0..n).filter(|&i| hit(p + n + i)).collect(),
+        z.resize(rows, 0.0);
+        for zr in &mut z {
+            if !zr.is_finite() {
+                *zr = 0.0;
+            }
         }
+        for i in 0..n {
+            if pr.lower[i] <= -INFINITE_BOUND {
+                z[p + i] = 0.0;
+            }
+            if pr.upper[i] >= INFINITE_BOUND {
+                z[p + n + i] = 0.0;
+            }
+            let common = z[p + i].min(z[p + n + i]).max(0.0);
+            z[p + i] -= common;
+            z[p + n + i] -= common;
+        }
+        let zmax = z.iter().fold(0.0_f64, |acc, zr| acc.max(zr.abs()));
+        let thr = self.options.certificate_threshold * zmax;
+        let mut keep: Vec<bool> = z.iter().map(|zr| zmax > 0.0 && zr.abs() > thr).collect();
+
+        if self.options.minimize_infeasible_set && zmax > 0.0 {
+            // Disable all non-candidates; the candidates alone must still be infeasible.
+            for (r, &k) in keep.iter().enumerate() {
+                if !k {
+                    self.set_row_enabled(r, false, pr);
+                }
+            }
+            if self.resolve_is_infeasible() {
+                let mut order: Vec<usize> = (0..rows).filter(|&r| keep[r]).collect();
+                // bounds before equality rows, each by increasing multiplier
+                order.sort_by(|&a, &b| {
+                    (a < p)
+                        .cmp(&(b < p))
+                        .then(z[a].abs().total_cmp(&z[b].abs()))
+                });
+                for r in order {
+                    self.set_row_enabled(r, false, pr);
+                    if self.resolve_is_infeasible() {
+                        keep[r] = false;
+                    } else {
+                        self.set_row_enabled(r, true, pr);
+                    }
+                }
+            }
+        }
+        QpError::Infeasible {
+            equality_rows: (0..p).filter(|&k| keep[k]).collect(),
+            lower_bound_vars: (0..n).filter(|&i| keep[p + i]).collect(),
+            upper_bound_vars: (0..n).filter(|&i| keep[p + n + i]).collect(),
+        }
+    }
+
+    /// Enables (with the data of `pr`) or disables (`0·d = 0`, resp. `0·d ≤ 1`) row `r`
+    /// in the assembled `A`, `b`.
+    fn set_row_enabled(&mut self, r: usize, enabled: bool, pr: &QpProblem<'_>) {
+        let (n, p) = (self.n, self.p);
+        let stride = p + 2;
+        if r < p {
+            for j in 0..n {
+                self.a_nz[j * stride + r] = if enabled {
+                    pr.eq_jacobian[j * p + r]
+                } else {
+                    0.0
+                };
+            }
+            self.b[r] = if enabled { -pr.eq_residual[r] } else { 0.0 };
+        } else if r < p + n {
+            let i = r - p;
+            let on = enabled && pr.lower[i] > -INFINITE_BOUND;
+            self.a_nz[i * stride + p] = if on { -1.0 } else { 0.0 };
+            self.b[r] = if on { -pr.lower[i] } else { 1.0 };
+        } else if r < p + 2 * n {
+            let i = r - p - n;
+            let on = enabled && pr.upper[i] < INFINITE_BOUND;
+            self.a_nz[i * stride + p + 1] = if on { 1.0 } else { 0.0 };
+            self.b[r] = if on { pr.upper[i] } else { 1.0 };
+        }
+    }
+
+    /// Pushes the current `A`, `b` into the solver, solves, and reports whether Clarabel
+    /// proved primal infeasibility (any failure counts as "not proven").
+    fn resolve_is_infeasible(&mut self) -> bool {
+        let Some(solver) = self.solver.as_mut() else {
+            return false;
+        };
+        if solver
+            .update_A(&self.a_nz)
+            .and_then(|()| solver.update_b(&self.b))
+            .is_err()
+        {
+            return false;
+        }
+        solver.solve();
+        matches!(
+            solver.solution.status,
+            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible
+        )
     }
 }
 
@@ -627,27 +766,49 @@ pub fn box_bounds(
         ("upper", upper.len()),
     ] {
         if len != n {
-            return Err(QpError::Dimension { what, expected: n, got: len });
+            return Err(QpError::Dimension {
+                what,
+                expected: n,
+                got: len,
+            });
         }
     }
     if !(dt.is_finite() && dt > 0.0) {
-        return Err(QpError::InvalidParameter { what: "dt", reason: "must be finite and > 0" });
+        return Err(QpError::InvalidParameter {
+            what: "dt",
+            reason: "must be finite and > 0",
+        });
     }
     for i in 0..n {
         if !q[i].is_finite() {
-            return Err(QpError::NonFinite { what: "q", index: i });
+            return Err(QpError::NonFinite {
+                what: "q",
+                index: i,
+            });
         }
         if q_min[i].is_nan() || q_min[i] == f64::INFINITY {
-            return Err(QpError::NonFinite { what: "q_min", index: i });
+            return Err(QpError::NonFinite {
+                what: "q_min",
+                index: i,
+            });
         }
         if q_max[i].is_nan() || q_max[i] == f64::NEG_INFINITY {
-            return Err(QpError::NonFinite { what: "q_max", index: i });
+            return Err(QpError::NonFinite {
+                what: "q_max",
+                index: i,
+            });
         }
         if v_max[i].is_nan() || v_max[i] < 0.0 {
-            return Err(QpError::InvalidParameter { what: "v_max", reason: "must be >= 0" });
+            return Err(QpError::InvalidParameter {
+                what: "v_max",
+                reason: "must be >= 0",
+            });
         }
         if q_min[i] > q_max[i] {
-            return Err(QpError::InvalidParameter { what: "q_min", reason: "q_min > q_max" });
+            return Err(QpError::InvalidParameter {
+                what: "q_min",
+                reason: "q_min > q_max",
+            });
         }
         let step = v_max[i] * dt;
         let mut lo = (q_min[i] - q[i]).max(-step);
@@ -670,7 +831,12 @@ pub fn box_bounds(
 mod tests {
     use super::*;
 
-    fn identity_problem<'a>(j: &'a [f64], dx: &'a [f64], lo: &'a [f64], hi: &'a [f64]) -> QpProblem<'a> {
+    fn identity_problem<'a>(
+        j: &'a [f64],
+        dx: &'a [f64],
+        lo: &'a [f64],
+        hi: &'a [f64],
+    ) -> QpProblem<'a> {
         QpProblem {
             jacobian: j,
             task_error: dx,
@@ -715,30 +881,84 @@ mod tests {
 
     #[test]
     fn rejects_bad_inputs_without_panicking() {
-        assert!(matches!(QpStep::new(0, 3, 0), Err(QpError::Dimension { what: "n", .. })));
-        assert!(matches!(QpStep::new(3, 0, 0), Err(QpError::Dimension { what: "m", .. })));
+        assert!(matches!(
+            QpStep::new(0, 3, 0),
+            Err(QpError::Dimension { what: "n", .. })
+        ));
+        assert!(matches!(
+            QpStep::new(3, 0, 0),
+            Err(QpError::Dimension { what: "m", .. })
+        ));
         assert!(QpStep::new(usize::MAX, 3, 0).is_err());
         let mut s = QpStep::new(3, 3, 1).unwrap();
         let mut pr = identity_problem(&I3, &[0.0; 3], &[-1.0; 3], &[1.0; 3]);
-        assert!(matches!(s.solve(&pr), Err(QpError::Dimension { what: "eq_jacobian", .. })));
+        assert!(matches!(
+            s.solve(&pr),
+            Err(QpError::Dimension {
+                what: "eq_jacobian",
+                ..
+            })
+        ));
         pr.eq_jacobian = &[1.0, 0.0, 0.0];
-        assert!(matches!(s.solve(&pr), Err(QpError::Dimension { what: "eq_residual", .. })));
+        assert!(matches!(
+            s.solve(&pr),
+            Err(QpError::Dimension {
+                what: "eq_residual",
+                ..
+            })
+        ));
         pr.eq_residual = &[f64::NAN];
-        assert_eq!(s.solve(&pr).unwrap_err(), QpError::NonFinite { what: "eq_residual", index: 0 });
+        assert_eq!(
+            s.solve(&pr).unwrap_err(),
+            QpError::NonFinite {
+                what: "eq_residual",
+                index: 0
+            }
+        );
         pr.eq_residual = &[0.0];
         pr.task_error = &[0.0, f64::INFINITY, 0.0];
-        assert_eq!(s.solve(&pr).unwrap_err(), QpError::NonFinite { what: "task_error", index: 1 });
+        assert_eq!(
+            s.solve(&pr).unwrap_err(),
+            QpError::NonFinite {
+                what: "task_error",
+                index: 1
+            }
+        );
         pr.task_error = &[0.0; 3];
         pr.lower = &[-1.0, f64::NAN, 0.0];
-        assert_eq!(s.solve(&pr).unwrap_err(), QpError::NonFinite { what: "lower", index: 1 });
+        assert_eq!(
+            s.solve(&pr).unwrap_err(),
+            QpError::NonFinite {
+                what: "lower",
+                index: 1
+            }
+        );
         pr.lower = &[-1.0; 3];
         pr.damping = -1.0;
-        assert!(matches!(s.solve(&pr), Err(QpError::InvalidParameter { what: "damping", .. })));
+        assert!(matches!(
+            s.solve(&pr),
+            Err(QpError::InvalidParameter {
+                what: "damping",
+                ..
+            })
+        ));
         pr.damping = f64::NAN;
-        assert!(matches!(s.solve(&pr), Err(QpError::NonFinite { what: "damping", .. })));
+        assert!(matches!(
+            s.solve(&pr),
+            Err(QpError::NonFinite {
+                what: "damping",
+                ..
+            })
+        ));
         pr.damping = 0.0;
         pr.weights = Some(&[1.0]);
-        assert!(matches!(s.solve(&pr), Err(QpError::Dimension { what: "weights", .. })));
+        assert!(matches!(
+            s.solve(&pr),
+            Err(QpError::Dimension {
+                what: "weights",
+                ..
+            })
+        ));
         pr.weights = None;
         assert!(s.solve(&pr).is_ok());
     }

@@ -1,7 +1,7 @@
 //! One test per problem class with a known solution (in the style of Clarabel.rs's own
 //! tests): closed-form least squares, KKT solutions, active bounds, infeasibility
 //! certificates, in-place update correctness, and a property test on random problems.
-#![allow(clippy::unwrap_used, clippy::expect_used)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)]
 
 use jointly_qp::{QpError, QpOptions, QpProblem, QpStep};
 use nalgebra::{DMatrix, DVector};
@@ -107,7 +107,11 @@ fn assert_close(d: &[f64], expected: &DVector<f64>, tol: f64) {
 
 fn assert_in_box(d: &[f64], data: &Data) {
     for i in 0..data.n {
-        assert!(data.lo[i] <= d[i] && d[i] <= data.hi[i], "d[{i}] = {} outside box", d[i]);
+        assert!(
+            data.lo[i] <= d[i] && d[i] <= data.hi[i],
+            "d[{i}] = {} outside box",
+            d[i]
+        );
     }
 }
 
@@ -141,7 +145,10 @@ fn equality_constrained_matches_kkt_solution() {
         let d = step.solve(&data.problem()).unwrap().to_vec();
         assert_close(&d, &expected, 1e-8);
         let residual = data.problem().equality_residual(&d);
-        assert!(residual < 1e-10, "|C d + c| = {residual:e} for n={n} m={m} p={p}");
+        assert!(
+            residual < 1e-10,
+            "|C d + c| = {residual:e} for n={n} m={m} p={p}"
+        );
     }
 }
 
@@ -223,8 +230,8 @@ fn identity_with(
 #[test]
 fn infeasible_equality_against_upper_bound_names_both_rows() {
     // d0 = 1 (C = e0, c = -1) but hi_0 = 0.5
-    let err = identity_with(3, &[1.0, 0.0, 0.0], &[-1.0], &[-1.0; 3], &[0.5, 1.0, 1.0])
-        .unwrap_err();
+    let err =
+        identity_with(3, &[1.0, 0.0, 0.0], &[-1.0], &[-1.0; 3], &[0.5, 1.0, 1.0]).unwrap_err();
     assert_eq!(
         err,
         QpError::Infeasible {
@@ -271,8 +278,8 @@ fn infeasible_conflicting_equalities_name_both_rows() {
 #[test]
 fn lower_bound_infeasibility_is_reported_as_lower() {
     // d1 = -1 with lo_1 = -0.2
-    let err = identity_with(3, &[0.0, 1.0, 0.0], &[1.0], &[-1.0, -0.2, -1.0], &[1.0; 3])
-        .unwrap_err();
+    let err =
+        identity_with(3, &[0.0, 1.0, 0.0], &[1.0], &[-1.0, -0.2, -1.0], &[1.0; 3]).unwrap_err();
     assert_eq!(
         err,
         QpError::Infeasible {
@@ -288,13 +295,13 @@ fn repeated_solves_match_fresh_solver() {
     let mut rng = Rng(7);
     let (n, m, p) = (8, 6, 2);
     let mut kept = QpStep::new(n, m, p).unwrap();
-    let rounds = 30;
+    let rounds: u64 = 30;
     for round in 0..rounds {
         let mut data = Data::random(&mut rng, n, m, p);
         data.mu = rng.uniform(1e-6, 1e-1);
         for i in 0..n {
             // mix of active, inactive and absent bounds; the layout must not care
-            match (round + i) % 4 {
+            match (round as usize + i) % 4 {
                 0 => {}
                 1 => data.hi[i] = rng.uniform(0.0, 0.05),
                 2 => data.lo[i] = rng.uniform(-0.05, 0.0),
@@ -319,7 +326,10 @@ fn repeated_solves_match_fresh_solver() {
 #[test]
 fn rebuild_option_gives_the_same_answers() {
     let mut rng = Rng(99);
-    let options = QpOptions { reuse_solver: false, ..QpOptions::default() };
+    let options = QpOptions {
+        reuse_solver: false,
+        ..QpOptions::default()
+    };
     let mut rebuilt = QpStep::with_options(5, 3, 1, options).unwrap();
     let mut kept = QpStep::new(5, 3, 1).unwrap();
     for _ in 0..5 {
@@ -341,7 +351,10 @@ fn infeasible_then_feasible_recovers() {
     data.c_mat = vec![1.0, 0.0, 0.0, 0.0];
     data.c = vec![-1.0];
     data.hi = vec![0.5; n];
-    assert!(matches!(step.solve(&data.problem()), Err(QpError::Infeasible { .. })));
+    assert!(matches!(
+        step.solve(&data.problem()),
+        Err(QpError::Infeasible { .. })
+    ));
     data.c = vec![-0.25];
     let d = step.solve(&data.problem()).unwrap();
     assert!((d[0] - 0.25).abs() < 1e-10);
@@ -349,13 +362,22 @@ fn infeasible_then_feasible_recovers() {
 
 /// A random problem together with a point that satisfies all its constraints.
 fn feasible_problem() -> impl Strategy<Value = (Data, Vec<f64>)> {
-    (2usize..=10, prop_oneof![Just(3usize), Just(6usize)], 0usize..=3, any::<u64>())
+    (
+        2usize..=10,
+        prop_oneof![Just(3usize), Just(6usize)],
+        0usize..=3,
+        any::<u64>(),
+    )
         .prop_filter("p < n", |(n, _, p, _)| p < n)
         .prop_map(|(n, m, p, seed)| {
             let mut rng = Rng(seed | 1);
             let mut data = Data::random(&mut rng, n, m, p);
             data.dx = rng.vec(m, -1.0, 1.0);
-            data.mu = if seed % 3 == 0 { 0.0 } else { rng.uniform(1e-6, 0.1) };
+            data.mu = if seed % 3 == 0 {
+                0.0
+            } else {
+                rng.uniform(1e-6, 0.1)
+            };
             let feasible = rng.vec(n, -0.5, 0.5);
             for i in 0..n {
                 data.lo[i] = feasible[i] - rng.uniform(0.0, 0.3);
@@ -387,5 +409,36 @@ proptest! {
         let f = problem.objective(d);
         let f_feasible = problem.objective(&feasible);
         prop_assert!(f <= f_feasible + 1e-9 * (1.0 + f_feasible.abs()), "{f} > {f_feasible}");
+    }
+}
+
+#[test]
+fn raw_certificate_contains_the_irreducible_set() {
+    let options = QpOptions {
+        minimize_infeasible_set: false,
+        ..QpOptions::default()
+    };
+    let mut step = QpStep::with_options(3, 3, 1, options).unwrap();
+    let j = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
+    let problem = QpProblem {
+        jacobian: &j,
+        task_error: &[0.0; 3],
+        weights: None,
+        eq_jacobian: &[1.0, 0.0, 0.0],
+        eq_residual: &[-1.0],
+        lower: &[-1.0; 3],
+        upper: &[0.5, 1.0, 1.0],
+        damping: 1e-3,
+    };
+    match step.solve(&problem).unwrap_err() {
+        QpError::Infeasible {
+            equality_rows,
+            upper_bound_vars,
+            ..
+        } => {
+            assert_eq!(equality_rows, vec![0]);
+            assert!(upper_bound_vars.contains(&0));
+        }
+        other => panic!("expected Infeasible, got {other:?}"),
     }
 }

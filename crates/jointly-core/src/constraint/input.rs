@@ -58,7 +58,9 @@ impl Elevation {
     #[inline]
     pub fn value(&self, chain: &Chain, state: &KinematicState) -> f64 {
         let v = chain.link_origin(state, self.to) - chain.link_origin(state, self.from);
-        v.cross(&self.reference).norm().atan2(v.dot(&self.reference))
+        v.cross(&self.reference)
+            .norm()
+            .atan2(v.dot(&self.reference))
     }
 
     /// β (rad), with dβ/dq written into `g` (length dof).
@@ -181,5 +183,147 @@ impl Input {
             Self::Joint { name, .. } => (name.clone(), None),
             Self::Elevation(e) => ("β".into(), Some(e.describe())),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+
+    use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+
+    use super::*;
+    use crate::chain::MimicMode;
+    use crate::frame::Frame;
+    use crate::joint::{Joint, JointKind};
+    use crate::robot::Robot;
+
+    /// base -> shoulder (revolute about +x at the origin) -> gh; gh -> fixed
+    /// (0, 0, −0.3) -> elbow. The humerus gh -> elbow hangs down at q = 0.
+    fn arm() -> Chain {
+        Robot::new("arm")
+            .with_link("base")
+            .with_link("gh")
+            .with_link("elbow")
+            .with_joint(
+                Joint::new("shoulder", JointKind::Revolute, "base", "gh")
+                    .with_axis([1.0, 0.0, 0.0]),
+            )
+            .with_joint(
+                Joint::new("humerus", JointKind::Fixed, "gh", "elbow")
+                    .with_origin(Frame::from_xyz_rpy([0.0, 0.0, -0.3], [0.0; 3])),
+            )
+            .chain(None, "elbow", MimicMode::Constraint)
+            .unwrap()
+    }
+
+    #[test]
+    fn elevation_at_hand_built_postures() {
+        let chain = arm();
+        // A non-unit reference is normalised.
+        let e = Elevation::new(&chain, "gh", "elbow", [0.0, 0.0, -2.0]).unwrap();
+        let mut s = chain.state();
+        let mut g = [f64::NAN];
+        for (q, beta) in [
+            (0.0, 0.0),
+            (FRAC_PI_4, FRAC_PI_4),
+            (FRAC_PI_2, FRAC_PI_2),
+            (PI, PI),
+            (-FRAC_PI_4, FRAC_PI_4),
+        ] {
+            chain.update(&mut s, &[q]).unwrap();
+            let v = e.value(&chain, &s);
+            assert!(
+                (v - beta).abs() <= 1e-12,
+                "q = {q}: β = {v}, expected {beta}"
+            );
+            assert_eq!(e.value_gradient(&chain, &s, &mut g), v);
+            assert!(g[0].is_finite(), "q = {q}: gradient {g:?}");
+        }
+        // Away from the cone tips, rotating the arm about x raises it at rate ±1.
+        for (q, slope) in [
+            (FRAC_PI_4, 1.0),
+            (FRAC_PI_2, 1.0),
+            (-FRAC_PI_4, -1.0),
+            (3.0, 1.0),
+        ] {
+            chain.update(&mut s, &[q]).unwrap();
+            e.value_gradient(&chain, &s, &mut g);
+            assert!((g[0] - slope).abs() <= 1e-12, "q = {q}: dβ/dq = {}", g[0]);
+        }
+    }
+
+    #[test]
+    fn elevation_gradient_is_finite_everywhere_and_zero_at_the_tips() {
+        let chain = arm();
+        let e = Elevation::new(&chain, "gh", "elbow", [0.0, 0.0, -1.0]).unwrap();
+        let mut s = chain.state();
+        let mut g = [f64::NAN];
+        // Exactly at 0° and (within rounding) 180°: zero by design.
+        for q in [0.0, PI] {
+            chain.update(&mut s, &[q]).unwrap();
+            e.value_gradient(&chain, &s, &mut g);
+            assert_eq!(g[0], 0.0, "q = {q}");
+        }
+        for k in 0..=4000 {
+            let q = -2.0 * PI + 4.0 * PI * f64::from(k) / 4000.0;
+            chain.update(&mut s, &[q]).unwrap();
+            let v = e.value_gradient(&chain, &s, &mut g);
+            assert!(v.is_finite() && (0.0..=PI).contains(&v), "q = {q}: β = {v}");
+            assert!(
+                g[0].is_finite() && g[0].abs() <= 1.0 + 1e-12,
+                "q = {q}: {g:?}"
+            );
+        }
+        // Just off the tip the gradient is already the full ±1.
+        chain.update(&mut s, &[1e-9]).unwrap();
+        e.value_gradient(&chain, &s, &mut g);
+        assert!((g[0] - 1.0).abs() <= 1e-9, "{g:?}");
+        // Coincident links: β = 0 with a zero gradient, no NaN.
+        let same = Elevation::new(&chain, "base", "gh", [0.0, 0.0, -1.0]).unwrap();
+        assert_eq!(same.value_gradient(&chain, &s, &mut g), 0.0);
+        assert_eq!(g[0], 0.0);
+    }
+
+    #[test]
+    fn elevation_errors_name_the_culprit() {
+        let chain = arm();
+        for (reference, what) in [([0.0; 3], "zero"), ([f64::NAN, 0.0, 1.0], "not finite")] {
+            let err = Elevation::new(&chain, "gh", "elbow", reference).unwrap_err();
+            assert!(
+                err.to_string().contains("gh -> elbow") && err.to_string().contains(what),
+                "{err}"
+            );
+        }
+        let err = Elevation::new(&chain, "gh", "gh", [0.0, 0.0, 1.0]).unwrap_err();
+        assert!(err.to_string().contains("same link"), "{err}");
+        let err = Elevation::new(&chain, "gh", "wrist", [0.0, 0.0, 1.0]).unwrap_err();
+        assert_eq!(err, Error::LinkNotOnChain("wrist".into()));
+    }
+
+    #[test]
+    fn inputs_describe_and_read_values() {
+        let chain = arm();
+        let e = Elevation::new(&chain, "gh", "elbow", [0.0, 0.0, -1.0]).unwrap();
+        assert_eq!(e.describe(), "elevation(gh -> elbow, [0,0,-1])");
+        let u = Input::Elevation(e);
+        assert_eq!(
+            u.describe(),
+            (
+                "β".to_string(),
+                Some("elevation(gh -> elbow, [0,0,-1])".to_string())
+            )
+        );
+        assert!(u.source().is_none());
+        let j = Input::joint(&chain, "shoulder").unwrap();
+        assert_eq!(j.source(), Some(&0));
+        assert_eq!(j.describe(), ("shoulder".to_string(), None));
+        let mut s = chain.state();
+        chain.update(&mut s, &[0.25]).unwrap();
+        let mut g = [f64::NAN];
+        assert_eq!(j.value_gradient(&chain, &s, &mut g), 0.25);
+        assert_eq!(g, [1.0]);
+        assert!((u.value(&chain, &s) - 0.25).abs() < 1e-12);
+        assert!(Input::joint(&chain, "humerus").is_err());
     }
 }

@@ -67,7 +67,10 @@ impl Linear {
 
     /// Source variables and their multipliers.
     pub fn terms(&self) -> impl Iterator<Item = (usize, f64)> + '_ {
-        self.sources.iter().copied().zip(self.multipliers.iter().copied())
+        self.sources
+            .iter()
+            .copied()
+            .zip(self.multipliers.iter().copied())
     }
 
     /// The offset.
@@ -170,5 +173,89 @@ impl JointEquality for Mirror {
     fn describe(&self, chain: &Chain) -> String {
         let of = chain.variable_joint(self.inner.sources[0]).name.as_str();
         format!("{} = -{of} (mirror)", self.inner.name)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+
+    use super::*;
+    use crate::chain::MimicMode;
+    use crate::joint::{Joint, JointKind};
+    use crate::robot::Robot;
+
+    fn chain() -> Chain {
+        let mut r = Robot::new("r").with_link("l0");
+        for k in 1..=4 {
+            r = r.with_link(&format!("l{k}")).with_joint(Joint::new(
+                &format!("j{k}"),
+                JointKind::Revolute,
+                &format!("l{}", k - 1),
+                &format!("l{k}"),
+            ));
+        }
+        r.chain(None, "l4", MimicMode::Constraint).unwrap()
+    }
+
+    #[test]
+    fn describe_linear_and_mirror() {
+        let c = chain();
+        let l = Linear::new(&c, "j4", &[("j2", -1.0), ("j3", -1.0)], 0.0).unwrap();
+        assert_eq!(l.describe(&c), "j4 = -1·j2 - 1·j3");
+        let l = Linear::new(&c, "j4", &[("j1", 0.5), ("j2", 2.0), ("j3", -0.25)], -0.1).unwrap();
+        assert_eq!(l.describe(&c), "j4 = 0.5·j1 + 2·j2 - 0.25·j3 - 0.1");
+        let l = Linear::new(&c, "j1", &[], 0.3).unwrap();
+        assert_eq!(l.describe(&c), "j1 = 0.3 (locked)");
+        let m = Mirror::new(&c, "j3", "j2").unwrap();
+        assert_eq!(m.describe(&c), "j3 = -j2 (mirror)");
+        assert_eq!(
+            (m.kind(), m.name(), m.dependent(), m.sources()),
+            ("mirror", "j3", 2, &[1][..])
+        );
+    }
+
+    #[test]
+    fn residual_gradient_and_target() {
+        let c = chain();
+        let l = Linear::new(&c, "j4", &[("j1", 0.5), ("j3", -2.0)], 0.1).unwrap();
+        let mut s = c.state();
+        c.update(&mut s, &[0.2, 0.9, -0.3, 1.0]).unwrap();
+        let f = 0.5 * 0.2 - 2.0 * -0.3 + 0.1;
+        assert!((l.residual(&c, &s) - (1.0 - f)).abs() < 1e-15);
+        assert!((l.target(&c, &s) - f).abs() < 1e-15);
+        let mut g = [f64::NAN; 4];
+        assert_eq!(l.residual_gradient(&c, &s, &mut g), l.residual(&c, &s));
+        assert_eq!(g, [-0.5, 0.0, 2.0, 1.0]);
+        let m = Mirror::new(&c, "j2", "j1").unwrap();
+        assert!((m.residual(&c, &s) - 1.1).abs() < 1e-15);
+        m.residual_gradient(&c, &s, &mut g);
+        assert_eq!(g, [1.0, 1.0, 0.0, 0.0]);
+        let locked = Linear::new(&c, "j1", &[], -0.4).unwrap();
+        assert!((locked.target(&c, &s) + 0.4).abs() < 1e-15);
+    }
+
+    #[test]
+    fn linear_errors_name_the_culprit() {
+        let c = chain();
+        assert_eq!(
+            Linear::new(&c, "j2", &[("j2", 1.0)], 0.0).unwrap_err(),
+            Error::SelfCoupling("j2".into())
+        );
+        assert_eq!(
+            Mirror::new(&c, "j2", "j2").unwrap_err(),
+            Error::SelfCoupling("j2".into())
+        );
+        let err = Linear::new(&c, "j2", &[("j1", f64::NAN)], 0.0).unwrap_err();
+        assert!(
+            err.to_string().contains("'j2'") && err.to_string().contains("'j1'"),
+            "{err}"
+        );
+        let err = Linear::new(&c, "j2", &[("j1", 1.0)], f64::INFINITY).unwrap_err();
+        assert!(err.to_string().contains("offset"), "{err}");
+        let err = Linear::new(&c, "j2", &[("j9", 1.0)], 0.0).unwrap_err();
+        assert!(err.to_string().contains("'j9'"), "{err}");
+        let err = Linear::new(&c, "j9", &[("j1", 1.0)], 0.0).unwrap_err();
+        assert!(err.to_string().contains("'j9'"), "{err}");
     }
 }

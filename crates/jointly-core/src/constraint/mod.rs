@@ -64,12 +64,8 @@ pub trait JointEquality: Send + Sync + std::fmt::Debug {
 
     /// Writes the full gradient row `dc/dq` (length dof) into `gradient` and
     /// returns the residual.
-    fn residual_gradient(
-        &self,
-        chain: &Chain,
-        state: &KinematicState,
-        gradient: &mut [f64],
-    ) -> f64;
+    fn residual_gradient(&self, chain: &Chain, state: &KinematicState, gradient: &mut [f64])
+    -> f64;
 
     /// The target value θ̄ of the dependent joint: `f(inputs)` (paper Eq. 10-11).
     fn target(&self, chain: &Chain, state: &KinematicState) -> f64 {

@@ -159,11 +159,187 @@ impl JointEquality for Polynomial {
         if terms.is_empty() {
             terms.push("0".into());
         }
-        let mut s = format!("{} = {} [{}]", self.name, terms.join(" + "), self.units.as_str());
+        let mut s = format!(
+            "{} = {} [{}]",
+            self.name,
+            terms.join(" + "),
+            self.units.as_str()
+        );
         s = s.replace("+ -", "- ");
         if let Some(d) = def {
             s.push_str(&format!(", {sym} = {d}"));
         }
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+
+    use super::*;
+    use crate::chain::MimicMode;
+    use crate::constraint::Elevation;
+    use crate::frame::Frame;
+    use crate::joint::{Joint, JointKind};
+    use crate::robot::Robot;
+
+    /// A Harmony-like shoulder: elevation joint above GH, abduction at GH,
+    /// elbow 0.3 below.
+    fn shoulder() -> Chain {
+        Robot::new("harmony")
+            .with_link("base")
+            .with_link("right_scapula")
+            .with_link("right_gh")
+            .with_link("right_upper_arm")
+            .with_link("right_elbow")
+            .with_joint(
+                Joint::new(
+                    "right_scapular_elevation",
+                    JointKind::Revolute,
+                    "base",
+                    "right_scapula",
+                )
+                .with_axis([-1.0, 0.0, 0.0]),
+            )
+            .with_joint(
+                Joint::new(
+                    "right_gh_fixed",
+                    JointKind::Fixed,
+                    "right_scapula",
+                    "right_gh",
+                )
+                .with_origin(Frame::from_xyz_rpy([0.0, -0.17, 0.0], [0.0; 3])),
+            )
+            .with_joint(
+                Joint::new(
+                    "right_shoulder_abduction",
+                    JointKind::Revolute,
+                    "right_gh",
+                    "right_upper_arm",
+                )
+                .with_axis([1.0, 0.0, 0.0]),
+            )
+            .with_joint(
+                Joint::new(
+                    "right_humerus",
+                    JointKind::Fixed,
+                    "right_upper_arm",
+                    "right_elbow",
+                )
+                .with_origin(Frame::from_xyz_rpy([0.0, 0.0, -0.3], [0.0; 3])),
+            )
+            .chain(None, "right_elbow", MimicMode::Constraint)
+            .unwrap()
+    }
+
+    fn shr(chain: &Chain) -> Polynomial {
+        let beta = Elevation::new(chain, "right_gh", "right_elbow", [0.0, 0.0, -1.0]).unwrap();
+        Polynomial::new(
+            chain,
+            "right_scapular_elevation",
+            &[0.0, 0.085, 0.0036],
+            Units::Degrees,
+            Input::Elevation(beta),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn shr_describe_is_exact() {
+        let chain = shoulder();
+        assert_eq!(
+            shr(&chain).describe(&chain),
+            "right_scapular_elevation = 0.0036·β² + 0.085·β [deg], β = elevation(right_gh -> right_elbow, [0,0,-1])"
+        );
+    }
+
+    #[test]
+    fn describe_signs_powers_and_constants() {
+        let chain = shoulder();
+        let u = || Input::joint(&chain, "right_shoulder_abduction").unwrap();
+        let p = Polynomial::new(
+            &chain,
+            "right_scapular_elevation",
+            &[1.0, -2.0, -0.5, 0.25, 3.0],
+            Units::Radians,
+            u(),
+        )
+        .unwrap();
+        assert_eq!(
+            p.describe(&chain),
+            "right_scapular_elevation = 3·right_shoulder_abduction^4 + 0.25·right_shoulder_abduction³ \
+             - 0.5·right_shoulder_abduction² - 2·right_shoulder_abduction + 1 [rad]"
+        );
+        let p = Polynomial::new(
+            &chain,
+            "right_scapular_elevation",
+            &[0.0],
+            Units::Degrees,
+            u(),
+        )
+        .unwrap();
+        assert_eq!(p.describe(&chain), "right_scapular_elevation = 0 [deg]");
+        assert_eq!(p.kind(), "polynomial");
+        assert_eq!(p.sources(), &[1]);
+    }
+
+    #[test]
+    fn shr_values_in_degrees() {
+        let chain = shoulder();
+        let c = shr(&chain);
+        let mut s = chain.state();
+        // θ1 = 0, abduction 30°: β = 30°, θ̄ = 0.0036·900 + 0.085·30 = 5.79°.
+        chain.update(&mut s, &[0.0, 30f64.to_radians()]).unwrap();
+        assert!((c.target(&chain, &s).to_degrees() - 5.79).abs() < 1e-9);
+        assert!((c.residual(&chain, &s).to_degrees() + 5.79).abs() < 1e-9);
+        // β includes θ1 (axes −x and +x): θ1 = 10°, abduction 40° gives β = 30° again.
+        chain
+            .update(&mut s, &[10f64.to_radians(), 40f64.to_radians()])
+            .unwrap();
+        assert!((c.residual(&chain, &s).to_degrees() - (10.0 - 5.79)).abs() < 1e-9);
+        // Its gradient row: dc/dθ1 = 1 − f'(β)·dβ/dθ1 with dβ/dθ1 = −1, f'(30°) = 0.301.
+        let mut g = [f64::NAN; 2];
+        let r = c.residual_gradient(&chain, &s, &mut g);
+        assert_eq!(r, c.residual(&chain, &s));
+        assert!((g[0] - (1.0 + 0.301)).abs() < 1e-12, "{g:?}");
+        assert!((g[1] + 0.301).abs() < 1e-12, "{g:?}");
+    }
+
+    #[test]
+    fn polynomial_errors_name_the_joint() {
+        let chain = shoulder();
+        let u = || Input::joint(&chain, "right_shoulder_abduction").unwrap();
+        let err = Polynomial::new(&chain, "right_scapular_elevation", &[], Units::Degrees, u())
+            .unwrap_err();
+        assert!(
+            err.to_string().contains("'right_scapular_elevation'")
+                && err.to_string().contains("missing coefficients"),
+            "{err}"
+        );
+        let err = Polynomial::new(
+            &chain,
+            "right_scapular_elevation",
+            &[0.0, f64::NAN],
+            Units::Degrees,
+            u(),
+        )
+        .unwrap_err();
+        assert!(err.to_string().contains("not finite"), "{err}");
+        let own = Input::joint(&chain, "right_scapular_elevation").unwrap();
+        let err = Polynomial::new(
+            &chain,
+            "right_scapular_elevation",
+            &[0.0, 1.0],
+            Units::Radians,
+            own,
+        )
+        .unwrap_err();
+        assert_eq!(err, Error::SelfCoupling("right_scapular_elevation".into()));
+        let err = Polynomial::new(&chain, "right_gh", &[1.0], Units::Radians, u()).unwrap_err();
+        assert!(
+            err.to_string().contains("'right_gh'") && err.to_string().contains("link name"),
+            "{err}"
+        );
     }
 }

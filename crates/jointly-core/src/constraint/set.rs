@@ -198,3 +198,154 @@ impl ConstraintSet {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+
+    use super::*;
+    use crate::chain::MimicMode;
+    use crate::constraint::{Input, Linear, Mirror, Polynomial, Units};
+    use crate::joint::{Joint, JointKind};
+    use crate::robot::Robot;
+
+    fn chain() -> Chain {
+        let mut r = Robot::new("r").with_link("l0");
+        for k in 1..=4 {
+            r = r.with_link(&format!("l{k}")).with_joint(Joint::new(
+                &format!("j{k}"),
+                JointKind::Revolute,
+                &format!("l{}", k - 1),
+                &format!("l{k}"),
+            ));
+        }
+        r.chain(None, "l4", MimicMode::Constraint).unwrap()
+    }
+
+    /// A user constraint that (wrongly) lists its own dependent as a source.
+    #[derive(Debug)]
+    struct SelfLoop([usize; 1]);
+    impl JointEquality for SelfLoop {
+        fn name(&self) -> &str {
+            "loop"
+        }
+        fn kind(&self) -> &'static str {
+            "custom"
+        }
+        fn dependent(&self) -> usize {
+            self.0[0]
+        }
+        fn sources(&self) -> &[usize] {
+            &self.0
+        }
+        fn residual(&self, _: &Chain, _: &KinematicState) -> f64 {
+            0.0
+        }
+        fn residual_gradient(&self, _: &Chain, _: &KinematicState, g: &mut [f64]) -> f64 {
+            g.fill(0.0);
+            0.0
+        }
+        fn describe(&self, _: &Chain) -> String {
+            "loop".into()
+        }
+    }
+
+    #[test]
+    fn dependent_twice() {
+        let c = chain();
+        let items: Vec<Box<dyn JointEquality>> = vec![
+            Box::new(Mirror::new(&c, "j2", "j1").unwrap()),
+            Box::new(Linear::new(&c, "j2", &[("j3", 1.0)], 0.0).unwrap()),
+        ];
+        let err = ConstraintSet::new(&c, items).unwrap_err();
+        assert!(matches!(err, Error::DependentTwice { .. }), "{err}");
+        assert!(
+            err.to_string().contains("'j2'") && err.to_string().contains("twice"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn self_coupling() {
+        let c = chain();
+        let err = ConstraintSet::new(&c, vec![Box::new(SelfLoop([2]))]).unwrap_err();
+        assert_eq!(err, Error::SelfCoupling("j3".into()));
+        assert!(err.to_string().contains("'j3'"), "{err}");
+    }
+
+    #[test]
+    fn cycles_name_every_joint() {
+        let c = chain();
+        // j1 = f(j2), j2 = f(j1).
+        let items: Vec<Box<dyn JointEquality>> = vec![
+            Box::new(Linear::new(&c, "j1", &[("j2", 0.5)], 0.0).unwrap()),
+            Box::new(
+                Polynomial::new(
+                    &c,
+                    "j2",
+                    &[0.0, 2.0],
+                    Units::Degrees,
+                    Input::joint(&c, "j1").unwrap(),
+                )
+                .unwrap(),
+            ),
+        ];
+        let err = ConstraintSet::new(&c, items).unwrap_err();
+        assert!(matches!(err, Error::ConstraintCycle(_)), "{err}");
+        let msg = err.to_string();
+        assert!(
+            msg.contains("j1") && msg.contains("j2") && !msg.contains("j3"),
+            "{msg}"
+        );
+        // A longer cycle j4 <- j3 <- j2 <- j4, with an innocent j1 = f(j2) on the side.
+        let items: Vec<Box<dyn JointEquality>> = vec![
+            Box::new(Mirror::new(&c, "j1", "j2").unwrap()),
+            Box::new(Mirror::new(&c, "j4", "j3").unwrap()),
+            Box::new(Mirror::new(&c, "j3", "j2").unwrap()),
+            Box::new(Mirror::new(&c, "j2", "j4").unwrap()),
+        ];
+        let msg = ConstraintSet::new(&c, items).unwrap_err().to_string();
+        assert!(
+            msg.contains("j2") && msg.contains("j3") && msg.contains("j4"),
+            "{msg}"
+        );
+        // A chain without a cycle (j4 = f(j3), j3 = f(j2)) is fine.
+        let items: Vec<Box<dyn JointEquality>> = vec![
+            Box::new(Mirror::new(&c, "j4", "j3").unwrap()),
+            Box::new(Mirror::new(&c, "j3", "j2").unwrap()),
+        ];
+        let set = ConstraintSet::new(&c, items).unwrap();
+        assert_eq!(set.len(), 2);
+        assert_eq!(&set.names()[..], ["j4".to_string(), "j3".to_string()]);
+    }
+
+    #[test]
+    fn project_a_chained_set() {
+        let c = chain();
+        let items: Vec<Box<dyn JointEquality>> = vec![
+            Box::new(Linear::new(&c, "j4", &[("j3", 2.0)], 0.1).unwrap()),
+            Box::new(Mirror::new(&c, "j3", "j2").unwrap()),
+        ];
+        let set = ConstraintSet::new(&c, items).unwrap();
+        let mut q = [0.3, 0.4, 0.0, 0.0];
+        set.project(&c, &mut q, 1e-12).unwrap();
+        assert_eq!(&q[..2], &[0.3, 0.4]);
+        assert!(
+            (q[2] + 0.4).abs() < 1e-12 && (q[3] - (-0.8 + 0.1)).abs() < 1e-12,
+            "{q:?}"
+        );
+        let err = set.project(&c, &mut [0.0; 3], 1e-12).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                Error::Dimension {
+                    expected: 4,
+                    got: 3,
+                    ..
+                }
+            ),
+            "{err}"
+        );
+        ConstraintSet::empty().project(&c, &mut q, 1e-12).unwrap();
+    }
+}

@@ -6,11 +6,11 @@
 use std::sync::Arc;
 use std::time::Instant;
 
+use super::Solver;
 use super::report::{ConstraintErrors, Report, Status, StepInfo};
 use super::settings::Settings;
 use super::target::Target;
 use super::workspace::Workspace;
-use super::Solver;
 use crate::error::Result;
 use crate::model::Model;
 

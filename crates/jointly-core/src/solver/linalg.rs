@@ -251,7 +251,9 @@ mod tests {
         let m = DMatrix::from_row_slice(
             4,
             4,
-            &[4.0, 1.0, 0.5, 0.2, 1.0, 3.0, 0.1, 0.0, 0.5, 0.1, 2.0, 0.3, 0.2, 0.0, 0.3, 1.0],
+            &[
+                4.0, 1.0, 0.5, 0.2, 1.0, 3.0, 0.1, 0.0, 0.5, 0.1, 2.0, 0.3, 0.2, 0.0, 0.3, 1.0,
+            ],
         );
         let mut a = m.as_slice().to_vec(); // symmetric: row/col major agree
         let mut v = vec![0.0; 16];
@@ -270,7 +272,9 @@ mod tests {
         let a = DMatrix::from_row_slice(
             3,
             5,
-            &[1.0, 2.0, 0.0, -1.0, 0.5, 0.0, 1.0, 1.0, 0.3, -0.2, 2.0, 0.0, 1.0, 0.0, 1.0],
+            &[
+                1.0, 2.0, 0.0, -1.0, 0.5, 0.0, 1.0, 1.0, 0.3, -0.2, 2.0, 0.0, 1.0, 0.0, 1.0,
+            ],
         );
         let rows: Vec<f64> = (0..3)
             .flat_map(|i| (0..5).map(move |j| (i, j)))
@@ -281,7 +285,9 @@ mod tests {
         let y = [0.3, -1.0, 2.0];
         let mut out = [0.0; 5];
         p.apply(&rows, &y, &mut out);
-        let expected = a.pseudo_inverse(1e-12).unwrap_or_else(|_| DMatrix::zeros(5, 3))
+        let expected = a
+            .pseudo_inverse(1e-12)
+            .unwrap_or_else(|_| DMatrix::zeros(5, 3))
             * nalgebra::DVector::from_column_slice(&y);
         for (x, e) in out.iter().zip(expected.iter()) {
             assert!((x - e).abs() < 1e-10);

@@ -67,7 +67,10 @@ impl ConstraintErrors {
     }
     /// (name, residual) pairs.
     pub fn iter(&self) -> impl Iterator<Item = (&str, f64)> {
-        self.names.iter().map(String::as_str).zip(self.values.iter().copied())
+        self.names
+            .iter()
+            .map(String::as_str)
+            .zip(self.values.iter().copied())
     }
     /// Residual values, in constraint order.
     pub fn values(&self) -> &[f64] {
@@ -75,7 +78,10 @@ impl ConstraintErrors {
     }
     /// Residual of the constraint named `name`.
     pub fn get(&self, name: &str) -> Option<f64> {
-        self.names.iter().position(|n| n == name).map(|i| self.values[i])
+        self.names
+            .iter()
+            .position(|n| n == name)
+            .map(|i| self.values[i])
     }
     /// Largest |residual| (0 without constraints).
     pub fn max_abs(&self) -> f64 {

@@ -1,7 +1,7 @@
 //! Solver settings with defaults and a builder.
 
-use super::linalg::Pinv;
 use super::diff::PgMode;
+use super::linalg::Pinv;
 
 /// Settings shared by every solver. `Default` gives the values used to
 /// reproduce the paper; `with_*` methods change one field.

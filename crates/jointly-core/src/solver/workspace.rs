@@ -120,9 +120,7 @@ impl Workspace {
     pub fn evaluate(&mut self, model: &Model, q: &[f64], target: &Target) -> Result<()> {
         model.chain.update(&mut self.state, q)?;
         self.errors(target);
-        model
-            .chain
-            .tip_jacobian_into(&self.state, &mut self.jac);
+        model.chain.tip_jacobian_into(&self.state, &mut self.jac);
         let n = self.n;
         let has_rot = target.orientation.is_some();
         let mut k = 0;

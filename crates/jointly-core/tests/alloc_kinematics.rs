@@ -1,0 +1,111 @@
+//! The hot path allocates nothing after construction: `Chain::update`,
+//! `Chain::tip_jacobian_into`, `Chain::link_jacobian_into` and
+//! `ConstraintSet::jacobian_into` / `residuals_into` (constraints of every
+//! kind, including the SHR-style elevation polynomial), counted with a
+//! counting global allocator.
+
+// Test-only: a `GlobalAlloc` impl is unavoidably `unsafe`. It forwards to
+// `System` unchanged and only bumps a thread-local counter. The crate's lints
+// deny unsafe code everywhere else (see Cargo.toml).
+#![allow(unsafe_code)]
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use common::{ArmSpec, build_all, random_constraints};
+use jointly_core::{ConstraintSet, LinkId, MimicMode};
+use proptest::strategy::{Strategy, ValueTree};
+use proptest::test_runner::TestRunner;
+
+struct Counting;
+
+thread_local! {
+    // Const-initialised and without destructor: safe to touch from the allocator.
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn bump() {
+    let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+}
+
+fn allocations() -> usize {
+    ALLOCS.with(Cell::get)
+}
+
+// SAFETY: every method forwards to `System` with the caller's arguments unchanged.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        bump();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        bump();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        bump();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn counter_sees_allocations() {
+    // Guards against a counter that never counts (the test below would pass
+    // trivially).
+    let before = allocations();
+    let v = std::hint::black_box(vec![1u8; 64]);
+    assert!(allocations() > before);
+    drop(v);
+}
+
+#[test]
+fn kinematics_and_constraints_allocate_nothing_after_construction() {
+    let mut runner = TestRunner::deterministic();
+    let strategy = common::arm_with(6, 12);
+    for case in 0..50u64 {
+        let arm: ArmSpec = strategy.new_tree(&mut runner).unwrap().current();
+        let chain = arm.chain(MimicMode::Constraint);
+        let specs = random_constraints(&chain, case, false);
+        let set = ConstraintSet::new(&chain, build_all(&chain, &specs)).unwrap();
+        let n = chain.dof();
+        let mut state = chain.state();
+        let mut jac = vec![0.0; 6 * n];
+        let mut res = vec![0.0; set.len()];
+        let mut rows = vec![0.0; set.len() * n];
+        let qs: Vec<Vec<f64>> = (0..20)
+            .map(|k| (0..n).map(|i| ((k * n + i) as f64 * 0.37).sin()).collect())
+            .collect();
+        let tip_link = LinkId(chain.links().len() - 1);
+        let point = nalgebra::Vector3::new(0.1, -0.2, 0.3);
+
+        let before = allocations();
+        let mut sink = 0.0;
+        for q in &qs {
+            chain.update(&mut state, q).unwrap();
+            chain.tip_jacobian_into(&state, &mut jac);
+            chain.link_jacobian_into(&state, tip_link, &point, &mut jac);
+            set.jacobian_into(&chain, &state, &mut res, &mut rows);
+            set.residuals_into(&chain, &state, &mut res);
+            sink += jac[0] + rows.first().copied().unwrap_or(0.0) + res[0];
+        }
+        let count = allocations() - before;
+        std::hint::black_box(sink);
+        assert_eq!(
+            count, 0,
+            "case {case}: {count} allocations in the hot path ({specs:?})"
+        );
+    }
+}

@@ -1,0 +1,271 @@
+//! The paper's experiment (Section IV, Table I) on any model: circle at
+//! constant and variable speed and square at constant speed, each in the
+//! frontal, sagittal and horizontal planes through the home hand position,
+//! tracked by every solver; metrics aggregated over the planes.
+
+use std::fmt;
+use std::str::FromStr;
+use std::sync::Arc;
+
+use jointly_core::solver::Settings;
+use jointly_core::{Model, Result};
+use serde::Serialize;
+
+use crate::metrics::{RunData, RunMetrics};
+use crate::runner::{Run, track};
+use crate::solvers::SolverKind;
+use crate::trajectory::{Plane, Shape, Speed, Trajectory, TrajectorySpec, generate};
+
+/// One of Table I's three blocks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Experiment {
+    /// Circle, constant speed.
+    CircleConstant,
+    /// Circle, variable speed.
+    CircleVariable,
+    /// Square, constant speed.
+    SquareConstant,
+}
+
+impl Experiment {
+    /// The three blocks of Table I, in order.
+    pub const ALL: [Experiment; 3] = [
+        Self::CircleConstant,
+        Self::CircleVariable,
+        Self::SquareConstant,
+    ];
+
+    /// `circle-constant`, `circle-variable`, `square-constant`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::CircleConstant => "circle-constant",
+            Self::CircleVariable => "circle-variable",
+            Self::SquareConstant => "square-constant",
+        }
+    }
+
+    /// Title as in Table I.
+    pub fn title(self) -> &'static str {
+        match self {
+            Self::CircleConstant => "Circular Shape - Constant Speed",
+            Self::CircleVariable => "Circular Shape - Variable Speed",
+            Self::SquareConstant => "Square Shape - Constant Speed",
+        }
+    }
+
+    /// Shape and speed.
+    pub fn shape_speed(self) -> (Shape, Speed) {
+        match self {
+            Self::CircleConstant => (Shape::Circle, Speed::Constant),
+            Self::CircleVariable => (Shape::Circle, Speed::Variable),
+            Self::SquareConstant => (Shape::Square, Speed::Constant),
+        }
+    }
+}
+
+impl fmt::Display for Experiment {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl FromStr for Experiment {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        Self::ALL
+            .into_iter()
+            .find(|e| e.as_str() == s)
+            .ok_or_else(|| format!("unknown experiment '{s}'"))
+    }
+}
+
+/// Trajectory parameters shared by every run of an experiment.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExperimentSpec {
+    /// Circle diameter / square side (m). Default 0.15 (paper).
+    pub size: f64,
+    /// Samples per trajectory. Default [`TrajectorySpec`]'s.
+    pub points: usize,
+    /// Duration (s). Default [`TrajectorySpec`]'s.
+    pub duration: f64,
+    /// RNG seed of the variable-speed sampling.
+    pub seed: u64,
+    /// Centre override (default: the path starts at the home hand position).
+    pub center: Option<[f64; 3]>,
+}
+
+impl Default for ExperimentSpec {
+    fn default() -> Self {
+        let t = TrajectorySpec::default();
+        Self {
+            size: t.size,
+            points: t.points,
+            duration: t.duration,
+            seed: t.seed,
+            center: None,
+        }
+    }
+}
+
+/// The home tip position of a model (the start of every built-in path).
+///
+/// # Errors
+/// Never for a valid model (the home posture is finite).
+pub fn home_position(model: &Model) -> Result<[f64; 3]> {
+    Ok(model.chain.fk(&model.home)?.translation.into())
+}
+
+/// The trajectory of `experiment` in `plane` for `model`.
+///
+/// # Errors
+/// Invalid sizes in `spec` are reported as a `BadConstraint`-free
+/// [`jointly_core::Error::NonFiniteInput`]-style error by the caller; here
+/// the trajectory error is mapped into a core error naming the field.
+pub fn trajectory(
+    model: &Model,
+    experiment: Experiment,
+    plane: Plane,
+    spec: &ExperimentSpec,
+) -> std::result::Result<Trajectory, crate::trajectory::TrajectoryError> {
+    let (shape, speed) = experiment.shape_speed();
+    let start = home_position(model).unwrap_or([0.0; 3]);
+    let mut t = TrajectorySpec::new(shape, plane, start)
+        .with_speed(speed)
+        .with_seed(spec.seed);
+    t.size = spec.size;
+    t.points = spec.points;
+    t.duration = spec.duration;
+    t.center = spec.center;
+    generate(&t)
+}
+
+/// All runs of one experiment for one solver (one per plane).
+#[derive(Debug, Clone)]
+pub struct ExperimentRuns {
+    /// Which block.
+    pub experiment: Experiment,
+    /// Which solver.
+    pub solver: SolverKind,
+    /// One run per plane, in [`Plane::ALL`] order.
+    pub runs: Vec<(Plane, Trajectory, Run)>,
+}
+
+impl ExperimentRuns {
+    /// Metrics aggregated over the planes (Table I).
+    pub fn metrics(&self) -> RunMetrics {
+        let data: Vec<RunData> = self.runs.iter().map(|(_, _, r)| r.data.clone()).collect();
+        RunMetrics::from_runs(&data)
+    }
+}
+
+/// Runs `experiments` × `solvers` × the three planes.
+///
+/// # Errors
+/// A solver error or an invalid trajectory spec.
+pub fn run_all(
+    model: &Arc<Model>,
+    experiments: &[Experiment],
+    solvers: &[SolverKind],
+    settings: Settings,
+    spec: &ExperimentSpec,
+    progress: &mut dyn FnMut(),
+) -> std::result::Result<Vec<ExperimentRuns>, ExperimentError> {
+    let mut out = Vec::new();
+    for &experiment in experiments {
+        let trajs: Vec<(Plane, Trajectory)> = Plane::ALL
+            .iter()
+            .map(|&p| trajectory(model, experiment, p, spec).map(|t| (p, t)))
+            .collect::<std::result::Result<_, _>>()?;
+        for &solver in solvers {
+            let mut runs = Vec::new();
+            for (plane, traj) in &trajs {
+                let run = track(model, solver, settings, traj, progress)?;
+                runs.push((*plane, traj.clone(), run));
+            }
+            out.push(ExperimentRuns {
+                experiment,
+                solver,
+                runs,
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// Errors of an experiment run.
+#[derive(Debug, thiserror::Error)]
+pub enum ExperimentError {
+    /// A bad trajectory parameter.
+    #[error(transparent)]
+    Trajectory(#[from] crate::trajectory::TrajectoryError),
+    /// A solver or model error.
+    #[error(transparent)]
+    Core(#[from] jointly_core::Error),
+    /// Writing an output file failed.
+    #[error("{path}: {message}")]
+    Io {
+        /// The file.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
+}
+
+/// The paper's Table I: (experiment, solver, I# median, IQR, E3D mm, Eθ1 deg,
+/// Eθ2 deg, S_M).
+pub const PAPER_TABLE_I: [(Experiment, SolverKind, [f64; 6]); 9] = [
+    (
+        Experiment::CircleConstant,
+        SolverKind::Jik,
+        [1.0, 0.0, 0.0032, 8.100, 17.44, 0.004],
+    ),
+    (
+        Experiment::CircleConstant,
+        SolverKind::Pg,
+        [1.0, 0.0, 0.0034, 0.207, 0.387, 0.015],
+    ),
+    (
+        Experiment::CircleConstant,
+        SolverKind::Cpg,
+        [4.0, 1.0, 0.0027, 0.049, 0.050, 1.060],
+    ),
+    (
+        Experiment::CircleVariable,
+        SolverKind::Jik,
+        [1.0, 0.0, 0.0116, 8.140, 17.45, 9.946],
+    ),
+    (
+        Experiment::CircleVariable,
+        SolverKind::Pg,
+        [1.0, 0.0, 0.0107, 0.254, 0.494, 10.58],
+    ),
+    (
+        Experiment::CircleVariable,
+        SolverKind::Cpg,
+        [3.0, 2.0, 0.0072, 0.050, 0.049, 15.03],
+    ),
+    (
+        Experiment::SquareConstant,
+        SolverKind::Jik,
+        [1.0, 0.0, 0.0052, 9.006, 22.13, 0.448],
+    ),
+    (
+        Experiment::SquareConstant,
+        SolverKind::Pg,
+        [1.0, 0.0, 0.0063, 0.235, 0.453, 0.555],
+    ),
+    (
+        Experiment::SquareConstant,
+        SolverKind::Cpg,
+        [4.0, 3.0, 0.0001, 0.035, 0.050, 1.827],
+    ),
+];
+
+/// The paper's numbers for one row, if the paper has that row.
+pub fn paper_row(experiment: Experiment, solver: SolverKind) -> Option<[f64; 6]> {
+    PAPER_TABLE_I
+        .iter()
+        .find(|(e, s, _)| *e == experiment && *s == solver)
+        .map(|(_, _, v)| *v)
+}
