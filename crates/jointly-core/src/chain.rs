@@ -349,7 +349,7 @@ impl Chain {
             s.joint_values[i] = v;
             let parent = s.frames[i];
             let (rot, trans) = if j.kind.is_angular() {
-                let (sn, cs) = v.sin_cos();
+                let (sn, cs) = crate::fastmath::sin_cos(v);
                 (j.a + j.b * cs + j.c * sn, j.origin.translation)
             } else {
                 (j.a, j.origin.translation + j.axis_in_parent * v)

@@ -194,7 +194,8 @@ mod tests {
             let v = rotation_log(r.matrix());
             assert!(v.iter().all(|x| x.is_finite()));
             assert!(
-                (v - axis.into_inner() * angle).norm() < 1e-7 || angle > 3.14159,
+                (v - axis.into_inner() * angle).norm() < 1e-7
+                    || angle > std::f64::consts::PI - 1e-5,
                 "{k}"
             );
             assert!((v.norm() - angle).abs() < 1e-9, "{k}");

@@ -13,6 +13,7 @@
 
 pub mod chain;
 pub mod error;
+mod fastmath;
 pub mod frame;
 pub mod joint;
 pub mod robot;

@@ -1,6 +1,7 @@
 //! `step` and `solve_into` of J-IK, PG, CPG and priority allocate nothing
 //! after construction (a counting global allocator).
 #![allow(unsafe_code)] // test-only: a GlobalAlloc wrapper must be `unsafe impl`.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests may panic on broken fixtures
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::Arc;

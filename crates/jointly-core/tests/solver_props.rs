@@ -1,4 +1,5 @@
 //! Solver properties on random coupled chains (issue 4).
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests may panic on broken fixtures
 
 use std::sync::Arc;
 
@@ -63,6 +64,27 @@ fn setup(n: usize, params: &[f64], q: &[f64], noise: &[f64]) -> (Arc<Model>, Vec
     (model, seed, target)
 }
 
+/// Smallest singular value of J·N_C (position rows) at q.
+fn projected_sigma_min(model: &Model, q: &[f64]) -> f64 {
+    use nalgebra::DMatrix;
+    let n = model.dof();
+    let j = model.chain.jacobian(q).expect("jacobian");
+    let jp = DMatrix::from_fn(3, n, |r, c| j[(r, c)]);
+    let mut state = model.chain.state();
+    model.chain.update(&mut state, q).expect("fk");
+    let p = model.constraints.len();
+    let mut res = vec![0.0; p];
+    let mut rows = vec![0.0; p * n];
+    model
+        .constraints
+        .jacobian_into(&model.chain, &state, &mut res, &mut rows);
+    let c = DMatrix::from_row_slice(p, n, &rows);
+    let cp = c.clone().pseudo_inverse(1e-12).expect("pinv");
+    let nc = DMatrix::identity(n, n) - cp * c;
+    let sv = (jp * nc).singular_values();
+    sv.iter().copied().fold(f64::INFINITY, f64::min)
+}
+
 fn strict() -> Settings {
     Settings::default()
         .with_task_tolerance(1e-7)
@@ -81,6 +103,9 @@ proptest! {
         noise in prop::collection::vec(-0.15f64..0.15, 12),
     ) {
         let (model, seed, target) = setup(n, &params, &q, &noise);
+        // Reachable and away from singularities: the task Jacobian restricted
+        // to the constraint manifold is well conditioned at the goal.
+        prop_assume!(projected_sigma_min(&model, &seed) > 0.03);
         // priority: task < 1e-6, |c| < 1e-9
         let mut s = DiffIk::new(Arc::clone(&model), Method::Priority, strict());
         let mut qp = seed.clone();

@@ -1,5 +1,6 @@
 //! Solvers on a programmatic Harmony-like chain (8 joints, SHR polynomial on
 //! an elevation input + mirror), tracking a circle.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests may panic on broken fixtures
 
 use std::sync::Arc;
 

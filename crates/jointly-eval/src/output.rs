@@ -111,6 +111,8 @@ fn num(v: f64) -> String {
         "n/a".into()
     } else if v == 0.0 {
         "0".into()
+    } else if v.fract() == 0.0 && v.abs() < 1e6 {
+        format!("{v:.0}")
     } else if v.abs() < 1e-3 {
         format!("{v:.1e}")
     } else if v.abs() < 10.0 {

@@ -82,27 +82,32 @@ impl Elevation {
         if s < 1e-12 {
             return beta;
         }
-        let dbeta_dv = -r_perp / (s * len);
+        let g_v = -r_perp / (s * len);
+        // dβ/dθ_j = g·(dp_to/dθ_j − dp_from/dθ_j); for a revolute joint
+        // g·(z × w) = z·(w × g), so precompute the crosses with g.
         let n_to = chain.joints_above(self.to);
         let n_from = chain.joints_above(self.from);
+        let to_x_g = p_to.cross(&g_v);
+        let from_x_g = p_from.cross(&g_v);
         for (i, j) in chain.joints()[..n_to.max(n_from)].iter().enumerate() {
             let z = state.joint_axis(i);
+            let on_to = i < n_to;
+            let on_from = i < n_from;
             let d = if j.kind.is_angular() {
-                let p_j = state.joint_frame(i).translation;
-                let mut dv = Vector3::zeros();
-                if i < n_to {
-                    dv += z.cross(&(p_to - p_j));
+                let pj_x_g = state.joint_frame(i).translation.cross(&g_v);
+                let mut w = Vector3::zeros();
+                if on_to {
+                    w += to_x_g - pj_x_g;
                 }
-                if i < n_from {
-                    dv -= z.cross(&(p_from - p_j));
+                if on_from {
+                    w -= from_x_g - pj_x_g;
                 }
-                dv
+                z.dot(&w)
             } else {
-                let on_to = if i < n_to { 1.0 } else { 0.0 };
-                let on_from = if i < n_from { 1.0 } else { 0.0 };
-                z * (on_to - on_from)
+                let k = f64::from(u8::from(on_to)) - f64::from(u8::from(on_from));
+                k * z.dot(&g_v)
             };
-            g[j.variable] += j.multiplier * dbeta_dv.dot(&d);
+            g[j.variable] += j.multiplier * d;
         }
         beta
     }

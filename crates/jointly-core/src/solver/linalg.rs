@@ -158,8 +158,8 @@ impl GramPinv {
         // tmp = W Vᵀ y
         for k in 0..r {
             let mut s = 0.0;
-            for i in 0..r {
-                s += self.vecs[i * r + k] * y[i];
+            for (i, yi) in y[..r].iter().enumerate() {
+                s += self.vecs[i * r + k] * yi;
             }
             self.tmp[k] = s * self.weights[k];
         }

@@ -41,7 +41,8 @@ pub struct Settings {
     pub max_step: f64,
     /// Clamp q into the joint limits after every step. Default true.
     pub respect_limits: bool,
-    /// Iterations without progress before `Unreachable`. Default 10.
+    /// Iterations without progress (best merit down by < 0.1%) before
+    /// `Unreachable`. Default 30.
     pub stall_iterations: usize,
     /// Optional wall-clock budget for one `solve`, in microseconds.
     pub deadline_us: Option<u64>,
@@ -62,7 +63,7 @@ impl Default for Settings {
             dt: 0.01,
             max_step: 0.5,
             respect_limits: true,
-            stall_iterations: 10,
+            stall_iterations: 30,
             deadline_us: None,
         }
     }

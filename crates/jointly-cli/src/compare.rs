@@ -1,0 +1,43 @@
+//! `jointly compare <model> [--solvers …] --out DIR`: every built-in
+//! trajectory in the three planes; a Table I-style Markdown table, CSVs and plots.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use jointly_eval::experiment::{Experiment, run_all};
+use jointly_eval::output::{compare_markdown, write_compare};
+
+use crate::args::CompareArgs;
+use crate::progress::Progress;
+use crate::report::{self, CliError};
+
+/// Runs `jointly compare`.
+pub fn run(args: &CompareArgs) -> Result<(), CliError> {
+    let loaded = args.model.load()?;
+    let model = Arc::new(loaded.model);
+    let settings = args.settings.settings()?;
+    let spec = args.experiment.spec();
+    let total = (Experiment::ALL.len() * 3 * args.solvers.len() * spec.points) as u64;
+    let bar = Progress::new(total, "compare");
+    let results = run_all(
+        &model,
+        &Experiment::ALL,
+        &args.solvers,
+        settings,
+        &spec,
+        &mut || bar.inc(),
+    )
+    .map_err(|e| CliError(e.to_string()))?;
+    bar.finish();
+    let table = format!(
+        "# {}: solver comparison\n{}",
+        model.name,
+        compare_markdown(&results)
+    );
+    write_compare(Path::new(&args.out), &model, &results, &table)
+        .map_err(|e| CliError(e.to_string()))?;
+    report::print(&format!(
+        "{table}\nresults, CSVs and plots in {}\n",
+        args.out
+    ))
+}

@@ -1,0 +1,64 @@
+//! `jointly reproduce harmony [--json] [--out DIR]`: the paper's Table I for
+//! every solver, beside the paper's numbers; Fig. 4 plots with `--out`.
+
+use std::path::Path;
+use std::sync::Arc;
+use std::time::Instant;
+
+use jointly_eval::SolverKind;
+use jointly_eval::experiment::{Experiment, run_all};
+use jointly_eval::output::{table_markdown, table_rows, write_compare};
+
+use crate::args::ReproduceArgs;
+use crate::progress::Progress;
+use crate::report::{self, CliError};
+
+/// Runs `jointly reproduce`.
+pub fn run(args: &ReproduceArgs) -> Result<(), CliError> {
+    let start = Instant::now();
+    let loaded = jointly_urdf::load("harmony", &jointly_urdf::LoadOptions::default())?;
+    let model = Arc::new(loaded.model);
+    let settings = args.settings.settings()?;
+    let spec = args.experiment.spec();
+    let total = (Experiment::ALL.len() * 3 * SolverKind::ALL.len() * spec.points) as u64;
+    let bar = Progress::new(total, "reproduce");
+    let results = run_all(
+        &model,
+        &Experiment::ALL,
+        &SolverKind::ALL,
+        settings,
+        &spec,
+        &mut || bar.inc(),
+    )
+    .map_err(|e| CliError(e.to_string()))?;
+    bar.finish();
+    let rows = table_rows(&model, &results);
+    if args.json {
+        let text = serde_json::to_string(&serde_json::json!({ "rows": rows }))
+            .map_err(|e| CliError(e.to_string()))?;
+        report::print(&format!("{text}\n"))?;
+    } else {
+        let table = format!(
+            "# Table I on {} (ours | paper), aggregated over the frontal, sagittal and horizontal planes\n\
+             Eθ1 = max |θ1 − SHR(β_h)|, Eθ2 = max |θ2' + θ2| in degrees; E3D in mm; S_M in a.u. (rad/s³·s summed over joints).\n{}",
+            model.name,
+            table_markdown(&rows)
+        );
+        report::print(&format!(
+            "{table}\n({} trajectory points per run, {:.2} s)\n",
+            spec.points,
+            start.elapsed().as_secs_f64()
+        ))?;
+    }
+    if let Some(out) = &args.out {
+        let table = table_markdown(&rows);
+        write_compare(Path::new(out), &model, &results, &table)
+            .map_err(|e| CliError(e.to_string()))?;
+        if !args.json {
+            report::print(&format!(
+                "CSVs and plots (Fig. 4: constraint-*.svg/png) in {out}\n"
+            ))?;
+        }
+    }
+    Ok(())
+}

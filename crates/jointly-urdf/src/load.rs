@@ -1,0 +1,244 @@
+//! The one entry point: a model TOML, a bare URDF or a shipped model name to
+//! a [`Model`].
+
+use std::path::{Path, PathBuf};
+
+use jointly_core::{MimicMode, Model, Robot, TaskKind};
+
+use crate::error::{LoadError, LoadErrorKind};
+use crate::model_file::{self, Builder, RawModel};
+use crate::shipped;
+use crate::urdf::{UrdfRobot, read_urdf_file, read_urdf_str};
+
+/// Choices that complete or override a model file.
+///
+/// For a bare URDF, `tip` is required and the rest default to: base = URDF
+/// root, mimic = constraint, task = position. For a model TOML (file or
+/// shipped), every field that is `Some` **overrides** the file's key
+/// (`--tip`, `--base`, `--mimic`, `--task` on the command line win).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct LoadOptions {
+    /// Base link (default: the file's `base`, else the URDF root).
+    pub base: Option<String>,
+    /// Tip link (required for a bare URDF).
+    pub tip: Option<String>,
+    /// Mimic handling (default: the file's `mimic`, else constraint).
+    pub mimic: Option<MimicMode>,
+    /// Task kind (default: the file's `task`, else position).
+    pub task: Option<TaskKind>,
+}
+
+/// A loaded model with what it was loaded from.
+#[derive(Debug, Clone)]
+pub struct Loaded {
+    /// The model (chain, constraints, task, projected home). Its `warnings`
+    /// include every load warning.
+    pub model: Model,
+    /// The whole robot tree from the URDF.
+    pub robot: Robot,
+    /// The file (or `<name> (shipped)`) the model came from.
+    pub source: String,
+    /// Every warning (the same list as `model.warnings`).
+    pub warnings: Vec<String>,
+}
+
+/// Loads a model from `spec`: a model TOML path (`*.toml`), a bare URDF path
+/// (any other existing file; `options.tip` required), or a shipped model
+/// name (see [`crate::shipped_names`]). Existing files win over shipped
+/// names.
+///
+/// # Errors
+/// A [`LoadError`] naming the file, the line when known, and the item at
+/// fault (joint, link, key).
+///
+/// # Examples
+/// ```
+/// use jointly_urdf::{load, LoadOptions};
+/// let urdf = r#"<robot name="planar">
+///   <link name="base"/><link name="l1"/><link name="tip"/>
+///   <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+///     <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+///   <joint name="j1_tip" type="fixed"><parent link="l1"/><child link="tip"/>
+///     <origin xyz="1 0 0"/></joint>
+/// </robot>"#;
+/// let path = std::env::temp_dir().join(format!("jointly-doc-{}.urdf", std::process::id()));
+/// std::fs::write(&path, urdf).map_err(|e| e.to_string())?;
+/// let options = LoadOptions { tip: Some("tip".into()), ..Default::default() };
+/// let loaded = load(path.to_str().ok_or("path")?, &options)?;
+/// let tip = loaded.model.chain.fk(&[std::f64::consts::FRAC_PI_2])?;
+/// assert!((tip.translation.y - 1.0).abs() < 1e-12);
+/// # std::fs::remove_file(&path).ok();
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn load(spec: &str, options: &LoadOptions) -> Result<Loaded, LoadError> {
+    let path = Path::new(spec);
+    if path.is_file() {
+        let is_toml = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| LoadError::new(spec, LoadErrorKind::Io(e.to_string())))?;
+        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        return if is_toml {
+            load_model_str(&text, spec, &dir, options)
+        } else {
+            load_urdf_str(&text, spec, options)
+        };
+    }
+    if let Some(m) = shipped::find(spec) {
+        return load_shipped(m, options);
+    }
+    if path.exists() {
+        return Err(LoadError::new(
+            spec,
+            LoadErrorKind::Io("not a regular file".into()),
+        ));
+    }
+    let looks_like_path = spec.contains('/')
+        || spec.contains('\\')
+        || [".toml", ".urdf", ".xml"].iter().any(|e| spec.ends_with(e));
+    if looks_like_path {
+        return Err(LoadError::new(
+            spec,
+            LoadErrorKind::Io("file not found".into()),
+        ));
+    }
+    Err(LoadError::new(
+        spec,
+        LoadErrorKind::NotFound {
+            spec: spec.to_string(),
+            shipped: shipped::shipped_names().join(", "),
+        },
+    ))
+}
+
+/// Loads a bare URDF given as text; `file` names it in errors and in
+/// [`Loaded::source`]. `options.tip` is required.
+///
+/// # Errors
+/// See [`load`].
+pub fn load_urdf_str(text: &str, file: &str, options: &LoadOptions) -> Result<Loaded, LoadError> {
+    let urdf = read_urdf_str(text, file)?;
+    if options.tip.is_none() {
+        return Err(LoadError::new(
+            file,
+            LoadErrorKind::Invalid(format!(
+                "a bare URDF needs a tip link (--tip); leaf links: {}",
+                leaf_links(&urdf.robot).join(", ")
+            )),
+        ));
+    }
+    let raw = RawModel::default();
+    finish(&raw, text, file, &urdf, options, file)
+}
+
+/// Loads a model TOML given as text; `file` names it in errors, and its
+/// `urdf` key is resolved relative to `dir`.
+///
+/// # Errors
+/// See [`load`].
+pub fn load_model_str(
+    text: &str,
+    file: &str,
+    dir: &Path,
+    options: &LoadOptions,
+) -> Result<Loaded, LoadError> {
+    let raw = model_file::parse(text, file)?;
+    let urdf = urdf_of(&raw, text, file, |name| {
+        let p: PathBuf = dir.join(name);
+        if !p.is_file() {
+            return Err(format!("URDF file '{}' not found", p.display()));
+        }
+        Ok(UrdfSource::File(p))
+    })?;
+    finish(&raw, text, file, &urdf, options, file)
+}
+
+enum UrdfSource {
+    File(PathBuf),
+    Text(&'static str, String),
+}
+
+fn urdf_of(
+    raw: &RawModel,
+    text: &str,
+    file: &str,
+    resolve: impl Fn(&str) -> Result<UrdfSource, String>,
+) -> Result<UrdfRobot, LoadError> {
+    let Some(u) = raw.urdf() else {
+        return Err(LoadError::new(
+            file,
+            LoadErrorKind::MissingKey {
+                key: "urdf".into(),
+                context: String::new(),
+            },
+        ));
+    };
+    let line = Some(crate::error::line_of(text, u.span().start));
+    match resolve(u.get_ref()).map_err(|m| LoadError::at(file, line, LoadErrorKind::Invalid(m)))? {
+        UrdfSource::File(p) => read_urdf_file(&p),
+        UrdfSource::Text(t, name) => read_urdf_str(t, &name),
+    }
+}
+
+fn load_shipped(
+    m: &'static shipped::ShippedModel,
+    options: &LoadOptions,
+) -> Result<Loaded, LoadError> {
+    let file = format!("{} (shipped)", m.toml_file);
+    let raw = model_file::parse(m.toml, &file)?;
+    let urdf = urdf_of(&raw, m.toml, &file, |name| {
+        m.urdfs
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(n, t)| UrdfSource::Text(t, format!("{n} (shipped)")))
+            .ok_or_else(|| {
+                format!(
+                    "URDF '{name}' is not embedded with shipped model '{}'",
+                    m.name
+                )
+            })
+    })?;
+    finish(
+        &raw,
+        m.toml,
+        &file,
+        &urdf,
+        options,
+        &format!("{} (shipped)", m.name),
+    )
+}
+
+fn finish(
+    raw: &RawModel,
+    text: &str,
+    file: &str,
+    urdf: &UrdfRobot,
+    options: &LoadOptions,
+    source: &str,
+) -> Result<Loaded, LoadError> {
+    let model = Builder {
+        text,
+        file,
+        urdf,
+        options,
+    }
+    .build(raw)?;
+    let warnings = model.warnings.clone();
+    Ok(Loaded {
+        model,
+        robot: urdf.robot.clone(),
+        source: source.to_string(),
+        warnings,
+    })
+}
+
+/// Links that are no joint's parent (candidate tips).
+pub fn leaf_links(robot: &Robot) -> Vec<String> {
+    robot
+        .links
+        .iter()
+        .filter(|l| !robot.joints.iter().any(|j| &j.parent == *l))
+        .cloned()
+        .collect()
+}
