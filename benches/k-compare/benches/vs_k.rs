@@ -32,11 +32,12 @@ fn fk_jacobian(c: &mut Criterion) {
         };
         let model = jointly_urdf::load(&format!("{ROOT}/{urdf}"), &opts).expect("jointly loads").model;
         let chain = &model.chain;
-        let q: Vec<f64> = (0..chain.dof()).map(|i| 0.1 + 0.05 * i as f64).collect();
+        // a posture inside the limits: home nudged
+        let q: Vec<f64> = model.home.iter().map(|v| v + 0.05).collect();
         let kc = k_chain(urdf, tip);
         assert_eq!(kc.dof(), chain.dof(), "{name}: same chain");
         // same answer first
-        kc.set_joint_positions(&q).expect("k q");
+        kc.set_joint_positions_unchecked(&q);
         kc.update_transforms();
         let kj = k::jacobian(&kc);
         let jj = chain.jacobian(&q).expect("jacobian");

@@ -134,3 +134,50 @@ fn allocations_per_solve() {
         "allocations per solve exploded"
     );
 }
+
+/// The QP solver's `step` through the common API: allocations per step are
+/// measured and bounded (Clarabel allocates internally; jointly adds none).
+#[test]
+fn qp_solver_step_allocations_are_measured() {
+    use jointly_core::solver::{Settings, Solver, Target};
+    use jointly_core::{ConstraintSet, Frame, Joint, JointKind, MimicMode, Model, Robot, TaskKind};
+    use std::sync::Arc;
+    let o = |x: f64| Frame::from_xyz_rpy([x, 0.0, 0.0], [0.0; 3]);
+    let mut r = Robot::new("arm").with_link("l0");
+    for i in 0..8 {
+        let axis = if i % 2 == 0 {
+            [0.0, 0.0, 1.0]
+        } else {
+            [0.0, 1.0, 0.0]
+        };
+        r = r.with_link(&format!("l{}", i + 1)).with_joint(
+            Joint::new(
+                &format!("j{i}"),
+                JointKind::Revolute,
+                &format!("l{i}"),
+                &format!("l{}", i + 1),
+            )
+            .with_origin(o(0.12))
+            .with_axis(axis),
+        );
+    }
+    let chain = r.chain(None, "l8", MimicMode::Constraint).expect("chain");
+    let lin =
+        jointly_core::constraint::Linear::new(&chain, "j1", &[("j3", -1.0)], 0.0).expect("lin");
+    let set = ConstraintSet::new(&chain, vec![Box::new(lin)]).expect("set");
+    let model = Arc::new(
+        Model::new("arm", chain, set, TaskKind::Position, Some(vec![0.1; 8])).expect("model"),
+    );
+    let mut s = jointly_qp::qp_solver(Arc::clone(&model), Settings::default().with_dt(0.05));
+    let mut q = model.home.clone();
+    let t = Target::position([0.5, 0.3, 0.4]);
+    s.step(&mut q, &t).expect("first step builds the solver");
+    let steps = 50;
+    let a = ALLOCS.load(Ordering::Relaxed);
+    for _ in 0..steps {
+        s.step(&mut q, &t).expect("step");
+    }
+    let per_step = (ALLOCS.load(Ordering::Relaxed) - a) as f64 / steps as f64;
+    println!("QP solver: {per_step} allocations per step (all inside Clarabel)");
+    assert!(per_step <= 2.0, "{per_step} allocations per step");
+}

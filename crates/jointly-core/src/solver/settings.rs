@@ -44,8 +44,28 @@ pub struct Settings {
     /// Iterations without progress (best merit down by < 0.1%) before
     /// `Unreachable`. Default 30.
     pub stall_iterations: usize,
-    /// Optional wall-clock budget for one `solve`, in microseconds.
+    /// Optional wall-clock budget for one `solve`, in microseconds. The
+    /// global solver ([`crate::solver::GlobalSolver`]) uses
+    /// [`crate::solver::DEFAULT_GLOBAL_DEADLINE_US`] (5 ms) when `None`.
     pub deadline_us: Option<u64>,
+    /// Global solve: restarts from random configurations before giving up
+    /// (besides the deadline). Default 100 000 (the deadline ends first).
+    pub max_restarts: usize,
+    /// Global solve: iteration cap of one attempt (from the seed or one
+    /// restart). Default 60.
+    pub attempt_iterations: usize,
+    /// Global solve: iterations without progress (best merit down by
+    /// < 0.1%) that end an attempt and trigger a restart. Default 8.
+    pub restart_stall_iterations: usize,
+    /// Global solve, Levenberg-Marquardt damping λ = `lm_error_damping`·E +
+    /// `lm_damping` with E = ½‖e‖² the task error (Sugihara 2011). Default 1.0.
+    pub lm_error_damping: f64,
+    /// Global solve: constant part of the LM damping λ (m², rad²).
+    /// Default 1e-6.
+    pub lm_damping: f64,
+    /// Global solve: RNG seed of the random restarts. Batch target `i` uses
+    /// the stream `stream_seed(rng_seed, i)`. Default 0.
+    pub rng_seed: u64,
 }
 
 impl Default for Settings {
@@ -65,6 +85,12 @@ impl Default for Settings {
             respect_limits: true,
             stall_iterations: 30,
             deadline_us: None,
+            max_restarts: 100_000,
+            attempt_iterations: 60,
+            restart_stall_iterations: 8,
+            lm_error_damping: 1.0,
+            lm_damping: 1e-6,
+            rng_seed: 0,
         }
     }
 }
@@ -106,4 +132,16 @@ with! {
     with_stall_iterations: stall_iterations: usize,
     /// Sets [`Settings::deadline_us`].
     with_deadline_us: deadline_us: Option<u64>,
+    /// Sets [`Settings::max_restarts`].
+    with_max_restarts: max_restarts: usize,
+    /// Sets [`Settings::attempt_iterations`].
+    with_attempt_iterations: attempt_iterations: usize,
+    /// Sets [`Settings::restart_stall_iterations`].
+    with_restart_stall_iterations: restart_stall_iterations: usize,
+    /// Sets [`Settings::lm_error_damping`].
+    with_lm_error_damping: lm_error_damping: f64,
+    /// Sets [`Settings::lm_damping`].
+    with_lm_damping: lm_damping: f64,
+    /// Sets [`Settings::rng_seed`].
+    with_rng_seed: rng_seed: u64,
 }

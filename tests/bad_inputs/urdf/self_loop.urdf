@@ -1,0 +1,7 @@
+<?xml version="1.0"?>
+<robot name="r">
+  <link name="a"/>
+  <link name="selfish"/>
+  <joint name="j1" type="revolute"><parent link="a"/><child link="selfish"/><origin xyz="0 0 0.1" rpy="0 0 0"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+  <joint name="jself" type="revolute"><parent link="selfish"/><child link="selfish"/><origin xyz="0 0 0.1" rpy="0 0 0"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+</robot>
