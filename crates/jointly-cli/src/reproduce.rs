@@ -40,7 +40,7 @@ pub fn run(args: &ReproduceArgs) -> Result<(), CliError> {
     } else {
         let table = format!(
             "# Table I on {} (ours | paper), aggregated over the frontal, sagittal and horizontal planes\n\
-             Eθ1 = max |θ1 − SHR(β_h)|, Eθ2 = max |θ2' + θ2| in degrees; E3D in mm; S_M in a.u. (rad/s³·s summed over joints).\n{}",
+             Eθ1 = max |θ1 − SHR(β_h)|, Eθ2 = max |θ2' + θ2| in degrees; E3D in mm; S_M = Σ_joints ∫|d³θ/dt³| dt in rad/s² (the paper: a.u.).\n{}",
             model.name,
             table_markdown(&rows)
         );

@@ -4,7 +4,7 @@
 use nalgebra::{Matrix3, Vector3};
 
 use crate::error::{Error, Result};
-use crate::frame::{Frame, skew};
+use crate::frame::Frame;
 use crate::joint::{JointKind, Limits, Mimic};
 use crate::robot::{Robot, TreeIndex};
 
@@ -43,13 +43,13 @@ pub struct ChainJoint {
     pub multiplier: f64,
     /// See `multiplier`.
     pub offset: f64,
-    // Precomputed pieces of origin · motion(q):
-    // revolute: R = a + cos(q)·b + sin(q)·c ; prismatic: R = origin.rotation.
-    a: Matrix3<f64>,
-    b: Matrix3<f64>,
-    c: Matrix3<f64>,
-    /// origin.rotation · axis
-    axis_in_parent: Vector3<f64>,
+    // The joint's frame is stored axis-aligned (its z axis is the joint
+    // axis): `aligned` maps the previous joint's aligned frame to this
+    // joint's aligned frame at q = 0, so the motion is a rotation about (or a
+    // translation along) z: two columns of a 3×3 mix, no general rotation.
+    aligned: Frame,
+    aligned_is_identity: bool,
+    angular: bool,
 }
 
 /// A link on the chain: the frame of movable joint `after` (or the base when
@@ -91,7 +91,8 @@ pub struct Chain {
 pub struct KinematicState {
     q: Vec<f64>,
     joint_values: Vec<f64>,
-    /// frames[0] = base, frames[i + 1] = frame of movable joint i after its motion.
+    /// frames[0] = base, frames[i + 1] = axis-aligned frame of movable joint i
+    /// after its motion.
     frames: Vec<Frame>,
     /// World (base) axis of each movable joint.
     axes: Vec<Vector3<f64>>,
@@ -111,7 +112,10 @@ impl KinematicState {
     pub fn tip(&self) -> &Frame {
         &self.tip
     }
-    /// The frame of movable joint `i` (after its motion) in base coordinates.
+    /// A frame of movable joint `i` (after its motion) in base coordinates:
+    /// its origin is the joint origin and its z axis the joint axis (the
+    /// URDF joint frame rotated so that z is the axis; use
+    /// [`Chain::link_frame`] for the frame of the joint's child link).
     pub fn joint_frame(&self, i: usize) -> &Frame {
         &self.frames[i + 1]
     }
@@ -136,19 +140,21 @@ impl Chain {
             offset: Frame::identity(),
         }];
         let mut pending = Frame::identity();
+        // Rotation from the true frame of the last movable joint to its
+        // axis-aligned frame (identity for the base).
+        let mut prev_align = Matrix3::identity();
         for &ji in path {
             let j = &robot.joints[ji];
             if j.kind.is_movable() {
                 let origin = pending.compose(&j.origin);
                 pending = Frame::identity();
                 let axis = j.axis / j.axis.norm();
-                let r = origin.rotation;
-                let (a, b, c) = if j.kind.is_angular() {
-                    let a = r * axis * axis.transpose();
-                    (a, r - a, r * skew(&axis))
-                } else {
-                    (r, Matrix3::zeros(), Matrix3::zeros())
-                };
+                let align = align_z(&axis);
+                let pt = prev_align.transpose();
+                let aligned = Frame::new(pt * origin.rotation * align, pt * origin.translation);
+                let aligned_is_identity =
+                    (aligned.rotation - Matrix3::identity()).abs().max() < 1e-15;
+                prev_align = align;
                 let limits = if j.kind == JointKind::Continuous {
                     Limits {
                         velocity: j.limits.velocity,
@@ -167,22 +173,21 @@ impl Chain {
                     variable: joints.len(),
                     multiplier: 1.0,
                     offset: 0.0,
-                    a,
-                    b,
-                    c,
-                    axis_in_parent: r * axis,
+                    aligned,
+                    aligned_is_identity,
+                    angular: j.kind.is_angular(),
                 });
                 links.push(ChainLink {
                     name: j.child.clone(),
                     after: Some(joints.len() - 1),
-                    offset: Frame::identity(),
+                    offset: Frame::new(align.transpose(), Vector3::zeros()),
                 });
             } else {
                 pending = pending.compose(&j.origin);
                 links.push(ChainLink {
                     name: j.child.clone(),
                     after: joints.len().checked_sub(1),
-                    offset: pending,
+                    offset: Frame::new(prev_align.transpose(), Vector3::zeros()).compose(&pending),
                 });
             }
         }
@@ -254,7 +259,7 @@ impl Chain {
             variables,
             variable_limits,
             links,
-            tip_offset: pending,
+            tip_offset: Frame::new(prev_align.transpose(), Vector3::zeros()).compose(&pending),
             mimic_mode,
             warnings,
         })
@@ -348,16 +353,27 @@ impl Chain {
             let v = j.multiplier * s.q[j.variable] + j.offset;
             s.joint_values[i] = v;
             let parent = s.frames[i];
-            let (rot, trans) = if j.kind.is_angular() {
-                let (sn, cs) = crate::fastmath::sin_cos(v);
-                (j.a + j.b * cs + j.c * sn, j.origin.translation)
+            let m = if j.aligned_is_identity {
+                parent.rotation
             } else {
-                (j.a, j.origin.translation + j.axis_in_parent * v)
+                parent.rotation * j.aligned.rotation
             };
-            s.axes[i] = parent.rotation * j.axis_in_parent;
+            let mut p = parent.translation + parent.rotation * j.aligned.translation;
+            let z = m.column(2).into_owned();
+            let rotation = if j.angular {
+                // m · Rz(v)
+                let (sn, cs) = crate::fastmath::sin_cos(v);
+                let c0 = m.column(0);
+                let c1 = m.column(1);
+                Matrix3::from_columns(&[c0 * cs + c1 * sn, c1 * cs - c0 * sn, z])
+            } else {
+                p += z * v;
+                m
+            };
+            s.axes[i] = z;
             s.frames[i + 1] = Frame {
-                rotation: parent.rotation * rot,
-                translation: parent.translation + parent.rotation * trans,
+                rotation,
+                translation: p,
             };
         }
         s.tip = s.frames[self.joints.len()].compose(&self.tip_offset);
@@ -424,7 +440,7 @@ impl Chain {
             let z = &state.axes[i];
             let col = &mut out[6 * j.variable..6 * j.variable + 6];
             let m = j.multiplier;
-            if j.kind.is_angular() {
+            if j.angular {
                 let r = w - state.frames[i + 1].translation;
                 let l = z.cross(&r);
                 col[0] += m * l.x;
@@ -742,5 +758,18 @@ mod tests {
         let mut s = other.state();
         chain.update(&mut s, &[FRAC_PI_2, 0.0]).unwrap();
         assert_close(s.tip().translation.as_slice(), &[0.0, 1.5, 0.0], 1e-12);
+    }
+}
+
+/// A rotation whose z column is the unit vector `a` (maps e_z to `a`).
+fn align_z(a: &Vector3<f64>) -> Matrix3<f64> {
+    let z = Vector3::z();
+    if (a - z).norm() < 1e-15 {
+        return Matrix3::identity();
+    }
+    match nalgebra::Rotation3::rotation_between(&z, a) {
+        Some(r) => *r.matrix(),
+        // a = −z: half turn about x
+        None => Matrix3::new(1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0),
     }
 }

@@ -147,6 +147,17 @@ pub enum Error {
         /// Actual length.
         got: usize,
     },
+    /// A solver setting out of its range (NaN, negative, zero where it
+    /// must be positive).
+    #[error("setting '{field}' is {value}, expected {expected}")]
+    InvalidSetting {
+        /// The [`crate::solver::Settings`] field.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// The valid range.
+        expected: &'static str,
+    },
     /// A NaN or infinite input value.
     #[error("{what} has a non-finite value at index {index}")]
     NonFiniteInput {

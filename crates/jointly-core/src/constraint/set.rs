@@ -29,6 +29,21 @@ impl ConstraintSet {
     /// [`Error::DependentTwice`], [`Error::SelfCoupling`],
     /// [`Error::ConstraintCycle`], or a dependent index out of range.
     pub fn new(chain: &Chain, items: Vec<Box<dyn JointEquality>>) -> Result<Self> {
+        Self::from_arcs(chain, items.into_iter().map(Arc::from).collect())
+    }
+
+    /// This set plus `extra` constraints, validated together (e.g. a user's
+    /// own constraints next to those of a shipped model).
+    ///
+    /// # Errors
+    /// As [`ConstraintSet::new`].
+    pub fn extended(&self, chain: &Chain, extra: Vec<Box<dyn JointEquality>>) -> Result<Self> {
+        let mut items = self.items.clone();
+        items.extend(extra.into_iter().map(Arc::<dyn JointEquality>::from));
+        Self::from_arcs(chain, items)
+    }
+
+    fn from_arcs(chain: &Chain, items: Vec<Arc<dyn JointEquality>>) -> Result<Self> {
         let n = chain.dof();
         let mut owner: Vec<Option<usize>> = vec![None; n];
         for (k, c) in items.iter().enumerate() {
@@ -63,7 +78,7 @@ impl ConstraintSet {
         let mut stack_path: Vec<usize> = Vec::new();
         fn visit(
             k: usize,
-            items: &[Box<dyn JointEquality>],
+            items: &[Arc<dyn JointEquality>],
             owner: &[Option<usize>],
             mark: &mut [u8],
             path: &mut Vec<usize>,
@@ -97,10 +112,7 @@ impl ConstraintSet {
             }
         }
         let names: Arc<[String]> = items.iter().map(|c| c.name().to_string()).collect();
-        Ok(Self {
-            items: items.into_iter().map(Arc::from).collect(),
-            names,
-        })
+        Ok(Self { items, names })
     }
 
     /// Number of constraints.

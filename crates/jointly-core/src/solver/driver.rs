@@ -83,6 +83,21 @@ impl<R: StepRule> IkSolver<R> {
         self.settings = settings;
     }
 
+    /// The shared model.
+    pub fn model_arc(&self) -> &Arc<Model> {
+        &self.model
+    }
+
+    /// FK and errors (no Jacobians) at `q` into the workspace.
+    ///
+    /// # Errors
+    /// q of the wrong length or non-finite.
+    pub fn evaluate_errors(&mut self, q: &[f64], target: &Target) -> Result<&Workspace> {
+        let model = Arc::clone(&self.model);
+        self.ws.evaluate_errors(&model, q, target)?;
+        Ok(&self.ws)
+    }
+
     fn task_ok(&self) -> bool {
         self.ws.position_error < self.settings.task_tolerance
             && self.ws.orientation_error < self.settings.orientation_tolerance
@@ -153,6 +168,7 @@ impl<R: StepRule> Solver for IkSolver<R> {
     }
 
     fn step(&mut self, q: &mut [f64], target: &Target) -> Result<StepInfo> {
+        self.settings.validate()?;
         self.ws.check(q, target)?;
         let model = Arc::clone(&self.model);
         self.ws.evaluate(&model, q, target)?;
@@ -167,6 +183,7 @@ impl<R: StepRule> Solver for IkSolver<R> {
 
     fn solve_into(&mut self, q: &mut [f64], target: &Target, report: &mut Report) -> Result<()> {
         let start = Instant::now();
+        self.settings.validate()?;
         self.ws.check(q, target)?;
         let model = Arc::clone(&self.model);
         if report.constraint_errors.values().len() != model.constraints.len() {

@@ -9,6 +9,7 @@
 
 mod diff;
 mod driver;
+mod global;
 pub mod linalg;
 mod report;
 mod settings;
@@ -17,6 +18,11 @@ mod workspace;
 
 pub use diff::{DiffIk, Differential, Method, PgMode};
 pub use driver::{IkSolver, StepRule};
+pub use global::{
+    DEFAULT_GLOBAL_DEADLINE_US, GlobalReport, GlobalSolver, Levenberg, Seeds, SplitMix64,
+    mid_range, random_reachable_targets, sample_within_limits, solve_batch, solve_sequential,
+    stream_seed,
+};
 pub use linalg::Pinv;
 pub use report::{ConstraintErrors, Infeasibility, Report, Status, StepInfo};
 pub use settings::Settings;

@@ -2,6 +2,7 @@
 
 use super::diff::PgMode;
 use super::linalg::Pinv;
+use crate::error::Error;
 
 /// Settings shared by every solver. `Default` gives the values used to
 /// reproduce the paper; `with_*` methods change one field.
@@ -52,13 +53,13 @@ pub struct Settings {
     /// (besides the deadline). Default 100 000 (the deadline ends first).
     pub max_restarts: usize,
     /// Global solve: iteration cap of one attempt (from the seed or one
-    /// restart). Default 60.
+    /// restart). Default 30.
     pub attempt_iterations: usize,
     /// Global solve: iterations without progress (best merit down by
-    /// < 0.1%) that end an attempt and trigger a restart. Default 8.
+    /// < 0.1%) that end an attempt and trigger a restart. Default 4.
     pub restart_stall_iterations: usize,
     /// Global solve, Levenberg-Marquardt damping λ = `lm_error_damping`·E +
-    /// `lm_damping` with E = ½‖e‖² the task error (Sugihara 2011). Default 1.0.
+    /// `lm_damping` with E = ½‖e‖² the task error (Sugihara 2011). Default 0.1.
     pub lm_error_damping: f64,
     /// Global solve: constant part of the LM damping λ (m², rad²).
     /// Default 1e-6.
@@ -86,9 +87,9 @@ impl Default for Settings {
             stall_iterations: 30,
             deadline_us: None,
             max_restarts: 100_000,
-            attempt_iterations: 60,
-            restart_stall_iterations: 8,
-            lm_error_damping: 1.0,
+            attempt_iterations: 30,
+            restart_stall_iterations: 4,
+            lm_error_damping: 0.1,
             lm_damping: 1e-6,
             rng_seed: 0,
         }
@@ -144,4 +145,71 @@ with! {
     with_lm_damping: lm_damping: f64,
     /// Sets [`Settings::rng_seed`].
     with_rng_seed: rng_seed: u64,
+}
+
+impl Settings {
+    /// Checks every number: tolerances, `dt` and `max_step` must be > 0
+    /// (+∞ allowed), gains and dampings finite and ≥ 0. Called by every
+    /// solve and step, so bad settings give a typed error instead of NaN.
+    ///
+    /// # Errors
+    /// [`Error::InvalidSetting`] naming the first bad field.
+    ///
+    /// # Examples
+    /// ```
+    /// use jointly_core::solver::Settings;
+    /// assert!(Settings::default().validate().is_ok());
+    /// let err = Settings::default().with_task_tolerance(f64::NAN).validate().unwrap_err();
+    /// assert!(err.to_string().contains("task_tolerance"));
+    /// ```
+    pub fn validate(&self) -> Result<(), Error> {
+        const POSITIVE: &str = "a number > 0";
+        const NON_NEGATIVE: &str = "a finite number >= 0";
+        let positive = [
+            ("task_tolerance", self.task_tolerance),
+            ("orientation_tolerance", self.orientation_tolerance),
+            ("joint_tolerance", self.joint_tolerance),
+            ("constraint_tolerance", self.constraint_tolerance),
+            ("dt", self.dt),
+            ("max_step", self.max_step),
+        ];
+        for (field, value) in positive {
+            if value.is_nan() || value <= 0.0 {
+                return Err(Error::InvalidSetting {
+                    field,
+                    value,
+                    expected: POSITIVE,
+                });
+            }
+        }
+        let (p1, p2) = match self.pinv {
+            Pinv::Svd { threshold } => (("pinv.threshold", threshold), ("pinv.threshold", 0.0)),
+            Pinv::Dls {
+                max_damping,
+                threshold,
+            } => (
+                ("pinv.max_damping", max_damping),
+                ("pinv.threshold", threshold),
+            ),
+            Pinv::Fixed { damping } => (("pinv.damping", damping), ("pinv.damping", 0.0)),
+        };
+        let non_negative = [
+            ("gain", self.gain),
+            ("regularization", self.regularization),
+            ("lm_error_damping", self.lm_error_damping),
+            ("lm_damping", self.lm_damping),
+            p1,
+            p2,
+        ];
+        for (field, value) in non_negative {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(Error::InvalidSetting {
+                    field,
+                    value,
+                    expected: NON_NEGATIVE,
+                });
+            }
+        }
+        Ok(())
+    }
 }

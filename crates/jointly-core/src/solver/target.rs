@@ -32,13 +32,13 @@ impl Target {
 
     /// A full pose target: position and unit quaternion `[w, x, y, z]`
     /// (normalised here).
+    /// A zero or non-finite quaternion gives a non-finite target, which
+    /// every solver rejects.
     pub fn pose(p: [f64; 3], quaternion_wxyz: [f64; 4]) -> Self {
-        let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-            quaternion_wxyz[0],
-            quaternion_wxyz[1],
-            quaternion_wxyz[2],
-            quaternion_wxyz[3],
-        ));
+        // Scale first so that huge components do not overflow the norm.
+        let m = quaternion_wxyz.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        let w = quaternion_wxyz.map(|v| v / m);
+        let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w[0], w[1], w[2], w[3]));
         Self {
             position: Vector3::new(p[0], p[1], p[2]),
             orientation: Some(*q.to_rotation_matrix().matrix()),

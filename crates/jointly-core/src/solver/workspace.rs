@@ -96,7 +96,14 @@ impl Workspace {
                 pe2 += ep[i] * ep[i];
             }
         }
-        self.position_error = pe2.sqrt();
+        self.position_error = if pe2.is_finite() {
+            pe2.sqrt()
+        } else {
+            // Huge targets (|e| > 1e154): the overflow-free norm.
+            (0..3)
+                .filter(|&i| target.mask[i])
+                .fold(0.0_f64, |n, i| n.hypot(ep[i]))
+        };
         self.orientation_error = 0.0;
         if let Some(rt) = &target.orientation {
             let eo = rotation_log(&(rt * tip.rotation.transpose()));

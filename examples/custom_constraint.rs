@@ -1,0 +1,88 @@
+//! A user-defined joint equality constraint, no change to jointly needed:
+//! keep the elbow flexion of the Harmony arm at a sinusoidal function of the
+//! shoulder flexion, θ_elbow = −0.8 − 0.3·sin(θ_flexion), next to the shipped
+//! SHR and parallelogram constraints.
+//!
+//! Run: `cargo run --release --example custom_constraint`
+
+use std::sync::Arc;
+
+use jointly::JointEquality;
+use jointly::solver::{Settings, Solver, Target};
+use jointly::{Chain, KinematicState, Model, SolverKind};
+
+/// θ_elbow = −0.8 − 0.3·sin(θ_flexion).
+#[derive(Debug)]
+struct ElbowFollowsShoulder {
+    elbow: usize,
+    sources: [usize; 1],
+}
+
+impl JointEquality for ElbowFollowsShoulder {
+    fn name(&self) -> &str {
+        "elbow_follows_shoulder"
+    }
+    fn kind(&self) -> &'static str {
+        "custom"
+    }
+    fn dependent(&self) -> usize {
+        self.elbow
+    }
+    fn sources(&self) -> &[usize] {
+        &self.sources
+    }
+    fn residual(&self, _chain: &Chain, s: &KinematicState) -> f64 {
+        let q = s.q();
+        q[self.elbow] - (-0.8 - 0.3 * q[self.sources[0]].sin())
+    }
+    fn residual_gradient(&self, chain: &Chain, s: &KinematicState, g: &mut [f64]) -> f64 {
+        g.fill(0.0);
+        g[self.elbow] = 1.0;
+        g[self.sources[0]] = 0.3 * s.q()[self.sources[0]].cos();
+        self.residual(chain, s)
+    }
+    fn describe(&self, chain: &Chain) -> String {
+        format!(
+            "{} = -0.8 - 0.3·sin({})",
+            chain.variable_joint(self.elbow).name,
+            chain.variable_joint(self.sources[0]).name
+        )
+    }
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let shipped = jointly::load("harmony", &Default::default())?.model;
+    let chain = shipped.chain.clone();
+    let elbow = chain.require_variable("right_elbow_flexion")?;
+    let flexion = chain.require_variable("right_shoulder_flexion")?;
+    // Our constraint next to the shipped ones, validated together.
+    let ours: Vec<Box<dyn JointEquality>> = vec![Box::new(ElbowFollowsShoulder {
+        elbow,
+        sources: [flexion],
+    })];
+    let all = shipped.constraints.extended(&chain, ours)?;
+    for c in all.iter() {
+        println!("{:10} {}", c.kind(), c.describe(&chain));
+    }
+    let model = Arc::new(Model::new(
+        "harmony+custom",
+        chain,
+        all,
+        shipped.task,
+        Some(shipped.home.clone()),
+    )?);
+    let mut q = model.home.clone();
+    let home = model.chain.fk(&q)?.translation;
+    let mut solver = SolverKind::Qp.build(Arc::clone(&model), Settings::default());
+    let report = solver.solve(
+        &mut q,
+        &Target::position([home.x + 0.03, home.y, home.z + 0.02]),
+    )?;
+    println!(
+        "{:?}: hand error {:.1e} m, largest constraint residual {:.1e} rad",
+        report.status,
+        report.position_error,
+        report.constraint_errors.max_abs()
+    );
+    Ok(())
+}
