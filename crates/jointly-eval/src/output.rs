@@ -243,8 +243,9 @@ pub fn write_track(
 }
 
 /// Writes every run's CSVs under `dir/<experiment>/<plane>/`, the plots
-/// (constraint error vs time like the paper's Fig. 4, task path against the
-/// target, iterations per point) and `dir/table.md` / `dir/metrics.json`.
+/// (constraint error vs time like the paper's Fig. 4, on a log10 scale so
+/// that all solvers show; task path against the target; iterations per
+/// point) and `dir/table.md` / `dir/metrics.json`.
 ///
 /// # Errors
 /// [`ExperimentError::Io`] naming the file.
@@ -304,7 +305,8 @@ pub fn write_compare(
                     .iter()
                     .filter_map(|r| {
                         r.data.constraint_residuals.get(name).map(|v| {
-                            let pts = r.data.t.iter().zip(v).map(|(t, c)| (*t, c.abs())).collect();
+                            // log scale: the solvers span 1e-10° to 10°
+                            let pts = r.data.t.iter().zip(v).map(|(t, c)| (*t, c.abs().max(1e-12).log10())).collect();
                             (r.solver.label().to_string(), pts)
                         })
                     })
@@ -317,7 +319,7 @@ pub fn write_compare(
                         plane.as_str()
                     ),
                     "t [s]",
-                    "|error| [deg]",
+                    "log10 |error| [deg] (floor 1e-12)",
                     &series,
                 )
                 .map_err(|er| io(&sub, er))?;
