@@ -35,6 +35,9 @@ pub enum Command {
     Compare(CompareArgs),
     /// Reproduce the paper's Table I on the shipped Harmony model.
     Reproduce(ReproduceArgs),
+    /// Global IK on many targets (random reachable or from a CSV file):
+    /// success rate, time percentiles, iterations, restarts.
+    Bench(BenchArgs),
 }
 
 /// How URDF `<mimic>` joints are handled.
@@ -193,12 +196,16 @@ fn parse_speed(s: &str) -> Result<Speed, String> {
         .map_err(|e: jointly_eval::trajectory::ParseEnumError| e.to_string())
 }
 
-fn parse_solvers(s: &str) -> Result<Vec<SolverKind>, String> {
+/// A comma-separated list of solvers (`jik,pg,qp`).
+#[derive(Debug, Clone)]
+pub struct SolverList(pub Vec<SolverKind>);
+
+fn parse_solvers(s: &str) -> Result<SolverList, String> {
     let v = SolverKind::parse_list(s).map_err(|e| e.to_string())?;
     if v.is_empty() {
         return Err("no solver given".into());
     }
-    Ok(v)
+    Ok(SolverList(v))
 }
 
 /// `jointly track`.
@@ -233,7 +240,7 @@ pub struct TrackArgs {
     pub seed: u64,
     /// Solvers, comma separated.
     #[arg(long, default_value = "cpg", value_parser = parse_solvers)]
-    pub solver: Vec<SolverKind>,
+    pub solver: SolverList,
     /// Output directory.
     #[arg(long)]
     pub out: String,
@@ -279,7 +286,7 @@ pub struct CompareArgs {
     pub model: ModelArgs,
     /// Solvers, comma separated.
     #[arg(long, default_value = "jik,pg,cpg,priority,qp", value_parser = parse_solvers)]
-    pub solvers: Vec<SolverKind>,
+    pub solvers: SolverList,
     /// Output directory.
     #[arg(long)]
     pub out: String,
@@ -316,4 +323,46 @@ pub struct ReproduceArgs {
     /// Solver settings.
     #[command(flatten)]
     pub settings: SettingsArgs,
+}
+
+/// Task of `jointly bench`'s targets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum BenchTask {
+    /// Position and orientation.
+    Pose,
+    /// Position only.
+    Position,
+}
+
+/// `jointly bench`.
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// The model.
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// CSV of targets, one per row: `x,y,z,qw,qx,qy,qz` or `x,y,z`
+    /// (blank lines and lines starting with `#` are skipped).
+    #[arg(long, value_name = "FILE")]
+    pub targets: Option<String>,
+    /// Number of random reachable targets (without --targets).
+    #[arg(long, default_value_t = 1000)]
+    pub n: usize,
+    /// Seed posture (default: the middle of the joint ranges).
+    #[arg(long, value_name = "a,b,…", allow_hyphen_values = true)]
+    pub seed_q: Option<String>,
+    /// Task of the targets (default: the model's task).
+    #[arg(long, value_enum)]
+    pub task: Option<BenchTask>,
+    /// Time budget per target (µs).
+    #[arg(long, value_name = "U", default_value_t = 5000)]
+    pub timeout_us: u64,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_name = "K")]
+    pub threads: Option<usize>,
+    /// RNG seed of the random targets and restarts.
+    #[arg(long, default_value_t = 1)]
+    pub rng_seed: u64,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
 }

@@ -17,12 +17,12 @@ pub fn run(args: &CompareArgs) -> Result<(), CliError> {
     let model = Arc::new(loaded.model);
     let settings = args.settings.settings()?;
     let spec = args.experiment.spec();
-    let total = (Experiment::ALL.len() * 3 * args.solvers.len() * spec.points) as u64;
+    let total = (Experiment::ALL.len() * 3 * args.solvers.0.len() * spec.points) as u64;
     let bar = Progress::new(total, "compare");
     let results = run_all(
         &model,
         &Experiment::ALL,
-        &args.solvers,
+        &args.solvers.0,
         settings,
         &spec,
         &mut || bar.inc(),

@@ -49,7 +49,7 @@ pub fn run(args: &TrackArgs) -> Result<(), CliError> {
             .map_err(|e| CliError(e.to_string()))?,
     };
     let settings = args.settings.settings()?;
-    let solvers = &args.solver;
+    let solvers = &args.solver.0;
     let bar = Progress::new((trajectory.len() * solvers.len()) as u64, "track");
     let mut runs = Vec::new();
     for &k in solvers {
