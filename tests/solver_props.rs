@@ -1,11 +1,12 @@
-//! Solver properties on random coupled chains (issue 4).
+//! Solver properties on random coupled chains (issue 4): J-IK, PG, CPG,
+//! priority and QP through the common API.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests may panic on broken fixtures
 
 use std::sync::Arc;
 
-use jointly_core::constraint::{Input, JointEquality, Linear, Polynomial, Units};
-use jointly_core::solver::{DiffIk, Method, Settings, Solver, Status, Target};
-use jointly_core::{ConstraintSet, Frame, Joint, JointKind, MimicMode, Model, Robot, TaskKind};
+use jointly::core::constraint::{Input, JointEquality, Linear, Polynomial, Units};
+use jointly::core::solver::{DiffIk, Method, Settings, Solver, Status, Target};
+use jointly::core::{ConstraintSet, Frame, Joint, JointKind, MimicMode, Model, Robot, TaskKind};
 use proptest::prelude::*;
 
 /// A random revolute chain of `n` joints with random axes and link offsets,
@@ -114,13 +115,20 @@ proptest! {
         prop_assert!(rep.status.is_converged(), "{:?}", rep);
         prop_assert!(rep.position_error < 1e-6);
         prop_assert!(rep.constraint_errors.max_abs() < 1e-9);
+        // qp: the same, with hard equalities (limits off: the random chain has none)
+        let mut s = jointly::qp::qp_solver(Arc::clone(&model), strict());
+        let mut qq = seed.clone();
+        let rep = s.solve(&mut qq, &target).expect("solve");
+        prop_assert!(rep.status.is_converged(), "{:?}", rep);
+        prop_assert!(rep.position_error < 1e-6);
+        prop_assert!(rep.constraint_errors.max_abs() < 1e-9);
         // cpg: both thresholds. The paper's perturbation Δq_i = −k(θ_i − θ̄_i)
         // treats θ̄ as constant, which is not a descent direction of H when θ̄
         // depends on other joints: on random chains it can stall at |c| > 0
         // (README, limitations). The exact-gradient mode descends H inside
         // the task's null space and must meet both thresholds.
         prop_assume!(n >= 8);
-        let settings = strict().with_pg_mode(jointly_core::solver::PgMode::ExactGradient);
+        let settings = strict().with_pg_mode(jointly::core::solver::PgMode::ExactGradient);
         let mut s = DiffIk::new(Arc::clone(&model), Method::Cpg, settings);
         let mut qc = seed.clone();
         let rep = s.solve(&mut qc, &target).expect("solve");
@@ -145,7 +153,7 @@ proptest! {
         // so it must end below J-IK. (The paper's perturbation treats θ̄ as
         // constant and is not a descent direction on every chain; it is
         // checked on the Harmony model, where the paper used it.)
-        let pg = strict().with_pg_mode(jointly_core::solver::PgMode::ExactGradient);
+        let pg = strict().with_pg_mode(jointly::core::solver::PgMode::ExactGradient);
         for (k, (m, settings)) in [(Method::Jik, strict()), (Method::Pg, pg)].into_iter().enumerate() {
             let mut s = DiffIk::new(Arc::clone(&model), m, settings);
             let mut qq = seed.clone();
@@ -245,7 +253,7 @@ fn non_finite_inputs_are_errors_not_nan() {
 #[test]
 fn exact_gradient_mode_also_converges() {
     let model = planar();
-    let settings = Settings::default().with_pg_mode(jointly_core::solver::PgMode::ExactGradient);
+    let settings = Settings::default().with_pg_mode(jointly::core::solver::PgMode::ExactGradient);
     let mut s = DiffIk::new(Arc::clone(&model), Method::Cpg, settings);
     let mut q = vec![0.3, 0.4, 0.4];
     let rep = s
