@@ -70,42 +70,45 @@ impl Elevation {
         let p_from = chain.link_origin(state, self.from);
         let v = p_to - p_from;
         let r = &self.reference;
-        let beta = v.cross(r).norm().atan2(v.dot(r));
-        let len = v.norm();
-        if len < 1e-300 {
+        let vr = v.dot(r);
+        let cr = v.cross(r).norm(); // |v| sin β
+        let beta = cr.atan2(vr);
+        let len2 = v.norm_squared();
+        // At β = 0 or π (sin β < 1e-12) the gradient is set to zero.
+        if len2 < 1e-300 || cr * cr < 1e-24 * len2 {
             return beta;
         }
-        let u = v / len;
-        // dβ/dv = −r⊥ / (|r⊥| |v|), r⊥ = r − (r·u) u, |r⊥| = sin β.
-        let r_perp = r - u * r.dot(&u);
-        let s = r_perp.norm();
-        if s < 1e-12 {
-            return beta;
-        }
-        let g_v = -r_perp / (s * len);
+        // dβ/dv = −r⊥ / (|v| sin β) with r⊥ = r − (r·v̂) v̂.
+        let g_v = (v * (vr / len2) - r) / cr;
         // dβ/dθ_j = g·(dp_to/dθ_j − dp_from/dθ_j); for a revolute joint
         // g·(z × w) = z·(w × g), so precompute the crosses with g.
         let n_to = chain.joints_above(self.to);
         let n_from = chain.joints_above(self.from);
         let to_x_g = p_to.cross(&g_v);
         let from_x_g = p_from.cross(&g_v);
+        // joints above both links move v rigidly: dv = z × v
+        let both_x_g = to_x_g - from_x_g;
         for (i, j) in chain.joints()[..n_to.max(n_from)].iter().enumerate() {
             let z = state.joint_axis(i);
             let on_to = i < n_to;
             let on_from = i < n_from;
-            let d = if j.kind.is_angular() {
+            let d = if on_to && on_from {
+                if j.kind.is_angular() {
+                    z.dot(&both_x_g)
+                } else {
+                    0.0
+                }
+            } else if j.kind.is_angular() {
                 let pj_x_g = state.joint_frame(i).translation.cross(&g_v);
-                let mut w = Vector3::zeros();
                 if on_to {
-                    w += to_x_g - pj_x_g;
+                    z.dot(&(to_x_g - pj_x_g))
+                } else {
+                    -z.dot(&(from_x_g - pj_x_g))
                 }
-                if on_from {
-                    w -= from_x_g - pj_x_g;
-                }
-                z.dot(&w)
+            } else if on_to {
+                z.dot(&g_v)
             } else {
-                let k = f64::from(u8::from(on_to)) - f64::from(u8::from(on_from));
-                k * z.dot(&g_v)
+                -z.dot(&g_v)
             };
             g[j.variable] += j.multiplier * d;
         }
