@@ -8,7 +8,7 @@ use std::sync::Arc;
 use jointly_core::Model;
 use jointly_core::solver::{IkSolver, Infeasibility, Settings, Status, StepRule, Workspace};
 
-use crate::{QpError, QpProblem, QpStep, box_bounds};
+use crate::{QpError, QpOptions, QpProblem, QpStep, box_bounds};
 
 /// The QP step rule (see the module docs). Converges when the task error and
 /// every |c| < `Settings::constraint_tolerance`.
@@ -60,7 +60,20 @@ impl QpRule {
         let p = model.constraints.len();
         let limits = model.chain.limits();
         Self {
-            qp: QpStep::new(n, 6, p).ok(),
+            // The IK loop re-linearises and re-solves every iteration, so
+            // each QP need not be solved to 1e-11: 1e-9 takes 12% fewer
+            // instructions (callgrind, Harmony circle) for the same final
+            // accuracy (|c| < 1e-10 rad is still the exit test).
+            qp: QpStep::with_options(
+                n,
+                6,
+                p,
+                QpOptions {
+                    tolerance: 1e-9,
+                    ..QpOptions::default()
+                },
+            )
+            .ok(),
             jac: vec![0.0; 6 * n],
             err: [0.0; 6],
             eq: vec![0.0; p * n],
