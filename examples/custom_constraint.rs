@@ -8,7 +8,7 @@
 use std::sync::Arc;
 
 use jointly::JointEquality;
-use jointly::solver::{Settings, Solver, Target};
+use jointly::solver::{Settings, Target};
 use jointly::{Chain, KinematicState, Model, SolverKind};
 
 /// θ_elbow = −0.8 − 0.3·sin(θ_flexion).

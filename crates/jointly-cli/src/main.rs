@@ -6,8 +6,10 @@
 //! subcommand: `check.rs`, `fk.rs`, `solve.rs`, `track.rs`, `compare.rs`,
 //! `reproduce.rs`; shared arguments in `args.rs`, printing
 //! helpers in `report.rs`.
+#![forbid(unsafe_code)]
 
 mod args;
+mod bench;
 mod check;
 mod compare;
 mod fk;
@@ -44,5 +46,6 @@ fn run(cli: &Cli) -> Result<(), CliError> {
         Command::Track(a) => track::run(a),
         Command::Compare(a) => compare::run(a),
         Command::Reproduce(a) => reproduce::run(a),
+        Command::Bench(a) => bench::run(a),
     }
 }

@@ -1,0 +1,252 @@
+//! `jointly bench <model> [--targets FILE] [--n N] [--seed-q=q…] [--task pose|position]
+//! [--timeout-us U] [--threads K] [--json]`: global IK on many targets.
+//!
+//! Targets come from FILE (CSV rows `x,y,z,qw,qx,qy,qz` or `x,y,z`) or are N
+//! random reachable ones (q uniform within the limits, projected onto the
+//! constraints, FK). Every target is solved by `GlobalSolver` from the same
+//! seed (default: the middle of the joint ranges) with the RNG stream
+//! `stream_seed(rng_seed, i)`, exactly as `solve_batch` does, so the answers
+//! do not depend on `--threads`. `time_us` of a target is its own solve time.
+
+use std::fmt::Write;
+use std::sync::Arc;
+use std::time::Instant;
+
+use jointly_core::TaskKind;
+use jointly_core::solver::{
+    GlobalReport, GlobalSolver, Settings, Target, mid_range, random_reachable_targets, stream_seed,
+};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::args::{BenchArgs, BenchTask};
+use crate::fk::parse_q;
+use crate::progress::Progress;
+use crate::report::{self, CliError};
+
+#[derive(Serialize)]
+struct TimeJson {
+    p50: f64,
+    p95: f64,
+    p99: f64,
+    mean: f64,
+}
+
+#[derive(Serialize)]
+struct SolutionJson<'a> {
+    q: &'a [f64],
+    success: bool,
+    time_us: f64,
+    iterations: usize,
+    restarts: usize,
+}
+
+#[derive(Serialize)]
+struct BenchJson<'a> {
+    n: usize,
+    success_rate: f64,
+    time_us: TimeJson,
+    solutions: Vec<SolutionJson<'a>>,
+}
+
+/// Parses a targets CSV: `x,y,z` (position) or `x,y,z,qw,qx,qy,qz` (pose)
+/// per row; `position_only` drops the orientation of 7-column rows. Errors
+/// name the file and the line.
+pub fn parse_targets(file: &str, text: &str, position_only: bool) -> Result<Vec<Target>, CliError> {
+    let mut out = Vec::new();
+    for (k, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let at = |msg: String| CliError(format!("{file}:{}: {msg}", k + 1));
+        let mut v = Vec::with_capacity(7);
+        for (i, item) in line.split(',').map(str::trim).enumerate() {
+            match item.parse::<f64>() {
+                Ok(x) if x.is_finite() => v.push(x),
+                _ => {
+                    return Err(at(format!(
+                        "column {} '{item}' is not a finite number",
+                        i + 1
+                    )));
+                }
+            }
+        }
+        let t = match v.len() {
+            3 => Target::position([v[0], v[1], v[2]]),
+            7 if position_only => Target::position([v[0], v[1], v[2]]),
+            7 => {
+                let norm = (v[3] * v[3] + v[4] * v[4] + v[5] * v[5] + v[6] * v[6]).sqrt();
+                if norm < 1e-12 {
+                    return Err(at("the quaternion (qw,qx,qy,qz) is zero".into()));
+                }
+                Target::pose([v[0], v[1], v[2]], [v[3], v[4], v[5], v[6]])
+            }
+            c => {
+                return Err(at(format!(
+                    "{c} columns, expected 3 (x,y,z) or 7 (x,y,z,qw,qx,qy,qz)"
+                )));
+            }
+        };
+        out.push(t);
+    }
+    if out.is_empty() {
+        return Err(CliError(format!("{file}: no targets")));
+    }
+    Ok(out)
+}
+
+/// Nearest-rank percentile of sorted values.
+fn percentile(sorted: &[f64], p: f64) -> f64 {
+    if sorted.is_empty() {
+        return 0.0;
+    }
+    let rank = (p * sorted.len() as f64).ceil() as usize;
+    sorted[rank.clamp(1, sorted.len()) - 1]
+}
+
+/// Runs `jointly bench`.
+pub fn run(args: &BenchArgs) -> Result<(), CliError> {
+    let loaded = args.model.load()?;
+    let model = Arc::new(loaded.model);
+    let task = match args.task {
+        Some(BenchTask::Pose) => TaskKind::Pose,
+        Some(BenchTask::Position) => TaskKind::Position,
+        None => model.task,
+    };
+    let (targets, source) = match &args.targets {
+        Some(file) => {
+            let text = std::fs::read_to_string(file)
+                .map_err(|e| CliError(format!("cannot read {file}: {e}")))?;
+            (
+                parse_targets(file, &text, task == TaskKind::Position)?,
+                file.clone(),
+            )
+        }
+        None => {
+            if args.n == 0 {
+                return Err(CliError("--n must be at least 1".into()));
+            }
+            (
+                random_reachable_targets(&model, args.n, task, args.rng_seed)?,
+                format!("random reachable, rng seed {}", args.rng_seed),
+            )
+        }
+    };
+    let seed = match &args.seed_q {
+        Some(s) => {
+            parse_q(Some(s), &model.chain).map_err(|e| CliError(e.0.replace("--q", "--seed-q")))?
+        }
+        None => mid_range(&model),
+    };
+    if args.timeout_us == 0 {
+        return Err(CliError("--timeout-us must be at least 1".into()));
+    }
+    let settings = Settings::default()
+        .with_deadline_us(Some(args.timeout_us))
+        .with_rng_seed(args.rng_seed);
+    let mut pool = rayon::ThreadPoolBuilder::new();
+    if let Some(k) = args.threads {
+        if k == 0 {
+            return Err(CliError("--threads must be at least 1".into()));
+        }
+        pool = pool.num_threads(k);
+    }
+    let pool = pool
+        .build()
+        .map_err(|e| CliError(format!("cannot start the worker threads: {e}")))?;
+    let threads = pool.current_num_threads();
+    let progress = Progress::new(targets.len() as u64, "bench");
+    let wall = Instant::now();
+    let results: Result<Vec<GlobalReport>, jointly_core::Error> = pool.install(|| {
+        targets
+            .par_iter()
+            .enumerate()
+            .map_init(
+                || GlobalSolver::new(Arc::clone(&model), settings),
+                |solver, (i, t)| {
+                    let r = solver.solve(&seed, t, stream_seed(settings.rng_seed, i as u64));
+                    progress.inc();
+                    r
+                },
+            )
+            .collect()
+    });
+    let wall = wall.elapsed();
+    progress.finish();
+    let results = results?;
+    let n = results.len();
+    let ok = results.iter().filter(|r| r.success).count();
+    let success_rate = ok as f64 / n as f64;
+    let mut times: Vec<f64> = results.iter().map(|r| r.time.as_secs_f64() * 1e6).collect();
+    let mean = times.iter().sum::<f64>() / n as f64;
+    times.sort_by(f64::total_cmp);
+    let time = TimeJson {
+        p50: percentile(&times, 0.50),
+        p95: percentile(&times, 0.95),
+        p99: percentile(&times, 0.99),
+        mean,
+    };
+    if args.json {
+        let out = BenchJson {
+            n,
+            success_rate,
+            time_us: time,
+            solutions: results
+                .iter()
+                .map(|r| SolutionJson {
+                    q: &r.q,
+                    success: r.success,
+                    time_us: r.time.as_secs_f64() * 1e6,
+                    iterations: r.iterations,
+                    restarts: r.restarts,
+                })
+                .collect(),
+        };
+        let text = serde_json::to_string(&out).map_err(|e| CliError(e.to_string()))?;
+        return report::print(&format!("{text}\n"));
+    }
+    let iters: Vec<usize> = results.iter().map(|r| r.iterations).collect();
+    let restarts: Vec<usize> = results.iter().map(|r| r.restarts).collect();
+    let mean_of = |v: &[usize]| v.iter().sum::<usize>() as f64 / n as f64;
+    let max_of = |v: &[usize]| v.iter().copied().max().unwrap_or(0);
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "model: {}  joints: {}  constraints: {}  task: {}",
+        model.name,
+        model.dof(),
+        model.constraints.len(),
+        task.as_str()
+    );
+    let _ = writeln!(
+        s,
+        "targets: {n} ({source})  timeout: {} µs  threads: {threads}",
+        args.timeout_us
+    );
+    let _ = writeln!(s, "success: {:.2}% ({ok}/{n})", success_rate * 100.0);
+    let _ = writeln!(
+        s,
+        "time per target (µs): p50 {:.1}  p95 {:.1}  p99 {:.1}  mean {:.1}  max {:.1}",
+        time.p50,
+        time.p95,
+        time.p99,
+        time.mean,
+        times.last().copied().unwrap_or(0.0)
+    );
+    let _ = writeln!(
+        s,
+        "iterations: mean {:.1}  max {}   restarts: mean {:.2}  max {}",
+        mean_of(&iters),
+        max_of(&iters),
+        mean_of(&restarts),
+        max_of(&restarts)
+    );
+    let _ = writeln!(
+        s,
+        "wall: {:.3} s ({:.0} targets/s)",
+        wall.as_secs_f64(),
+        n as f64 / wall.as_secs_f64().max(1e-12)
+    );
+    report::print(&s)
+}

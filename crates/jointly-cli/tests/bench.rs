@@ -1,0 +1,198 @@
+//! `jointly bench`: the JSON shape, the text summary, --targets files with
+//! 3 and 7 columns (answers checked by FK), and bad files (exit 1, one line
+//! naming the file and the line).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::process::{Command, Output};
+
+use jointly_urdf::load;
+use serde_json::Value;
+
+fn jointly(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_jointly"))
+        .args(args)
+        .output()
+        .expect("run jointly")
+}
+
+fn json(args: &[&str]) -> Value {
+    let o = jointly(args);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    serde_json::from_slice(&o.stdout).expect("valid JSON")
+}
+
+fn tmp(name: &str, text: &str) -> String {
+    let dir = std::env::temp_dir().join(format!("jointly-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.to_string_lossy().into_owned()
+}
+
+fn q_of(sol: &Value) -> Vec<f64> {
+    sol["q"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+/// (w, x, y, z) of the rotation of a frame (Shepperd's method).
+fn quaternion(r: &impl std::ops::Index<(usize, usize), Output = f64>) -> [f64; 4] {
+    let m = |i: usize, j: usize| r[(i, j)];
+    let tr = m(0, 0) + m(1, 1) + m(2, 2);
+    if tr > 0.0 {
+        let s = (tr + 1.0).sqrt() * 2.0;
+        [
+            0.25 * s,
+            (m(2, 1) - m(1, 2)) / s,
+            (m(0, 2) - m(2, 0)) / s,
+            (m(1, 0) - m(0, 1)) / s,
+        ]
+    } else if m(0, 0) > m(1, 1) && m(0, 0) > m(2, 2) {
+        let s = (1.0 + m(0, 0) - m(1, 1) - m(2, 2)).sqrt() * 2.0;
+        [
+            (m(2, 1) - m(1, 2)) / s,
+            0.25 * s,
+            (m(0, 1) + m(1, 0)) / s,
+            (m(0, 2) + m(2, 0)) / s,
+        ]
+    } else if m(1, 1) > m(2, 2) {
+        let s = (1.0 + m(1, 1) - m(0, 0) - m(2, 2)).sqrt() * 2.0;
+        [
+            (m(0, 2) - m(2, 0)) / s,
+            (m(0, 1) + m(1, 0)) / s,
+            0.25 * s,
+            (m(1, 2) + m(2, 1)) / s,
+        ]
+    } else {
+        let s = (1.0 + m(2, 2) - m(0, 0) - m(1, 1)).sqrt() * 2.0;
+        [
+            (m(1, 0) - m(0, 1)) / s,
+            (m(0, 2) + m(2, 0)) / s,
+            (m(1, 2) + m(2, 1)) / s,
+            0.25 * s,
+        ]
+    }
+}
+
+#[test]
+fn json_shape_of_random_targets() {
+    let v = json(&["bench", "iiwa14", "--n", "20", "--json", "--threads", "2"]);
+    let obj = v.as_object().unwrap();
+    let mut keys: Vec<&str> = obj.keys().map(String::as_str).collect();
+    keys.sort_unstable();
+    assert_eq!(keys, ["n", "solutions", "success_rate", "time_us"]);
+    assert_eq!(v["n"], 20);
+    let rate = v["success_rate"].as_f64().unwrap();
+    assert!((0.9..=1.0).contains(&rate), "{rate}");
+    let mut tk: Vec<&str> = v["time_us"]
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(String::as_str)
+        .collect();
+    tk.sort_unstable();
+    assert_eq!(tk, ["mean", "p50", "p95", "p99"]);
+    let t = &v["time_us"];
+    let (p50, p95, p99) = (
+        t["p50"].as_f64().unwrap(),
+        t["p95"].as_f64().unwrap(),
+        t["p99"].as_f64().unwrap(),
+    );
+    assert!(0.0 < p50 && p50 <= p95 && p95 <= p99);
+    let sols = v["solutions"].as_array().unwrap();
+    assert_eq!(sols.len(), 20);
+    let ok = sols.iter().filter(|s| s["success"] == true).count();
+    assert!((rate - ok as f64 / 20.0).abs() < 1e-12);
+    for s in sols {
+        let mut sk: Vec<&str> = s.as_object().unwrap().keys().map(String::as_str).collect();
+        sk.sort_unstable();
+        assert_eq!(sk, ["iterations", "q", "restarts", "success", "time_us"]);
+        assert_eq!(q_of(s).len(), 7);
+        assert!(s["time_us"].as_f64().unwrap() > 0.0);
+        assert!(s["iterations"].is_u64() && s["restarts"].is_u64());
+    }
+    // the answers do not depend on the thread count
+    let one = json(&["bench", "iiwa14", "--n", "20", "--json", "--threads", "1"]);
+    for (a, b) in sols.iter().zip(one["solutions"].as_array().unwrap()) {
+        assert_eq!(q_of(a), q_of(b));
+    }
+}
+
+#[test]
+fn text_summary() {
+    let o = jointly(&["bench", "panda", "--n", "10", "--task", "position"]);
+    assert_eq!(o.status.code(), Some(0));
+    let s = String::from_utf8_lossy(&o.stdout);
+    for needle in [
+        "success:",
+        "p50",
+        "p95",
+        "p99",
+        "mean",
+        "iterations:",
+        "restarts:",
+        "task: position",
+    ] {
+        assert!(s.contains(needle), "{needle} missing in {s}");
+    }
+}
+
+#[test]
+fn targets_file_with_3_and_7_columns() {
+    let model = load("panda", &Default::default()).unwrap().model;
+    let q1 = [0.3, -0.4, 0.2, -2.0, 0.1, 1.5, 0.5];
+    let q2 = [-0.5, 0.2, -0.3, -1.5, 0.4, 2.0, -0.7];
+    let f1 = model.chain.fk(&q1).unwrap();
+    let f2 = model.chain.fk(&q2).unwrap();
+    let quat = quaternion(&f2.rotation);
+    let p1 = f1.translation;
+    let p2 = f2.translation;
+    let text = format!(
+        "# x,y,z[,qw,qx,qy,qz]\n{},{},{}\n\n{},{},{},{},{},{},{}\n",
+        p1.x, p1.y, p1.z, p2.x, p2.y, p2.z, quat[0], quat[1], quat[2], quat[3]
+    );
+    let file = tmp("targets.csv", &text);
+    let v = json(&["bench", "panda", "--targets", &file, "--json"]);
+    assert_eq!(v["n"], 2);
+    let sols = v["solutions"].as_array().unwrap();
+    assert_eq!(sols[0]["success"], true);
+    assert_eq!(sols[1]["success"], true);
+    let a = model.chain.fk(&q_of(&sols[0])).unwrap();
+    assert!((a.translation - p1).norm() < 1e-5);
+    let b = model.chain.fk(&q_of(&sols[1])).unwrap();
+    assert!((b.translation - p2).norm() < 1e-5);
+    let rel = f2.rotation * b.rotation.transpose();
+    let angle = (0.5 * (rel.trace() - 1.0)).clamp(-1.0, 1.0).acos();
+    assert!(angle < 1e-5, "orientation error {angle}");
+}
+
+#[test]
+fn bad_targets_file_names_file_and_line() {
+    for (name, text, needle) in [
+        ("cols.csv", "0.3,0.0,0.5\n0.1,0.2\n", ":2:"),
+        ("nan.csv", "# header\n0.3,0.0,0.5\n\n0.1,abc,0.3\n", ":4:"),
+        ("quat.csv", "0.3,0.0,0.5,0,0,0,0\n", ":1:"),
+    ] {
+        let file = tmp(name, text);
+        let o = jointly(&["bench", "panda", "--targets", &file]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{name}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+        assert!(err.contains(&format!("{file}{needle}")), "{name}: {err}");
+        assert!(!err.contains("panicked"));
+    }
+    let o = jointly(&["bench", "panda", "--targets", "/nonexistent/t.csv"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("/nonexistent/t.csv"));
+    let empty = tmp("empty.csv", "# nothing\n");
+    let o = jointly(&["bench", "panda", "--targets", &empty]);
+    assert_eq!(o.status.code(), Some(1));
+}

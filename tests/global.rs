@@ -1,0 +1,224 @@
+//! Global IK (`GlobalSolver`, `solve_batch`): every reported success is
+//! checked by FK against its target, limits hold, the constraints of the
+//! coupled models hold at the answer, batch equals sequential bit for bit,
+//! and unreachable targets end `Unreachable` within the time budget.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::sync::Arc;
+
+use jointly::solver::{
+    GlobalReport, GlobalSolver, Seeds, Settings, Status, Target, random_reachable_targets,
+    solve_batch, solve_sequential,
+};
+use jointly::{Model, TaskKind};
+
+fn shipped(name: &str) -> Arc<Model> {
+    Arc::new(
+        jointly::load(name, &Default::default())
+            .expect("shipped")
+            .model,
+    )
+}
+
+/// FK at the answer against the target, the limits and the constraints.
+fn check_answer(model: &Model, target: &Target, r: &GlobalReport, tol: f64) {
+    for (v, l) in r.q.iter().zip(model.chain.limits()) {
+        assert!(
+            l.contains(*v),
+            "{}: q {v} outside [{}, {}]",
+            model.name,
+            l.lower,
+            l.upper
+        );
+    }
+    if !r.success {
+        return;
+    }
+    let f = model.chain.fk(&r.q).unwrap();
+    let dp = (f.translation - target.position).norm();
+    assert!(
+        dp < tol,
+        "{}: position error {dp} at a reported success",
+        model.name
+    );
+    assert!((dp - r.position_error).abs() < 1e-12);
+    if let Some(rt) = target.orientation {
+        let rel = rt * f.rotation.transpose();
+        let angle = (0.5 * (rel.trace() - 1.0)).clamp(-1.0, 1.0).acos();
+        assert!(
+            angle < tol,
+            "{}: orientation error {angle} at a reported success",
+            model.name
+        );
+    }
+    let mut state = model.chain.state();
+    model.chain.update(&mut state, &r.q).unwrap();
+    let c = model.constraints.max_abs_residual(&model.chain, &state);
+    assert!(
+        c < 1e-9,
+        "{}: constraint residual {c} at a reported success",
+        model.name
+    );
+}
+
+fn success_rate(rs: &[GlobalReport]) -> f64 {
+    rs.iter().filter(|r| r.success).count() as f64 / rs.len() as f64
+}
+
+#[test]
+fn full_pose_on_panda_and_iiwa14_checked_by_fk() {
+    for name in ["panda", "iiwa14"] {
+        let model = shipped(name);
+        let targets = random_reachable_targets(&model, 300, TaskKind::Pose, 7).unwrap();
+        // generous budget: this test checks answers, not speed (tests run in parallel)
+        let settings = Settings::default().with_deadline_us(Some(50_000));
+        let rs = solve_batch(&model, &targets, Seeds::MidRange, settings).unwrap();
+        for (t, r) in targets.iter().zip(&rs) {
+            check_answer(&model, t, r, 1e-5);
+        }
+        let rate = success_rate(&rs);
+        assert!(rate >= 0.99, "{name}: success rate {rate}");
+    }
+}
+
+#[test]
+fn position_only_targets() {
+    let model = shipped("panda");
+    let targets = random_reachable_targets(&model, 100, TaskKind::Position, 3).unwrap();
+    assert!(targets.iter().all(|t| t.orientation.is_none()));
+    let rs = solve_sequential(
+        &model,
+        &targets,
+        Seeds::Home,
+        Settings::default().with_deadline_us(Some(50_000)),
+    )
+    .unwrap();
+    for (t, r) in targets.iter().zip(&rs) {
+        check_answer(&model, t, r, 1e-5);
+        assert_eq!(r.orientation_error, 0.0);
+    }
+    assert!(success_rate(&rs) >= 0.99);
+}
+
+#[test]
+fn coupled_models_keep_their_constraints() {
+    for name in ["dobot-magician", "harmony"] {
+        let model = shipped(name);
+        assert!(!model.constraints.is_empty(), "{name} has constraints");
+        let targets = random_reachable_targets(&model, 100, TaskKind::Position, 11).unwrap();
+        let settings = Settings::default().with_deadline_us(Some(50_000));
+        let rs = solve_batch(&model, &targets, Seeds::MidRange, settings).unwrap();
+        for (t, r) in targets.iter().zip(&rs) {
+            check_answer(&model, t, r, 1e-5);
+            if r.success {
+                assert!(
+                    r.constraint_error < 1e-9,
+                    "{name}: |c| = {}",
+                    r.constraint_error
+                );
+            }
+        }
+        let rate = success_rate(&rs);
+        assert!(rate >= 0.95, "{name}: success rate {rate}");
+    }
+}
+
+#[test]
+fn batch_equals_sequential_bit_for_bit() {
+    let model = shipped("panda");
+    let mut targets = random_reachable_targets(&model, 200, TaskKind::Pose, 5).unwrap();
+    // a few unreachable ones: they end on the restart cap, not the clock
+    for k in 0..3 {
+        targets.insert(k * 50, Target::position([3.0, 0.0, f64::from(k as u8)]));
+    }
+    // no clock in the stopping rule: only the restart cap ends a search
+    let settings = Settings::default()
+        .with_deadline_us(Some(u64::MAX))
+        .with_max_restarts(20)
+        .with_rng_seed(99);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let par = pool.install(|| solve_batch(&model, &targets, Seeds::MidRange, settings).unwrap());
+    let seq = solve_sequential(&model, &targets, Seeds::MidRange, settings).unwrap();
+    assert_eq!(par.len(), seq.len());
+    for (i, (a, b)) in par.iter().zip(&seq).enumerate() {
+        let qa: Vec<u64> = a.q.iter().map(|v| v.to_bits()).collect();
+        let qb: Vec<u64> = b.q.iter().map(|v| v.to_bits()).collect();
+        assert_eq!(qa, qb, "target {i}: q differs");
+        assert_eq!(a.status, b.status, "target {i}");
+        assert_eq!(a.iterations, b.iterations, "target {i}");
+        assert_eq!(a.restarts, b.restarts, "target {i}");
+        assert_eq!(a.position_error.to_bits(), b.position_error.to_bits());
+        assert_eq!(a.orientation_error.to_bits(), b.orientation_error.to_bits());
+    }
+    assert_eq!(par[0].status, Status::Unreachable);
+    assert_eq!(par[0].restarts, 20);
+    // another RNG seed gives other restarts on the unreachable targets
+    let other = solve_sequential(
+        &model,
+        &targets[..1],
+        Seeds::MidRange,
+        settings.with_rng_seed(100),
+    )
+    .unwrap();
+    assert_ne!(other[0].q, seq[0].q);
+}
+
+#[test]
+fn unreachable_ends_within_the_budget() {
+    let model = shipped("iiwa14");
+    let mut solver = GlobalSolver::new(Arc::clone(&model), Settings::default());
+    let seed = model.home.clone();
+    for target in [
+        Target::position([5.0, 0.0, 0.0]),
+        Target::pose([0.0, 0.0, 3.0], [1.0, 0.0, 0.0, 0.0]),
+    ] {
+        // the machine may preempt one run; the budget must hold on at least one of 3
+        let mut best = f64::INFINITY;
+        for k in 0..3 {
+            let r = solver.solve(&seed, &target, k).unwrap();
+            assert_eq!(r.status, Status::Unreachable);
+            assert!(!r.success);
+            assert!(r.restarts > 0);
+            check_answer(&model, &target, &r, 1e-5);
+            best = best.min(r.time.as_secs_f64());
+        }
+        assert!(best >= 0.005 * 0.99, "gave up early: {best} s");
+        assert!(best <= 0.005 * 1.1, "over budget: {best} s");
+    }
+}
+
+#[test]
+fn same_rng_seed_same_answer() {
+    let model = shipped("panda");
+    let targets = random_reachable_targets(&model, 20, TaskKind::Pose, 8).unwrap();
+    let s = Settings::default()
+        .with_deadline_us(Some(u64::MAX))
+        .with_max_restarts(50);
+    let a = solve_sequential(&model, &targets, Seeds::Home, s).unwrap();
+    let b = solve_sequential(&model, &targets, Seeds::Home, s).unwrap();
+    assert_eq!(
+        a.iter().map(|r| r.q.clone()).collect::<Vec<_>>(),
+        b.iter().map(|r| r.q.clone()).collect::<Vec<_>>()
+    );
+}
+
+#[test]
+fn bad_seeds_are_errors() {
+    let model = shipped("panda");
+    let targets = random_reachable_targets(&model, 2, TaskKind::Pose, 1).unwrap();
+    let short = vec![0.0; 3];
+    assert!(solve_batch(&model, &targets, Seeds::Same(&short), Settings::default()).is_err());
+    let one = vec![model.home.clone()];
+    assert!(
+        solve_batch(
+            &model,
+            &targets,
+            Seeds::PerTarget(&one),
+            Settings::default()
+        )
+        .is_err()
+    );
+}
