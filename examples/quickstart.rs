@@ -7,7 +7,7 @@
 use std::sync::Arc;
 
 use jointly::SolverKind;
-use jointly::solver::{Report, Settings, Solver, Target};
+use jointly::solver::{Report, Settings, Target};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let model = Arc::new(jointly::load("harmony", &Default::default())?.model);

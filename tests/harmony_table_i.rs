@@ -27,7 +27,7 @@ fn rows() -> Vec<TableRow> {
     table_rows(&model, &results)
 }
 
-fn row<'a>(rows: &'a [TableRow], e: Experiment, s: SolverKind) -> &'a TableRow {
+fn row(rows: &[TableRow], e: Experiment, s: SolverKind) -> &TableRow {
     rows.iter()
         .find(|r| r.trajectory == e.as_str() && r.solver == s.as_str())
         .expect("row")

@@ -84,7 +84,19 @@ fn quaternion(r: &impl std::ops::Index<(usize, usize), Output = f64>) -> [f64; 4
 
 #[test]
 fn json_shape_of_random_targets() {
-    let v = json(&["bench", "iiwa14", "--n", "20", "--json", "--threads", "2"]);
+    // a 10 s budget: only success or the restart cap end a search, so the
+    // answers cannot depend on timing (a loaded machine made this flaky)
+    let v = json(&[
+        "bench",
+        "iiwa14",
+        "--n",
+        "20",
+        "--json",
+        "--threads",
+        "2",
+        "--timeout-us",
+        "10000000",
+    ]);
     let obj = v.as_object().unwrap();
     let mut keys: Vec<&str> = obj.keys().map(String::as_str).collect();
     keys.sort_unstable();
@@ -120,7 +132,17 @@ fn json_shape_of_random_targets() {
         assert!(s["iterations"].is_u64() && s["restarts"].is_u64());
     }
     // the answers do not depend on the thread count
-    let one = json(&["bench", "iiwa14", "--n", "20", "--json", "--threads", "1"]);
+    let one = json(&[
+        "bench",
+        "iiwa14",
+        "--n",
+        "20",
+        "--json",
+        "--threads",
+        "1",
+        "--timeout-us",
+        "10000000",
+    ]);
     for (a, b) in sols.iter().zip(one["solutions"].as_array().unwrap()) {
         assert_eq!(q_of(a), q_of(b));
     }

@@ -504,6 +504,19 @@ impl Chain {
     }
 }
 
+/// A rotation whose z column is the unit vector `a` (maps e_z to `a`).
+fn align_z(a: &Vector3<f64>) -> Matrix3<f64> {
+    let z = Vector3::z();
+    if (a - z).norm() < 1e-15 {
+        return Matrix3::identity();
+    }
+    match nalgebra::Rotation3::rotation_between(&z, a) {
+        Some(r) => *r.matrix(),
+        // a = −z: half turn about x
+        None => Matrix3::new(1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
@@ -758,18 +771,5 @@ mod tests {
         let mut s = other.state();
         chain.update(&mut s, &[FRAC_PI_2, 0.0]).unwrap();
         assert_close(s.tip().translation.as_slice(), &[0.0, 1.5, 0.0], 1e-12);
-    }
-}
-
-/// A rotation whose z column is the unit vector `a` (maps e_z to `a`).
-fn align_z(a: &Vector3<f64>) -> Matrix3<f64> {
-    let z = Vector3::z();
-    if (a - z).norm() < 1e-15 {
-        return Matrix3::identity();
-    }
-    match nalgebra::Rotation3::rotation_between(&z, a) {
-        Some(r) => *r.matrix(),
-        // a = −z: half turn about x
-        None => Matrix3::new(1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0),
     }
 }

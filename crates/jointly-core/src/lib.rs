@@ -16,6 +16,7 @@ pub mod error;
 mod fastmath;
 pub mod frame;
 pub mod joint;
+pub mod rng;
 pub mod robot;
 
 pub use chain::{Chain, ChainJoint, ChainLink, KinematicState, LinkId, MimicMode};

@@ -14,10 +14,23 @@ use jointly_core::{ConstraintSet, Frame, Joint, JointKind, MimicMode, Model, Rob
 struct Counting;
 static ALLOCS: AtomicUsize = AtomicUsize::new(0);
 
+thread_local! {
+    // Only the measuring thread counts: the test harness's own threads may
+    // allocate at any time (progress output, channels), which made this
+    // test flaky on a loaded machine.
+    static COUNTING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+fn count() {
+    if COUNTING.with(std::cell::Cell::get) {
+        ALLOCS.fetch_add(1, Ordering::Relaxed);
+    }
+}
+
 // SAFETY: forwards every call to `System` unchanged; only counts.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        count();
         // SAFETY: same contract as the caller's.
         unsafe { System.alloc(layout) }
     }
@@ -26,7 +39,7 @@ unsafe impl GlobalAlloc for Counting {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        count();
         // SAFETY: same contract as the caller's.
         unsafe { System.realloc(ptr, layout, new_size) }
     }
@@ -70,7 +83,7 @@ fn model() -> Arc<Model> {
 }
 
 #[test]
-fn steps_and_solves_allocate_nothing_after_construction() {
+fn regression_flaky_count_steps_and_solves_allocate_nothing_after_construction() {
     let model = model();
     for m in [Method::Jik, Method::Pg, Method::Cpg, Method::Priority] {
         for mode in [PgMode::Paper, PgMode::ExactGradient] {
@@ -83,6 +96,7 @@ fn steps_and_solves_allocate_nothing_after_construction() {
             let mut report = Report::for_model(&model);
             let t = Target::position([0.05, 0.05, 1.0]);
             let pose = Target::frame(&model.chain.fk(&model.home).expect("fk"));
+            COUNTING.with(|c| c.set(true));
             let before = ALLOCS.load(Ordering::SeqCst);
             for _ in 0..10 {
                 let info = s.step(&mut q, &t).expect("step");
@@ -96,6 +110,7 @@ fn steps_and_solves_allocate_nothing_after_construction() {
                     .expect("solve pose");
             }
             let after = ALLOCS.load(Ordering::SeqCst);
+            COUNTING.with(|c| c.set(false));
             assert_eq!(
                 after - before,
                 0,

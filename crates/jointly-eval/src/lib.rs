@@ -10,6 +10,7 @@
 //! * [`metrics`]: `I#`, `E3D`, `Eθ`, `S_M` and their aggregation over planes;
 //! * [`plot`]: SVG + PNG line charts and path projections;
 //! * [`rng`]: a small deterministic RNG (SplitMix64).
+#![forbid(unsafe_code)]
 
 pub mod csv;
 pub mod experiment;

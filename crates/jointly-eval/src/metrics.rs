@@ -472,7 +472,7 @@ mod tests {
             a in -3.0f64..3.0,
             t0 in 0.0f64..1.0,
         ) {
-            let mut rng = SplitMix64::seed_from_u64(seed);
+            let mut rng = SplitMix64::new(seed);
             let mut t = vec![t0];
             for _ in 1..n {
                 let last = t[t.len() - 1];
@@ -489,7 +489,7 @@ mod tests {
             n in 4usize..100,
             c in prop::array::uniform3(-3.0f64..3.0),
         ) {
-            let mut rng = SplitMix64::seed_from_u64(seed);
+            let mut rng = SplitMix64::new(seed);
             let mut t = vec![0.0];
             for _ in 1..n {
                 let last = t[t.len() - 1];

@@ -306,7 +306,13 @@ pub fn write_compare(
                     .filter_map(|r| {
                         r.data.constraint_residuals.get(name).map(|v| {
                             // log scale: the solvers span 1e-10° to 10°
-                            let pts = r.data.t.iter().zip(v).map(|(t, c)| (*t, c.abs().max(1e-12).log10())).collect();
+                            let pts = r
+                                .data
+                                .t
+                                .iter()
+                                .zip(v)
+                                .map(|(t, c)| (*t, c.abs().max(1e-12).log10()))
+                                .collect();
                             (r.solver.label().to_string(), pts)
                         })
                     })

@@ -493,7 +493,7 @@ pub fn path_parameters(points: usize, speed: Speed, seed: u64) -> Vec<f64> {
         _ => {}
     }
     let steps = (points - 1) as f64;
-    let mut rng = SplitMix64::seed_from_u64(seed);
+    let mut rng = SplitMix64::new(seed);
     (0..points)
         .map(|k| {
             if k == 0 {

@@ -6,7 +6,8 @@
 use std::sync::Arc;
 
 use jointly_core::Model;
-use jointly_core::solver::{IkSolver, Infeasibility, Settings, Status, StepRule, Workspace};
+use jointly_core::solver::linalg::GramPinv;
+use jointly_core::solver::{IkSolver, Infeasibility, Pinv, Settings, Status, StepRule, Workspace};
 
 use crate::{QpError, QpOptions, QpProblem, QpStep, box_bounds};
 
@@ -25,6 +26,9 @@ pub struct QpRule {
     v_max: Vec<f64>,
     no_min: Vec<f64>,
     no_max: Vec<f64>,
+    eq_pinv: GramPinv,
+    eq_residual: Vec<f64>,
+    correction: Vec<f64>,
     /// The last error of the QP, if the last step failed.
     pub last_error: Option<QpError>,
 }
@@ -84,6 +88,9 @@ impl QpRule {
             v_max: limits.iter().map(|l| l.velocity).collect(),
             no_min: vec![f64::NEG_INFINITY; n],
             no_max: vec![f64::INFINITY; n],
+            eq_pinv: GramPinv::new(p),
+            eq_residual: vec![0.0; p],
+            correction: vec![0.0; n],
             last_error: None,
         }
     }
@@ -167,11 +174,39 @@ impl StepRule for QpRule {
             eq_residual: &ws.residuals,
             lower: &self.lower,
             upper: &self.upper,
-            damping: settings.regularization,
+            damping: settings.qp_damping,
         };
         match qp.solve(&problem) {
             Ok(d) => {
                 dtheta.copy_from_slice(d);
+                // An interior-point solution meets C d = −c only to the
+                // solver's tolerance (~1e-9 on Harmony with long steps), above
+                // the 1e-10 rad exit test: remove the equality residual with
+                // a minimum-norm correction d −= C⁺(C d + c) (≈ 1e-9 rad, so
+                // the box is kept up to the final clamp).
+                if p > 0 {
+                    let rows = &ws.constraint_rows[..p * n];
+                    for (k, r) in self.eq_residual.iter_mut().enumerate() {
+                        let row = &rows[k * n..(k + 1) * n];
+                        *r = row
+                            .iter()
+                            .zip(dtheta.iter())
+                            .map(|(a, b)| a * b)
+                            .sum::<f64>()
+                            + ws.residuals[k];
+                    }
+                    self.eq_pinv
+                        .factor(rows, p, n, Pinv::Svd { threshold: 1e-12 });
+                    self.eq_pinv
+                        .apply(rows, &self.eq_residual, &mut self.correction);
+                    for ((d, c), (lo, hi)) in dtheta
+                        .iter_mut()
+                        .zip(&self.correction)
+                        .zip(self.lower.iter().zip(&self.upper))
+                    {
+                        *d = (*d - c).clamp(*lo, *hi);
+                    }
+                }
                 self.last_error = None;
                 Ok(())
             }

@@ -55,6 +55,7 @@
 //! mimic joint, placed before the file's constraints; a file constraint on
 //! such a joint is "made dependent twice". In `mimic = "eliminate"` mode the
 //! chain removes mimic joints from q.
+#![forbid(unsafe_code)]
 
 pub mod error;
 pub mod load;

@@ -104,8 +104,40 @@ pub(crate) fn parse(text: &str, file: &str) -> Result<RawModel, LoadError> {
     }
     toml::from_str::<RawModel>(text).map_err(|e| {
         let line = e.span().map(|s| line_of(text, s.start));
-        LoadError::at(file, line, LoadErrorKind::Toml(toml_message(e.message())))
+        let mut msg = toml_message(e.message());
+        if let Some(span) = e.span() {
+            name_the_culprit(&mut msg, text, span);
+        }
+        LoadError::at(file, line, LoadErrorKind::Toml(msg))
     })
+}
+
+/// Adds the key (duplicate keys) or the offending line (wrong types, syntax)
+/// to a TOML message that does not name anything yet.
+fn name_the_culprit(msg: &mut String, text: &str, span: std::ops::Range<usize>) {
+    if msg.contains('\'') {
+        return;
+    }
+    if msg == "duplicate key"
+        && let Some(key) = text.get(span.clone()).map(str::trim)
+        && !key.is_empty()
+    {
+        *msg = format!("duplicate key '{}'", key.trim_matches('"'));
+        return;
+    }
+    let start = text
+        .get(..span.start.min(text.len()))
+        .and_then(|t| t.rfind('\n'))
+        .map_or(0, |i| i + 1);
+    let Some(rest) = text.get(start..) else {
+        return;
+    };
+    let src = rest.lines().next().unwrap_or("").trim();
+    if !src.is_empty() {
+        let short: String = src.chars().take(60).collect();
+        let dots = if short.len() < src.len() { "…" } else { "" };
+        msg.push_str(&format!(" in `{short}{dots}`"));
+    }
 }
 
 /// Rewrites serde's wording (`unknown field `x``) in the file's terms.

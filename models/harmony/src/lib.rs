@@ -13,6 +13,7 @@
 //! [`RIGHT_MODEL_TOML`], [`LEFT_MODEL_TOML`]). Which parameters are facts
 //! about the real robot and which are assumptions is listed in the crate's
 //! `README.md`.
+#![forbid(unsafe_code)]
 
 use std::fmt;
 use std::fmt::Write as _;

@@ -37,61 +37,10 @@ use crate::chain::KinematicState;
 use crate::error::{Error, Result, check_vector};
 use crate::joint::Limits;
 use crate::model::{Model, TaskKind};
+pub use crate::rng::{SplitMix64, stream_seed};
 
 /// Time budget of one global solve when [`Settings::deadline_us`] is `None`.
 pub const DEFAULT_GLOBAL_DEADLINE_US: u64 = 5_000;
-
-/// SplitMix64 (Steele, Lea & Flood 2014; Vigna's constants): a 64-bit state
-/// generator, full period, passes BigCrush. Tiny and stable across releases,
-/// so the restarts are reproducible everywhere.
-///
-/// # Examples
-/// ```
-/// use jointly_core::solver::SplitMix64;
-/// let mut a = SplitMix64::new(7);
-/// let mut b = SplitMix64::new(7);
-/// assert_eq!(a.next_u64(), b.next_u64());
-/// let x = a.range(-1.0, 1.0);
-/// assert!((-1.0..1.0).contains(&x));
-/// ```
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct SplitMix64 {
-    state: u64,
-}
-
-impl SplitMix64 {
-    /// A generator whose state is `seed`.
-    pub fn new(seed: u64) -> Self {
-        Self { state: seed }
-    }
-
-    /// The next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        mix64(self.state)
-    }
-
-    /// Uniform in [0, 1) (53 random bits).
-    pub fn next_f64(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-
-    /// Uniform in [lo, hi).
-    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next_f64()
-    }
-}
-
-fn mix64(mut z: u64) -> u64 {
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
-/// The RNG seed of target `index` of a batch run with `seed`.
-pub fn stream_seed(seed: u64, index: u64) -> u64 {
-    mix64(seed ^ mix64(index.wrapping_add(0x632B_E59B_D9B4_E019)))
-}
 
 /// The sampling interval of a joint: its limits; [−π, π] when unlimited;
 /// a 2π-wide interval from the finite bound when only one is finite.
@@ -600,6 +549,7 @@ impl GlobalSolver {
         report: &mut GlobalReport,
     ) -> Result<()> {
         let start = Instant::now();
+        self.settings.validate()?;
         let n = self.q.len();
         check_vector("seed", seed, n)?;
         let model = Arc::clone(self.inner.model_arc());

@@ -32,9 +32,15 @@ pub struct Settings {
     pub gain: f64,
     /// Null-space perturbation of PG/CPG. Default: the paper's.
     pub pg_mode: PgMode,
-    /// Damping μ of the QP objective ½μ‖dθ‖² and of the priority solver's
-    /// constraint pseudo-inverse. Default 1e-9.
+    /// Regularisation of the priority solver's constraint pseudo-inverse
+    /// (singular values below √regularization are dropped). Default 1e-9.
     pub regularization: f64,
+    /// Damping μ of the QP objective ½μ‖dθ‖². Default 1e-4: large enough
+    /// that the interior-point solution is the minimum-norm step (with a
+    /// near-zero μ the redundant directions are flat and the solver returns
+    /// the analytic centre of the box instead, which drifts), small enough
+    /// that the task converges by ~1e-3 per iteration.
+    pub qp_damping: f64,
     /// Time step (s) for velocity limits |dθ| ≤ v_max·dt (QP). Default 0.01.
     pub dt: f64,
     /// Largest joint change per iteration (rad or m, ∞-norm); longer steps
@@ -81,6 +87,7 @@ impl Default for Settings {
             gain: 1.0,
             pg_mode: PgMode::Paper,
             regularization: 1e-9,
+            qp_damping: 1e-4,
             dt: 0.01,
             max_step: 0.5,
             respect_limits: true,
@@ -123,6 +130,8 @@ with! {
     with_pg_mode: pg_mode: PgMode,
     /// Sets [`Settings::regularization`].
     with_regularization: regularization: f64,
+    /// Sets [`Settings::qp_damping`].
+    with_qp_damping: qp_damping: f64,
     /// Sets [`Settings::dt`].
     with_dt: dt: f64,
     /// Sets [`Settings::max_step`].
@@ -196,6 +205,7 @@ impl Settings {
         let non_negative = [
             ("gain", self.gain),
             ("regularization", self.regularization),
+            ("qp_damping", self.qp_damping),
             ("lm_error_damping", self.lm_error_damping),
             ("lm_damping", self.lm_damping),
             p1,
