@@ -43,3 +43,8 @@ pub use jointly_core::{
 };
 pub use jointly_eval::SolverKind;
 pub use jointly_urdf::{LoadError, LoadOptions, Loaded, load};
+
+/// The README's code blocks are compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
