@@ -349,34 +349,43 @@ impl Chain {
     }
 
     fn update_unchecked(&self, s: &mut KinematicState) {
-        for (i, j) in self.joints.iter().enumerate() {
-            let v = j.multiplier * s.q[j.variable] + j.offset;
-            s.joint_values[i] = v;
-            let parent = s.frames[i];
+        // The running frame stays in registers; each joint's frame is
+        // written once (no read-back, no bounds checks in the loop).
+        let mut rot = s.frames[0].rotation;
+        let mut pos = s.frames[0].translation;
+        let q = &s.q;
+        let rows = self
+            .joints
+            .iter()
+            .zip(s.joint_values.iter_mut())
+            .zip(s.frames[1..].iter_mut().zip(s.axes.iter_mut()));
+        for ((j, value), (frame, axis)) in rows {
+            let v = j.multiplier * q[j.variable] + j.offset;
+            *value = v;
+            pos += rot * j.aligned.translation;
             let m = if j.aligned_is_identity {
-                parent.rotation
+                rot
             } else {
-                parent.rotation * j.aligned.rotation
+                rot * j.aligned.rotation
             };
-            let mut p = parent.translation + parent.rotation * j.aligned.translation;
             let z = m.column(2).into_owned();
-            let rotation = if j.angular {
+            rot = if j.angular {
                 // m · Rz(v)
                 let (sn, cs) = crate::fastmath::sin_cos(v);
                 let c0 = m.column(0);
                 let c1 = m.column(1);
                 Matrix3::from_columns(&[c0 * cs + c1 * sn, c1 * cs - c0 * sn, z])
             } else {
-                p += z * v;
+                pos += z * v;
                 m
             };
-            s.axes[i] = z;
-            s.frames[i + 1] = Frame {
-                rotation,
-                translation: p,
+            *axis = z;
+            *frame = Frame {
+                rotation: rot,
+                translation: pos,
             };
         }
-        s.tip = s.frames[self.joints.len()].compose(&self.tip_offset);
+        s.tip = Frame::new(rot, pos).compose(&self.tip_offset);
     }
 
     /// The frame of a link on the chain, in base coordinates.
@@ -435,6 +444,24 @@ impl Chain {
         w: &Vector3<f64>,
         out: &mut [f64],
     ) {
+        if self.variables.len() == self.joints.len() {
+            // identity map (no eliminated mimics): write each column once
+            let cols = out.chunks_exact_mut(6);
+            for (i, col) in cols.enumerate() {
+                if i >= upto {
+                    col.fill(0.0);
+                    continue;
+                }
+                let z = &state.axes[i];
+                if self.joints[i].angular {
+                    let l = z.cross(&(w - state.frames[i + 1].translation));
+                    col.copy_from_slice(&[l.x, l.y, l.z, z.x, z.y, z.z]);
+                } else {
+                    col.copy_from_slice(&[z.x, z.y, z.z, 0.0, 0.0, 0.0]);
+                }
+            }
+            return;
+        }
         out.fill(0.0);
         for (i, j) in self.joints[..upto].iter().enumerate() {
             let z = &state.axes[i];

@@ -29,7 +29,10 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     if x.is_nan() || x.abs() >= 1e5 {
         return x.sin_cos();
     }
-    let k = (x * FRAC_2_PI).round();
+    // Round to nearest with the 1.5·2^52 trick: `f64::round` is a library
+    // call on the x86-64 baseline (no SSE4.1 `roundsd`).
+    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    let k = (x * FRAC_2_PI + SHIFT) - SHIFT;
     let r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
     let z = r * r;
     let s = r + r * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));

@@ -120,3 +120,36 @@ fn regression_flaky_count_steps_and_solves_allocate_nothing_after_construction()
         }
     }
 }
+
+/// The global solver (restarts included) allocates nothing per solve once
+/// its report is sized.
+#[test]
+fn global_solver_allocates_nothing_after_construction() {
+    use jointly_core::solver::{GlobalReport, GlobalSolver};
+    let model = model();
+    let mut s = GlobalSolver::new(Arc::clone(&model), Settings::default());
+    let mut report = GlobalReport::default();
+    let seed = model.home.clone();
+    // a reachable target and an unreachable one (forces restarts)
+    let reachable = Target::position([0.2, 0.1, 0.9]);
+    let unreachable = Target::position([5.0, 0.0, 0.0]);
+    s.solve_into(&seed, &reachable, 1, &mut report)
+        .expect("warm-up");
+    COUNTING.with(|c| c.set(true));
+    let before = ALLOCS.load(Ordering::SeqCst);
+    for k in 0..5 {
+        s.solve_into(&seed, &reachable, k, &mut report)
+            .expect("solve");
+        s.solve_into(&seed, &unreachable, k, &mut report)
+            .expect("solve");
+    }
+    let after = ALLOCS.load(Ordering::SeqCst);
+    COUNTING.with(|c| c.set(false));
+    assert!(report.restarts > 0, "the unreachable target restarts");
+    assert_eq!(
+        after - before,
+        0,
+        "global solver allocated {} times",
+        after - before
+    );
+}
