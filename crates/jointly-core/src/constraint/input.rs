@@ -65,19 +65,6 @@ impl Elevation {
 
     /// β (rad), with dβ/dq written into `g` (length dof).
     pub fn value_gradient(&self, chain: &Chain, state: &KinematicState, g: &mut [f64]) -> f64 {
-        self.value_gradient_scaled(chain, state, g, |_| 1.0)
-    }
-
-    /// β (rad), with `scale(β)·dβ/dq` written into `g`: lets a caller such
-    /// as [`crate::constraint::Polynomial`] apply its chain rule in the
-    /// same pass.
-    pub fn value_gradient_scaled(
-        &self,
-        chain: &Chain,
-        state: &KinematicState,
-        g: &mut [f64],
-        scale: impl FnOnce(f64) -> f64,
-    ) -> f64 {
         g.fill(0.0);
         let p_to = chain.link_origin(state, self.to);
         let p_from = chain.link_origin(state, self.from);
@@ -86,14 +73,13 @@ impl Elevation {
         let vr = v.dot(r);
         let cr = v.cross(r).norm(); // |v| sin β
         let beta = cr.atan2(vr);
-        let k = scale(beta);
         let len2 = v.norm_squared();
         // At β = 0 or π (sin β < 1e-12) the gradient is set to zero.
         if len2 < 1e-300 || cr * cr < 1e-24 * len2 {
             return beta;
         }
-        // dβ/dv = −r⊥ / (|v| sin β) with r⊥ = r − (r·v̂) v̂, scaled by k.
-        let g_v = (v * (vr / len2) - r) * (k / cr);
+        // dβ/dv = −r⊥ / (|v| sin β) with r⊥ = r − (r·v̂) v̂.
+        let g_v = (v * (vr / len2) - r) / cr;
         // dβ/dθ_j = g·(dp_to/dθ_j − dp_from/dθ_j); for a revolute joint
         // g·(z × w) = z·(w × g), so precompute the crosses with g.
         let n_to = chain.joints_above(self.to);
@@ -102,22 +88,18 @@ impl Elevation {
         let from_x_g = p_from.cross(&g_v);
         // joints above both links move v rigidly: dv = z × v
         let both_x_g = to_x_g - from_x_g;
-        let upto = n_to.max(n_from);
-        let rows = chain.joints()[..upto]
-            .iter()
-            .zip(state.axes())
-            .zip(state.joint_frames());
-        for (i, ((j, z), frame)) in rows.enumerate() {
+        for (i, j) in chain.joints()[..n_to.max(n_from)].iter().enumerate() {
+            let z = state.joint_axis(i);
             let on_to = i < n_to;
             let on_from = i < n_from;
             let d = if on_to && on_from {
-                if j.is_angular() {
+                if j.kind.is_angular() {
                     z.dot(&both_x_g)
                 } else {
                     0.0
                 }
-            } else if j.is_angular() {
-                let pj_x_g = frame.translation.cross(&g_v);
+            } else if j.kind.is_angular() {
+                let pj_x_g = state.joint_frame(i).translation.cross(&g_v);
                 if on_to {
                     z.dot(&(to_x_g - pj_x_g))
                 } else {
@@ -128,9 +110,7 @@ impl Elevation {
             } else {
                 -z.dot(&g_v)
             };
-            if let Some(gv) = g.get_mut(j.variable) {
-                *gv += j.multiplier * d;
-            }
+            g[j.variable] += j.multiplier * d;
         }
         beta
     }
@@ -187,27 +167,13 @@ impl Input {
     /// u, with du/dq written into `g`.
     #[inline]
     pub fn value_gradient(&self, chain: &Chain, state: &KinematicState, g: &mut [f64]) -> f64 {
-        self.value_gradient_scaled(chain, state, g, |_| 1.0)
-    }
-
-    /// u, with `scale(u)·du/dq` written into `g` (one pass for a caller's
-    /// chain rule).
-    #[inline]
-    pub fn value_gradient_scaled(
-        &self,
-        chain: &Chain,
-        state: &KinematicState,
-        g: &mut [f64],
-        scale: impl FnOnce(f64) -> f64,
-    ) -> f64 {
         match self {
             Self::Joint { variable, .. } => {
                 g.fill(0.0);
-                let u = state.q()[*variable];
-                g[*variable] = scale(u);
-                u
+                g[*variable] = 1.0;
+                state.q()[*variable]
             }
-            Self::Elevation(e) => e.value_gradient_scaled(chain, state, g, scale),
+            Self::Elevation(e) => e.value_gradient(chain, state, g),
         }
     }
 

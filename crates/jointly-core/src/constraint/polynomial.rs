@@ -131,13 +131,12 @@ impl JointEquality for Polynomial {
     }
     fn residual_gradient(&self, chain: &Chain, state: &KinematicState, g: &mut [f64]) -> f64 {
         let s = self.units.scale();
-        let mut f = 0.0;
-        // d(f(s u)/s)/dq = f'(s u) du/dq: the input writes −f'·du/dq directly
-        self.input.value_gradient_scaled(chain, state, g, |u| {
-            let (fv, df) = self.eval(u * s);
-            f = fv;
-            -df
-        });
+        let u = self.input.value_gradient(chain, state, g);
+        let (f, df) = self.eval(u * s);
+        // d(f(s u)/s)/dq = f'(s u) du/dq
+        for v in g.iter_mut() {
+            *v *= -df;
+        }
         g[self.dependent] += 1.0;
         state.q()[self.dependent] - f / s
     }
