@@ -49,6 +49,7 @@ pub struct ChainJoint {
     // translation along) z: two columns of a 3×3 mix, no general rotation.
     aligned: Frame,
     aligned_is_identity: bool,
+    aligned_has_translation: bool,
     angular: bool,
 }
 
@@ -175,6 +176,7 @@ impl Chain {
                     offset: 0.0,
                     aligned,
                     aligned_is_identity,
+                    aligned_has_translation: aligned.translation != Vector3::zeros(),
                     angular: j.kind.is_angular(),
                 });
                 links.push(ChainLink {
@@ -362,7 +364,9 @@ impl Chain {
         for ((j, value), (frame, axis)) in rows {
             let v = j.multiplier * q[j.variable] + j.offset;
             *value = v;
-            pos += rot * j.aligned.translation;
+            if j.aligned_has_translation {
+                pos += rot * j.aligned.translation;
+            }
             let m = if j.aligned_is_identity {
                 rot
             } else {
