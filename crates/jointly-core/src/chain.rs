@@ -53,6 +53,14 @@ pub struct ChainJoint {
     angular: bool,
 }
 
+impl ChainJoint {
+    /// True for revolute and continuous joints.
+    #[inline]
+    pub fn is_angular(&self) -> bool {
+        self.angular
+    }
+}
+
 /// A link on the chain: the frame of movable joint `after` (or the base when
 /// `None`) composed with a fixed offset.
 #[derive(Debug, Clone)]
@@ -119,6 +127,14 @@ impl KinematicState {
     /// [`Chain::link_frame`] for the frame of the joint's child link).
     pub fn joint_frame(&self, i: usize) -> &Frame {
         &self.frames[i + 1]
+    }
+    /// The base-frame axis of every movable joint, base to tip.
+    pub fn axes(&self) -> &[Vector3<f64>] {
+        &self.axes
+    }
+    /// The frame of every movable joint (see [`KinematicState::joint_frame`]).
+    pub fn joint_frames(&self) -> &[Frame] {
+        &self.frames[1..]
     }
     /// The axis of movable joint `i` in base coordinates.
     pub fn joint_axis(&self, i: usize) -> &Vector3<f64> {

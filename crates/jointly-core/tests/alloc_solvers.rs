@@ -5,26 +5,29 @@
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use jointly_core::constraint::{Input, JointEquality, Linear, Polynomial, Units};
 use jointly_core::solver::{DiffIk, Method, PgMode, Report, Settings, Solver, Target};
 use jointly_core::{ConstraintSet, Frame, Joint, JointKind, MimicMode, Model, Robot, TaskKind};
 
 struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
 
 thread_local! {
-    // Only the measuring thread counts: the test harness's own threads may
-    // allocate at any time (progress output, channels), which made this
-    // test flaky on a loaded machine.
+    // Per-thread counts: the harness's own threads and the other tests of
+    // this binary (run in parallel) allocate at any time, which made a
+    // global counter flaky on a loaded machine.
     static COUNTING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+    static ALLOCS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
 }
 
 fn count() {
     if COUNTING.with(std::cell::Cell::get) {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        ALLOCS.with(|c| c.set(c.get() + 1));
     }
+}
+
+fn allocs() -> usize {
+    ALLOCS.with(std::cell::Cell::get)
 }
 
 // SAFETY: forwards every call to `System` unchanged; only counts.
@@ -97,7 +100,7 @@ fn regression_flaky_count_steps_and_solves_allocate_nothing_after_construction()
             let t = Target::position([0.05, 0.05, 1.0]);
             let pose = Target::frame(&model.chain.fk(&model.home).expect("fk"));
             COUNTING.with(|c| c.set(true));
-            let before = ALLOCS.load(Ordering::SeqCst);
+            let before = allocs();
             for _ in 0..10 {
                 let info = s.step(&mut q, &t).expect("step");
                 assert!(q.iter().all(|v| v.is_finite()), "{m:?} step {info:?} {q:?}");
@@ -109,7 +112,7 @@ fn regression_flaky_count_steps_and_solves_allocate_nothing_after_construction()
                 s.solve_into(&mut q, &pose, &mut report)
                     .expect("solve pose");
             }
-            let after = ALLOCS.load(Ordering::SeqCst);
+            let after = allocs();
             COUNTING.with(|c| c.set(false));
             assert_eq!(
                 after - before,
@@ -136,14 +139,14 @@ fn global_solver_allocates_nothing_after_construction() {
     s.solve_into(&seed, &reachable, 1, &mut report)
         .expect("warm-up");
     COUNTING.with(|c| c.set(true));
-    let before = ALLOCS.load(Ordering::SeqCst);
+    let before = allocs();
     for k in 0..5 {
         s.solve_into(&seed, &reachable, k, &mut report)
             .expect("solve");
         s.solve_into(&seed, &unreachable, k, &mut report)
             .expect("solve");
     }
-    let after = ALLOCS.load(Ordering::SeqCst);
+    let after = allocs();
     COUNTING.with(|c| c.set(false));
     assert!(report.restarts > 0, "the unreachable target restarts");
     assert_eq!(

@@ -17,24 +17,39 @@ use jointly_qp::{QpProblem, QpStep};
 struct Counting;
 
 static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    // Per-thread count: the tests of this binary run in parallel and the
+    // harness allocates too; each test reads only its own thread's count.
+    static LOCAL: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
+fn local_allocs() -> usize {
+    LOCAL.with(std::cell::Cell::get)
+}
+
+fn count_one() {
+    ALLOCS.fetch_add(1, Ordering::Relaxed);
+    LOCAL.with(|c| c.set(c.get() + 1));
+}
 static BYTES: AtomicUsize = AtomicUsize::new(0);
 
 // SAFETY: every method forwards to `System` with the caller's arguments unchanged.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        count_one();
         BYTES.fetch_add(layout.size(), Ordering::Relaxed);
         // SAFETY: same contract as the caller's.
         unsafe { System.alloc(layout) }
     }
     unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        count_one();
         BYTES.fetch_add(layout.size(), Ordering::Relaxed);
         // SAFETY: same contract as the caller's.
         unsafe { System.alloc_zeroed(layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        count_one();
         BYTES.fetch_add(new_size, Ordering::Relaxed);
         // SAFETY: same contract as the caller's.
         unsafe { System.realloc(ptr, layout, new_size) }
@@ -48,7 +63,7 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-/// The only test in this binary, so no other thread allocates while it counts.
+/// Allocations of `QpStep` (counted on this test's thread only).
 #[test]
 fn allocations_per_solve() {
     let (n, m, p) = (8, 3, 2);
@@ -73,9 +88,9 @@ fn allocations_per_solve() {
     };
 
     refill(&mut j, &mut dx, &mut c_mat, &mut c);
-    let before_new = ALLOCS.load(Ordering::Relaxed);
+    let before_new = local_allocs();
     let mut step = QpStep::new(n, m, p).unwrap();
-    let after_new = ALLOCS.load(Ordering::Relaxed);
+    let after_new = local_allocs();
 
     let first = {
         let pr = QpProblem {
@@ -88,9 +103,9 @@ fn allocations_per_solve() {
             upper: &hi,
             damping: 1e-3,
         };
-        let a = ALLOCS.load(Ordering::Relaxed);
+        let a = local_allocs();
         step.solve(&pr).unwrap();
-        ALLOCS.load(Ordering::Relaxed) - a
+        local_allocs() - a
     };
 
     let solves = 200;
@@ -108,9 +123,9 @@ fn allocations_per_solve() {
             upper: &hi,
             damping: 1e-3,
         };
-        let a = ALLOCS.load(Ordering::Relaxed);
+        let a = local_allocs();
         step.solve(&pr).unwrap();
-        let used = ALLOCS.load(Ordering::Relaxed) - a;
+        let used = local_allocs() - a;
         per_solve.push(used);
         total += used;
     }
@@ -138,7 +153,7 @@ fn allocations_per_solve() {
 /// The QP solver's `step` through the common API: allocations per step are
 /// measured and bounded (Clarabel allocates internally; jointly adds none).
 #[test]
-fn qp_solver_step_allocations_are_measured() {
+fn regression_parallel_tests_qp_solver_step_allocations_are_measured() {
     use jointly_core::solver::{Settings, Solver, Target};
     use jointly_core::{ConstraintSet, Frame, Joint, JointKind, MimicMode, Model, Robot, TaskKind};
     use std::sync::Arc;
@@ -173,11 +188,11 @@ fn qp_solver_step_allocations_are_measured() {
     let t = Target::position([0.5, 0.3, 0.4]);
     s.step(&mut q, &t).expect("first step builds the solver");
     let steps = 50;
-    let a = ALLOCS.load(Ordering::Relaxed);
+    let a = local_allocs();
     for _ in 0..steps {
         s.step(&mut q, &t).expect("step");
     }
-    let per_step = (ALLOCS.load(Ordering::Relaxed) - a) as f64 / steps as f64;
+    let per_step = (local_allocs() - a) as f64 / steps as f64;
     println!("QP solver: {per_step} allocations per step (all inside Clarabel)");
     assert!(per_step <= 2.0, "{per_step} allocations per step");
 }

@@ -88,18 +88,22 @@ impl Elevation {
         let from_x_g = p_from.cross(&g_v);
         // joints above both links move v rigidly: dv = z × v
         let both_x_g = to_x_g - from_x_g;
-        for (i, j) in chain.joints()[..n_to.max(n_from)].iter().enumerate() {
-            let z = state.joint_axis(i);
+        let upto = n_to.max(n_from);
+        let rows = chain.joints()[..upto]
+            .iter()
+            .zip(state.axes())
+            .zip(state.joint_frames());
+        for (i, ((j, z), frame)) in rows.enumerate() {
             let on_to = i < n_to;
             let on_from = i < n_from;
             let d = if on_to && on_from {
-                if j.kind.is_angular() {
+                if j.is_angular() {
                     z.dot(&both_x_g)
                 } else {
                     0.0
                 }
-            } else if j.kind.is_angular() {
-                let pj_x_g = state.joint_frame(i).translation.cross(&g_v);
+            } else if j.is_angular() {
+                let pj_x_g = frame.translation.cross(&g_v);
                 if on_to {
                     z.dot(&(to_x_g - pj_x_g))
                 } else {
@@ -110,7 +114,9 @@ impl Elevation {
             } else {
                 -z.dot(&g_v)
             };
-            g[j.variable] += j.multiplier * d;
+            if let Some(gv) = g.get_mut(j.variable) {
+                *gv += j.multiplier * d;
+            }
         }
         beta
     }
