@@ -357,11 +357,19 @@ impl Chain {
     /// # Errors
     /// A q of the wrong length or with a non-finite value.
     pub fn update(&self, state: &mut KinematicState, q: &[f64]) -> Result<()> {
-        crate::error::check_vector("q", q, self.dof())?;
+        if q.len() != self.dof() {
+            return crate::error::check_vector("q", q, self.dof());
+        }
         if state.frames.len() != self.joints.len() + 1 || state.q.len() != q.len() {
             *state = self.state();
         }
-        state.q.copy_from_slice(q);
+        // copy and check finiteness in one pass
+        for (index, (d, v)) in state.q.iter_mut().zip(q).enumerate() {
+            if !v.is_finite() {
+                return Err(crate::error::Error::NonFiniteInput { what: "q", index });
+            }
+            *d = *v;
+        }
         self.update_unchecked(state);
         Ok(())
     }
@@ -466,15 +474,15 @@ impl Chain {
     ) {
         if self.variables.len() == self.joints.len() {
             // identity map (no eliminated mimics): write each column once
-            let cols = out.chunks_exact_mut(6);
-            for (i, col) in cols.enumerate() {
-                if i >= upto {
-                    col.fill(0.0);
-                    continue;
-                }
-                let z = &state.axes[i];
-                if self.joints[i].angular {
-                    let l = z.cross(&(w - state.frames[i + 1].translation));
+            let (moving, still) = out.split_at_mut((6 * upto).min(out.len()));
+            still.fill(0.0);
+            let rows = moving
+                .chunks_exact_mut(6)
+                .zip(&self.joints)
+                .zip(state.axes.iter().zip(&state.frames[1..]));
+            for ((col, j), (z, f)) in rows {
+                if j.angular {
+                    let l = z.cross(&(w - f.translation));
                     col.copy_from_slice(&[l.x, l.y, l.z, z.x, z.y, z.z]);
                 } else {
                     col.copy_from_slice(&[z.x, z.y, z.z, 0.0, 0.0, 0.0]);
