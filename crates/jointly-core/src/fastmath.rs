@@ -40,13 +40,11 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     let w = 1.0 - hz;
     let c =
         w + (((1.0 - w) - hz) + z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6))))));
-    // k is integral and |k| < 2^17 here
-    match (k as i64).rem_euclid(4) {
-        0 => (s, c),
-        1 => (c, -s),
-        2 => (-s, -c),
-        _ => (-c, s),
-    }
+    // k is integral and |k| < 2^17 here; quadrant = k mod 4 (two's
+    // complement `& 3` is the Euclidean remainder), applied without branches
+    let n = (k as i64) & 3;
+    let (s1, c1) = if n & 1 == 1 { (c, -s) } else { (s, c) };
+    if n & 2 == 2 { (-s1, -c1) } else { (s1, c1) }
 }
 
 #[cfg(test)]
