@@ -154,6 +154,14 @@ impl StepRule for Differential {
         }
     }
 
+    fn needs_constraint_jacobian(&self, settings: &Settings) -> bool {
+        match self.method {
+            Method::Jik => false,
+            Method::Pg | Method::Cpg => settings.pg_mode == PgMode::ExactGradient,
+            Method::Priority => true,
+        }
+    }
+
     fn compute(
         &mut self,
         model: &Model,

@@ -23,6 +23,13 @@ pub trait StepRule: Send {
     /// converge; `None` when only the task counts.
     fn constraint_tolerance(&self, settings: &Settings) -> Option<f64>;
 
+    /// Whether `compute` reads the constraint Jacobian (`constraint_rows`);
+    /// when not, each iteration computes only the residuals. Default true.
+    fn needs_constraint_jacobian(&self, settings: &Settings) -> bool {
+        let _ = settings;
+        true
+    }
+
     /// Writes the step dθ for the evaluated `ws` at `q` into `dtheta`.
     ///
     /// # Errors
@@ -171,7 +178,12 @@ impl<R: StepRule> Solver for IkSolver<R> {
         self.settings.validate()?;
         self.ws.check(q, target)?;
         let model = Arc::clone(&self.model);
-        self.ws.evaluate(&model, q, target)?;
+        self.ws.evaluate_with(
+            &model,
+            q,
+            target,
+            self.rule.needs_constraint_jacobian(&self.settings),
+        )?;
         let step_norm = self.advance(q).unwrap_or(0.0);
         Ok(StepInfo {
             position_error: self.ws.position_error,
@@ -194,7 +206,12 @@ impl<R: StepRule> Solver for IkSolver<R> {
         let mut iterations = 0;
         self.best_q.copy_from_slice(q);
         let status = loop {
-            self.ws.evaluate(&model, q, target)?;
+            self.ws.evaluate_with(
+                &model,
+                q,
+                target,
+                self.rule.needs_constraint_jacobian(&self.settings),
+            )?;
             if self.converged() {
                 break Status::Converged;
             }

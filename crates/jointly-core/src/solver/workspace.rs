@@ -125,6 +125,22 @@ impl Workspace {
     /// # Errors
     /// q of the wrong length or non-finite.
     pub fn evaluate(&mut self, model: &Model, q: &[f64], target: &Target) -> Result<()> {
+        self.evaluate_with(model, q, target, true)
+    }
+
+    /// As [`Workspace::evaluate`]; with `constraint_jacobian = false` only the
+    /// residuals are computed and `constraint_rows` is left as it was (for
+    /// step rules that never read it: J-IK, the paper's PG/CPG).
+    ///
+    /// # Errors
+    /// q of the wrong length or non-finite.
+    pub fn evaluate_with(
+        &mut self,
+        model: &Model,
+        q: &[f64],
+        target: &Target,
+        constraint_jacobian: bool,
+    ) -> Result<()> {
         model.chain.update(&mut self.state, q)?;
         self.errors(target);
         model.chain.tip_jacobian_into(&self.state, &mut self.jac);
@@ -139,12 +155,18 @@ impl Workspace {
                 k += 1;
             }
         }
-        model.constraints.jacobian_into(
-            &model.chain,
-            &self.state,
-            &mut self.residuals,
-            &mut self.constraint_rows,
-        );
+        if constraint_jacobian {
+            model.constraints.jacobian_into(
+                &model.chain,
+                &self.state,
+                &mut self.residuals,
+                &mut self.constraint_rows,
+            );
+        } else {
+            model
+                .constraints
+                .residuals_into(&model.chain, &self.state, &mut self.residuals);
+        }
         Ok(())
     }
 }
