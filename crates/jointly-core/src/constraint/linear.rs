@@ -181,22 +181,8 @@ mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
 
     use super::*;
-    use crate::chain::MimicMode;
-    use crate::joint::{Joint, JointKind};
-    use crate::robot::Robot;
 
-    fn chain() -> Chain {
-        let mut r = Robot::new("r").with_link("l0");
-        for k in 1..=4 {
-            r = r.with_link(&format!("l{k}")).with_joint(Joint::new(
-                &format!("j{k}"),
-                JointKind::Revolute,
-                &format!("l{}", k - 1),
-                &format!("l{k}"),
-            ));
-        }
-        r.chain(None, "l4", MimicMode::Constraint).unwrap()
-    }
+    use super::super::test_chain as chain;
 
     #[test]
     fn describe_linear_and_mirror() {

@@ -82,3 +82,23 @@ pub(crate) fn fmt_num(v: f64) -> String {
     let s = s.trim_end_matches('0').trim_end_matches('.').to_string();
     if s == "-0" { "0".into() } else { s }
 }
+
+/// A serial chain of four revolute z joints `j1`..`j4` (links `l0`..`l4`)
+/// for the unit tests of the constraints.
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+pub(crate) fn test_chain() -> Chain {
+    use crate::chain::MimicMode;
+    use crate::joint::{Joint, JointKind};
+    use crate::robot::Robot;
+    let mut r = Robot::new("r").with_link("l0");
+    for k in 1..=4 {
+        r = r.with_link(&format!("l{k}")).with_joint(Joint::new(
+            &format!("j{k}"),
+            JointKind::Revolute,
+            &format!("l{}", k - 1),
+            &format!("l{k}"),
+        ));
+    }
+    r.chain(None, "l4", MimicMode::Constraint).unwrap()
+}
