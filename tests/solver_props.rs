@@ -49,7 +49,10 @@ fn random_model(n: usize, params: &[f64]) -> Model {
     Model::new("random", chain, set, TaskKind::Position, None).expect("model")
 }
 
-fn setup(n: usize, params: &[f64], q: &[f64], noise: &[f64]) -> (Arc<Model>, Vec<f64>, Target) {
+/// The model of `n` joints, the goal posture (`q` projected onto the
+/// constraints), the seed (goal + `noise`, projected) and the target (FK of
+/// the goal).
+fn setup(n: usize, params: &[f64], q: &[f64], noise: &[f64]) -> Case {
     let model = Arc::new(random_model(n, params));
     let mut goal = q[..n].to_vec();
     model
@@ -62,7 +65,20 @@ fn setup(n: usize, params: &[f64], q: &[f64], noise: &[f64]) -> (Arc<Model>, Vec
         .constraints
         .project(&model.chain, &mut seed, 1e-13)
         .expect("project");
-    (model, seed, target)
+    Case {
+        model,
+        goal,
+        seed,
+        target,
+    }
+}
+
+/// One random draw of [`setup`].
+struct Case {
+    model: Arc<Model>,
+    goal: Vec<f64>,
+    seed: Vec<f64>,
+    target: Target,
 }
 
 /// Smallest singular value of J·N_C (position rows) at q.
@@ -86,6 +102,29 @@ fn projected_sigma_min(model: &Model, q: &[f64]) -> f64 {
     sv.iter().copied().fold(f64::INFINITY, f64::min)
 }
 
+/// Smallest singular value of C·N_J at q: how well the constraints can be
+/// corrected inside the task's null space. Exact-gradient PG/CPG descend H
+/// there at a linear rate of about 1 − k·σ² per iteration.
+fn constraint_sigma_min_in_task_null_space(model: &Model, q: &[f64]) -> f64 {
+    use nalgebra::DMatrix;
+    let n = model.dof();
+    let j = model.chain.jacobian(q).expect("jacobian");
+    let jp = DMatrix::from_fn(3, n, |r, c| j[(r, c)]);
+    let mut state = model.chain.state();
+    model.chain.update(&mut state, q).expect("fk");
+    let p = model.constraints.len();
+    let mut res = vec![0.0; p];
+    let mut rows = vec![0.0; p * n];
+    model
+        .constraints
+        .jacobian_into(&model.chain, &state, &mut res, &mut rows);
+    let c = DMatrix::from_row_slice(p, n, &rows);
+    let jpinv = jp.clone().pseudo_inverse(1e-12).expect("pinv");
+    let nj = DMatrix::identity(n, n) - jpinv * jp;
+    let sv = (c * nj).singular_values();
+    sv.iter().copied().fold(f64::INFINITY, f64::min)
+}
+
 fn strict() -> Settings {
     Settings::default()
         .with_task_tolerance(1e-7)
@@ -103,9 +142,12 @@ proptest! {
         q in prop::collection::vec(-1.0f64..1.0, 12),
         noise in prop::collection::vec(-0.15f64..0.15, 12),
     ) {
-        let (model, seed, target) = setup(n, &params, &q, &noise);
+        let Case { model, goal, seed, target } = setup(n, &params, &q, &noise);
         // Reachable and away from singularities: the task Jacobian restricted
-        // to the constraint manifold is well conditioned at the goal.
+        // to the constraint manifold is well conditioned at the goal and at
+        // the seed (regression
+        // `priority_is_linear_near_a_singular_goal_with_a_regular_seed`).
+        prop_assume!(projected_sigma_min(&model, &goal) > 0.03);
         prop_assume!(projected_sigma_min(&model, &seed) > 0.03);
         // priority: task < 1e-6, |c| < 1e-9
         let mut s = DiffIk::new(Arc::clone(&model), Method::Priority, strict());
@@ -128,6 +170,11 @@ proptest! {
         // (README, limitations). The exact-gradient mode descends H inside
         // the task's null space and must meet both thresholds.
         prop_assume!(n >= 8);
+        // ... and only where the constraints are well conditioned inside the
+        // task's null space: σ_min(C·N_J) ≥ 0.3 bounds the linear rate by
+        // 0.91 per iteration (regression
+        // `cpg_exact_gradient_needs_c_well_conditioned_in_the_task_null_space`).
+        prop_assume!(constraint_sigma_min_in_task_null_space(&model, &seed) >= 0.3);
         let settings = strict().with_pg_mode(jointly::core::solver::PgMode::ExactGradient);
         let mut s = DiffIk::new(Arc::clone(&model), Method::Cpg, settings);
         let mut qc = seed.clone();
@@ -145,14 +192,23 @@ proptest! {
         q in prop::collection::vec(-1.0f64..1.0, 12),
         noise in prop::collection::vec(-0.15f64..0.15, 12),
     ) {
-        let (model, seed, target) = setup(n, &params, &q, &noise);
+        let Case { model, seed, target, .. } = setup(n, &params, &q, &noise);
+        // PG can only correct the constraints inside the task's null space;
+        // where C·N_J is nearly singular its correction is noise against the
+        // drift both solvers share (regression
+        // `pg_has_no_leverage_where_c_is_ill_conditioned_in_the_task_null_space`).
+        prop_assume!(constraint_sigma_min_in_task_null_space(&model, &seed) >= 0.3);
         // Track 20 intermediate targets so the drift of J-IK accumulates.
         let start = model.chain.fk(&seed).expect("fk").translation;
         let mut errs = [0.0f64; 2];
         // Exact-gradient PG descends H = ½Σc² inside the task's null space,
-        // so it must end below J-IK. (The paper's perturbation treats θ̄ as
-        // constant and is not a descent direction on every chain; it is
-        // checked on the Harmony model, where the paper used it.)
+        // so it must end below J-IK in ‖c‖₂ = √(2H), the quantity it
+        // descends. (Not in max|c_j|: lowering the sum of squares may raise
+        // one component; regression
+        // `pg_lowers_the_norm_of_c_not_necessarily_its_largest_component`.
+        // The paper's perturbation treats θ̄ as constant and is not a
+        // descent direction on every chain; it is checked on the Harmony
+        // model, where the paper used it.)
         let pg = strict().with_pg_mode(jointly::core::solver::PgMode::ExactGradient);
         for (k, (m, settings)) in [(Method::Jik, strict()), (Method::Pg, pg)].into_iter().enumerate() {
             let mut s = DiffIk::new(Arc::clone(&model), m, settings);
@@ -161,12 +217,17 @@ proptest! {
                 let a = i as f64 / 20.0;
                 let p = start * (1.0 - a) + target.position * a;
                 let rep = s.solve(&mut qq, &Target::position(p.into())).expect("solve");
-                errs[k] = errs[k].max(rep.constraint_errors.max_abs());
+                errs[k] = errs[k].max(norm(rep.constraint_errors.values()));
             }
         }
         prop_assume!(errs[0] > 1e-6); // J-IK happened to keep the constraints
         prop_assert!(errs[1] < errs[0], "pg {} vs jik {}", errs[1], errs[0]);
     }
+}
+
+/// ‖c‖₂ of the constraint residuals.
+fn norm(c: &[f64]) -> f64 {
+    c.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
 
 /// A 3-joint planar arm of total length 1.5 m.
@@ -261,4 +322,398 @@ fn exact_gradient_mode_also_converges() {
         .expect("solve");
     assert!(rep.status.is_converged(), "{rep:?}");
     assert!((q[2] - q[1]).abs() < 0.05f64.to_radians());
+}
+
+/// A shrunk proptest draw (CI, 2026-12-14): exact-gradient CPG was still at
+/// |c| = 0.064° after 200 iterations. σ_min(C·N_J) = 0.18 there, so the
+/// descent of H runs at ≈ 0.97 per iteration: it converges, but needs ~220
+/// iterations. The property now requires σ_min(C·N_J) ≥ 0.3; this pins the
+/// slow case and that it does converge given the iterations.
+#[test]
+fn cpg_exact_gradient_needs_c_well_conditioned_in_the_task_null_space() {
+    let params = [
+        0.8280299290830783,
+        -0.7663758073736777,
+        0.8936292449144535,
+        0.0,
+        0.0,
+        0.0,
+        0.9495963627944688,
+        -0.8544385345721489,
+        -0.18795178017396758,
+        0.7338050280295052,
+        -0.30386901954913986,
+        -0.3937382770824058,
+        0.0,
+        0.9088559981551958,
+        0.0,
+        0.7585027101641303,
+        0.0,
+        -0.943868655445561,
+        -0.1681831140176172,
+        -0.29314840848852136,
+        -0.16711403324540652,
+        0.0,
+        0.0,
+        -0.9066330949560577,
+        -0.5804115144263081,
+        -0.47640578958699664,
+        0.0,
+        0.0,
+        0.15386739845448485,
+        -0.35957527455554517,
+        -0.39764735493391934,
+        -0.667778134971012,
+        -0.6546353539674895,
+        -0.16176959688633913,
+        0.0,
+        -0.559447029942212,
+        0.0,
+        0.14540862672006694,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        -0.16062944879446786,
+        0.6011190903165464,
+        0.0,
+        0.0,
+        0.15210135923881948,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+    ];
+    let q = [
+        0.0,
+        0.0,
+        0.0,
+        0.6060782372502815,
+        0.0,
+        0.8883598866335247,
+        0.0,
+        -0.31528144027065846,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+    ];
+    let noise = [
+        0.03488906080257573,
+        0.0,
+        0.0,
+        -0.13342743965927348,
+        0.0,
+        0.0,
+        0.0,
+        0.14545835124832518,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+    ];
+    let Case {
+        model,
+        seed,
+        target,
+        ..
+    } = setup(8, &params, &q, &noise);
+    let sigma = constraint_sigma_min_in_task_null_space(&model, &seed);
+    assert!(sigma > 0.1 && sigma < 0.3, "σ_min(C·N_J) = {sigma}");
+    let settings = strict()
+        .with_pg_mode(jointly::core::solver::PgMode::ExactGradient)
+        .with_max_iterations(400);
+    let mut s = DiffIk::new(Arc::clone(&model), Method::Cpg, settings);
+    let mut qc = seed.clone();
+    let rep = s.solve(&mut qc, &target).expect("solve");
+    assert!(rep.status.is_converged(), "{rep:?}");
+    assert!(rep.iterations > 100, "{rep:?}"); // the slow linear rate
+    assert!(rep.constraint_errors.max_abs() < 0.05f64.to_radians());
+}
+
+/// A shrunk proptest draw (2026-12-14): tracking 20 targets, exact-gradient
+/// PG ended with max|c_j| = 4.84e-3 against J-IK's 4.38e-3, yet with the
+/// lower ‖c‖₂ (5.11e-3 against 6.18e-3): it descends H = ½‖c‖², which may
+/// raise one component while lowering the sum. The property compares ‖c‖₂.
+#[test]
+fn pg_lowers_the_norm_of_c_not_necessarily_its_largest_component() {
+    let params = [
+        -0.26732862698610194,
+        0.5920383120921769,
+        -0.3419216969098724,
+        0.0,
+        0.0,
+        0.0,
+        0.04768997448101438,
+        0.17153694994630195,
+        -0.1546724620889215,
+        -0.777028425261025,
+        0.277401228796639,
+        0.7668247197907073,
+        0.056407888053058325,
+        -0.6485069027018326,
+        0.08590345739171894,
+        -0.8524674264959428,
+        -0.3623614005077981,
+        -0.9991057517438638,
+        -0.9568492189948452,
+        -0.652359097107062,
+        0.0,
+        0.48804817360038266,
+        0.5091492891795072,
+        0.5294389622510935,
+        0.08403130610044882,
+        -0.08025963084443581,
+        0.44606907941014856,
+        -0.31622700058007536,
+        0.40824028178398997,
+        -0.09850790045238117,
+        0.9415203046034308,
+        0.0,
+        0.6788843325833206,
+        -0.5999509443102348,
+        0.0,
+        0.7884668313227926,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+    ];
+    let q = [
+        0.3807829679798243,
+        0.0,
+        0.5436894081219782,
+        -0.4404032008280872,
+        0.0,
+        -0.3333052381070618,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+    ];
+    let noise = [
+        -0.0715695503645195,
+        0.0,
+        0.0,
+        0.08835096097645358,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+    ];
+    let Case {
+        model,
+        seed,
+        target,
+        ..
+    } = setup(6, &params, &q, &noise);
+    let start = model.chain.fk(&seed).expect("fk").translation;
+    let pg = strict().with_pg_mode(jointly::core::solver::PgMode::ExactGradient);
+    let mut last = Vec::new();
+    for (m, settings) in [(Method::Jik, strict()), (Method::Pg, pg)] {
+        let mut s = DiffIk::new(Arc::clone(&model), m, settings);
+        let mut qq = seed.clone();
+        let mut rep = None;
+        for i in 1..=20 {
+            let a = i as f64 / 20.0;
+            let p = start * (1.0 - a) + target.position * a;
+            rep = Some(
+                s.solve(&mut qq, &Target::position(p.into()))
+                    .expect("solve"),
+            );
+        }
+        last.push(rep.expect("20 points").constraint_errors);
+    }
+    let (jik, pg) = (&last[0], &last[1]);
+    assert!(pg.max_abs() > jik.max_abs(), "{pg:?} vs {jik:?}");
+    assert!(norm(pg.values()) < norm(jik.values()), "{pg:?} vs {jik:?}");
+}
+
+/// A shrunk proptest draw (2026-12-14): priority stopped at 6.5e-7 m after
+/// 200 iterations. The seed was regular (σ_min(J·N_C) = 0.048) but the goal
+/// is nearly singular (0.0086), and near it the adaptive damping of the
+/// pseudo-inverse makes the convergence linear (≈ 0.98 per iteration). The
+/// property now requires a regular goal too; this pins that the solver still
+/// gets there, slowly, and that σ_min at the goal is what explains it.
+#[test]
+fn priority_is_linear_near_a_singular_goal_with_a_regular_seed() {
+    let params = [
+        0.8841835188778283,
+        -0.14443651105217342,
+        0.14499045231633634,
+        0.0,
+        0.0,
+        0.0,
+        -0.6542888440162359,
+        -0.37852631785352064,
+        -0.4023161545283679,
+        0.0,
+        0.0,
+        0.40948992782549615,
+        -0.9489010270507126,
+        -0.32816290960734396,
+        -0.08227704110074896,
+        -0.6847383132035717,
+        0.9061500006684404,
+        -0.11721557384715586,
+        0.821638614517943,
+        0.6929001808847042,
+        0.0,
+        0.33975067513666724,
+        0.0,
+        -0.07335016196495792,
+        0.07905264688845072,
+        0.28408701720001184,
+        -0.7223447615178986,
+        0.0,
+        0.8687140590963169,
+        0.0,
+        0.0,
+        -0.42942816640106724,
+        -0.8021101247705251,
+        -0.08968529184483033,
+        0.0,
+        -0.9611578138966497,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+    ];
+    let q = [
+        0.0,
+        0.0,
+        0.41166638057513855,
+        -0.5403792065739997,
+        0.0,
+        0.7554553451631397,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+    ];
+    let noise = [
+        0.0,
+        0.0,
+        -0.07459790029739369,
+        0.10941794951233882,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+    ];
+    let Case {
+        model,
+        goal,
+        seed,
+        target,
+    } = setup(6, &params, &q, &noise);
+    assert!(projected_sigma_min(&model, &seed) > 0.03);
+    assert!(projected_sigma_min(&model, &goal) < 0.01);
+    let mut s = DiffIk::new(Arc::clone(&model), Method::Priority, strict());
+    let mut qp = seed.clone();
+    let rep = s.solve(&mut qp, &target).expect("solve");
+    assert_eq!(rep.status, Status::MaxIterations, "{rep:?}");
+    assert!(rep.position_error < 1e-6, "{rep:?}");
+    let mut s = DiffIk::new(model, Method::Priority, strict().with_max_iterations(1000));
+    let mut qp = seed;
+    let rep = s.solve(&mut qp, &target).expect("solve");
+    assert!(rep.status.is_converged(), "{rep:?}");
+    assert!(rep.constraint_errors.max_abs() < 1e-9);
 }

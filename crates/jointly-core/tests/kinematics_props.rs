@@ -5,7 +5,9 @@
 
 mod common;
 
-use common::{ArmSpec, arm_and_q, fd_frame_jacobian, max_diff, mimic_arm_and_q};
+use common::{
+    ArmSpec, arm_and_q, fd_frame_jacobian, max_abs, max_diff, mimic_arm_and_q, rounding_tol,
+};
 use jointly_core::{Chain, Frame, LinkId, MimicMode};
 use nalgebra::{DMatrix, Matrix3, Vector3};
 use proptest::prelude::*;
@@ -90,12 +92,13 @@ proptest! {
         let composed = fk(&first, q1).compose(&fk(&second, q2));
         let whole = fk(&full, &q);
         let err = frame_diff(&composed, &whole);
-        prop_assert!(err <= 1e-12, "composition differs by {err:e}");
+        let tol = rounding_tol(whole.translation.abs().max());
+        prop_assert!(err <= tol, "composition differs by {err:e}");
         let mut state = full.state();
         full.update(&mut state, &q).unwrap();
         let link = full.link_frame(&state, full.link_id(&mid).unwrap());
         let err = frame_diff(&link, &fk(&first, q1));
-        prop_assert!(err <= 1e-12, "link frame differs from the half chain by {err:e}");
+        prop_assert!(err <= tol, "link frame differs from the half chain by {err:e}");
     }
 
     /// The Jacobian of a point fixed in any link of the chain equals finite
@@ -171,14 +174,16 @@ proptest! {
         let mut state = red.state();
         red.update(&mut state, &q).unwrap();
         let err = max_diff(state.joint_values(), &q_full);
-        prop_assert!(err <= 1e-12, "joint values differ by {err:e}: {:?} vs {:?}",
+        prop_assert!(err <= rounding_tol(max_abs(&q_full)), "joint values differ by {err:e}: {:?} vs {:?}",
             state.joint_values(), q_full);
-        let err = frame_diff(&fk(&red, &q), &fk(&full, &q_full));
-        prop_assert!(err <= 1e-12, "FK differs by {err:e}");
+        let whole = fk(&full, &q_full);
+        let err = frame_diff(&fk(&red, &q), &whole);
+        prop_assert!(err <= rounding_tol(whole.translation.abs().max()), "FK differs by {err:e}");
         let expected = full.jacobian(&q_full).unwrap() * &coupling;
         let got = red.jacobian(&q).unwrap();
         let err = max_diff(got.as_slice(), expected.as_slice());
-        prop_assert!(err <= 1e-12, "Jacobian differs by {err:e}");
+        let tol = rounding_tol(max_abs(expected.as_slice()));
+        prop_assert!(err <= tol, "Jacobian differs by {err:e} (tolerance {tol:e})");
         // And the eliminated Jacobian is the derivative of the eliminated FK.
         let fd = fd_frame_jacobian(&q, H, |x| fk(&red, x));
         let err = max_diff(got.as_slice(), &fd);

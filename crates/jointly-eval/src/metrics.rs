@@ -498,7 +498,14 @@ mod tests {
             let q: Vec<Vec<f64>> = t.iter()
                 .map(|&t| vec![c[0] + c[1] * t, c[0] + c[1] * t + c[2] * t * t])
                 .collect();
-            prop_assert!(smoothness(&t, &q).abs() < 1e-9);
+            // Third divided differences of exact data are zero; of rounded
+            // data they are ~ε·|q|/h³ per estimate, integrated over the
+            // duration (regression: |q| ≈ 1 200 and h = 0.02 gave 1e-9+).
+            let qmax = q.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+            let hmin = t.windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min);
+            let rounding = 64.0 * f64::EPSILON * qmax / hmin.powi(3) * t[n - 1];
+            let s = smoothness(&t, &q);
+            prop_assert!(s.abs() < 1e-9 + rounding, "{} (rounding bound {})", s, rounding);
         }
 
         #[test]

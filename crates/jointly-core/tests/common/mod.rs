@@ -270,6 +270,21 @@ pub fn max_diff(a: &[f64], b: &[f64]) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// Tolerance for two computations of the same quantity that differ only in
+/// rounding: 1e-12 relative to the magnitude of the values (`scale`, e.g.
+/// the largest entry), with an absolute floor of 1e-12. Long random chains
+/// with mimic multipliers near 2 reach Jacobian entries of 5-10, where the
+/// rounding of two summation orders already exceeds an absolute 1e-12
+/// (regression: kinematics_props found 1.3e-12 on a 28-joint mimic chain).
+pub fn rounding_tol(scale: f64) -> f64 {
+    1e-12 * (1.0 + scale.abs())
+}
+
+/// The largest `|x|` of a slice.
+pub fn max_abs(a: &[f64]) -> f64 {
+    a.iter().fold(0.0, |m, x| m.max(x.abs()))
+}
+
 /// The vee of the skew part of `m`: for `m = R(q+h)·R(q−h)ᵀ` divided by 2h
 /// it is the finite-difference angular velocity.
 pub fn vee_skew(m: &Matrix3<f64>) -> Vector3<f64> {
