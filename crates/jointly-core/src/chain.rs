@@ -44,12 +44,20 @@ pub struct ChainJoint {
     /// See `multiplier`.
     pub offset: f64,
     // The joint's frame is stored axis-aligned (its z axis is the joint
-    // axis): `aligned` maps the previous joint's aligned frame to this
-    // joint's aligned frame at q = 0, so the motion is a rotation about (or a
-    // translation along) z: two columns of a 3×3 mix, no general rotation.
-    aligned: Frame,
-    aligned_is_identity: bool,
-    aligned_has_translation: bool,
+    // axis), and each aligned frame is turned about its own z axis so that
+    // the next joint's frame is reached by a translation, a rotation about x
+    // and a rotation about z only (modified Denavit-Hartenberg, derived from
+    // the URDF at construction):
+    //   frame_i = frame_{i-1} · Trans(translation) · Rx(tilt) · Rz(v + delta)
+    // for a revolute joint (Trans_z(v) · Rz(delta) for a prismatic one).
+    // Each rotation is a mix of two columns of the running 3×3.
+    translation: Vector3<f64>,
+    has_translation: bool,
+    /// (cos, sin) of the tilt about x; `tilted` is false for a zero tilt.
+    tilt: (f64, f64),
+    tilted: bool,
+    /// Angle added to the joint value for the rotation about z (rad).
+    delta: f64,
     angular: bool,
 }
 
@@ -89,6 +97,9 @@ pub struct Chain {
     variable_limits: Vec<Limits>,
     links: Vec<ChainLink>,
     tip_offset: Frame,
+    /// Rotation of the frame the first joint's translation and tilt start
+    /// from (a rotation about the base z axis, often the identity).
+    start: Matrix3<f64>,
     mimic_mode: MimicMode,
     warnings: Vec<String>,
 }
@@ -100,8 +111,8 @@ pub struct Chain {
 pub struct KinematicState {
     q: Vec<f64>,
     joint_values: Vec<f64>,
-    /// frames[0] = base, frames[i + 1] = axis-aligned frame of movable joint i
-    /// after its motion.
+    /// frames[0] = base, frames[i + 1] = stored (axis-aligned) frame of
+    /// movable joint i after its motion, see `ChainJoint::tilt`.
     frames: Vec<Frame>,
     /// World (base) axis of each movable joint.
     axes: Vec<Vector3<f64>>,
@@ -123,8 +134,9 @@ impl KinematicState {
     }
     /// A frame of movable joint `i` (after its motion) in base coordinates:
     /// its origin is the joint origin and its z axis the joint axis (the
-    /// URDF joint frame rotated so that z is the axis; use
-    /// [`Chain::link_frame`] for the frame of the joint's child link).
+    /// URDF joint frame rotated so that z is the axis, with x and y chosen
+    /// by jointly to make the next joint cheap; use [`Chain::link_frame`] for
+    /// the frame of the joint's child link).
     pub fn joint_frame(&self, i: usize) -> &Frame {
         &self.frames[i + 1]
     }
@@ -150,28 +162,18 @@ impl Chain {
         path: &[usize],
         mimic_mode: MimicMode,
     ) -> Result<Chain> {
+        // Pass 1: the movable joints (origin in the previous movable joint's
+        // URDF frame, fixed runs merged in) and, for every link, the last
+        // movable joint above it and its offset from that joint's URDF frame.
         let mut joints: Vec<ChainJoint> = Vec::new();
-        let mut links = vec![ChainLink {
-            name: base.to_string(),
-            after: None,
-            offset: Frame::identity(),
-        }];
+        let mut link_offsets: Vec<(String, Option<usize>, Frame)> =
+            vec![(base.to_string(), None, Frame::identity())];
         let mut pending = Frame::identity();
-        // Rotation from the true frame of the last movable joint to its
-        // axis-aligned frame (identity for the base).
-        let mut prev_align = Matrix3::identity();
         for &ji in path {
             let j = &robot.joints[ji];
             if j.kind.is_movable() {
                 let origin = pending.compose(&j.origin);
                 pending = Frame::identity();
-                let axis = j.axis / j.axis.norm();
-                let align = align_z(&axis);
-                let pt = prev_align.transpose();
-                let aligned = Frame::new(pt * origin.rotation * align, pt * origin.translation);
-                let aligned_is_identity =
-                    (aligned.rotation - Matrix3::identity()).abs().max() < 1e-15;
-                prev_align = align;
                 let limits = if j.kind == JointKind::Continuous {
                     Limits {
                         velocity: j.limits.velocity,
@@ -183,32 +185,39 @@ impl Chain {
                 joints.push(ChainJoint {
                     name: j.name.clone(),
                     kind: j.kind.clone(),
-                    axis,
+                    axis: j.axis / j.axis.norm(),
                     origin,
                     limits,
                     mimic: j.mimic.clone(),
                     variable: joints.len(),
                     multiplier: 1.0,
                     offset: 0.0,
-                    aligned,
-                    aligned_is_identity,
-                    aligned_has_translation: aligned.translation != Vector3::zeros(),
+                    translation: Vector3::zeros(),
+                    has_translation: false,
+                    tilt: (1.0, 0.0),
+                    tilted: false,
+                    delta: 0.0,
                     angular: j.kind.is_angular(),
                 });
-                links.push(ChainLink {
-                    name: j.child.clone(),
-                    after: Some(joints.len() - 1),
-                    offset: Frame::new(align.transpose(), Vector3::zeros()),
-                });
+                link_offsets.push((j.child.clone(), Some(joints.len() - 1), Frame::identity()));
             } else {
                 pending = pending.compose(&j.origin);
-                links.push(ChainLink {
-                    name: j.child.clone(),
-                    after: joints.len().checked_sub(1),
-                    offset: Frame::new(prev_align.transpose(), Vector3::zeros()).compose(&pending),
-                });
+                link_offsets.push((j.child.clone(), joints.len().checked_sub(1), pending));
             }
         }
+        // Pass 2: the aligned frames. `aligns[i]` rotates joint i's URDF
+        // frame to its stored frame (z = axis); see `ChainJoint::tilt`.
+        let (start, aligns) = align_frames(&mut joints);
+        let align_of = |after: Option<usize>| after.map_or(Matrix3::identity(), |i| aligns[i]);
+        let links: Vec<ChainLink> = link_offsets
+            .into_iter()
+            .map(|(name, after, offset)| ChainLink {
+                name,
+                after,
+                offset: Frame::new(align_of(after).transpose(), Vector3::zeros()).compose(&offset),
+            })
+            .collect();
+        let tip_offset = links.last().map_or(Frame::identity(), |l| l.offset);
         let tip = links.last().map(|l| l.name.clone()).unwrap_or_default();
         let mut warnings = Vec::new();
         // Variables: identity in constraint mode; mimic joints folded into
@@ -277,7 +286,8 @@ impl Chain {
             variables,
             variable_limits,
             links,
-            tip_offset: Frame::new(prev_align.transpose(), Vector3::zeros()).compose(&pending),
+            tip_offset,
+            start,
             mimic_mode,
             warnings,
         })
@@ -377,7 +387,9 @@ impl Chain {
     fn update_unchecked(&self, s: &mut KinematicState) {
         // The running frame stays in registers; each joint's frame is
         // written once (no read-back, no bounds checks in the loop).
-        let mut rot = s.frames[0].rotation;
+        let mut c0 = self.start.column(0).into_owned();
+        let mut c1 = self.start.column(1).into_owned();
+        let mut c2 = self.start.column(2).into_owned();
         let mut pos = s.frames[0].translation;
         let q = &s.q;
         let rows = self
@@ -388,32 +400,33 @@ impl Chain {
         for ((j, value), (frame, axis)) in rows {
             let v = j.multiplier * q[j.variable] + j.offset;
             *value = v;
-            if j.aligned_has_translation {
-                pos += rot * j.aligned.translation;
+            if j.has_translation {
+                let t = &j.translation;
+                pos += c0 * t.x + c1 * t.y + c2 * t.z;
             }
-            let m = if j.aligned_is_identity {
-                rot
+            if j.tilted {
+                // · Rx(tilt)
+                let (cs, sn) = j.tilt;
+                (c1, c2) = (c1 * cs + c2 * sn, c2 * cs - c1 * sn);
+            }
+            let angle = if j.angular {
+                v + j.delta
             } else {
-                rot * j.aligned.rotation
+                pos += c2 * v;
+                j.delta
             };
-            let z = m.column(2).into_owned();
-            rot = if j.angular {
-                // m · Rz(v)
-                let (sn, cs) = crate::fastmath::sin_cos(v);
-                let c0 = m.column(0);
-                let c1 = m.column(1);
-                Matrix3::from_columns(&[c0 * cs + c1 * sn, c1 * cs - c0 * sn, z])
-            } else {
-                pos += z * v;
-                m
-            };
-            *axis = z;
+            if j.angular || j.delta != 0.0 {
+                // · Rz(angle)
+                let (sn, cs) = crate::fastmath::sin_cos(angle);
+                (c0, c1) = (c0 * cs + c1 * sn, c1 * cs - c0 * sn);
+            }
+            *axis = c2;
             *frame = Frame {
-                rotation: rot,
+                rotation: Matrix3::from_columns(&[c0, c1, c2]),
                 translation: pos,
             };
         }
-        s.tip = Frame::new(rot, pos).compose(&self.tip_offset);
+        s.tip = Frame::new(Matrix3::from_columns(&[c0, c1, c2]), pos).compose(&self.tip_offset);
     }
 
     /// The frame of a link on the chain, in base coordinates.
@@ -444,6 +457,13 @@ impl Chain {
         self.links[link.0].after.map_or(0, |i| i + 1)
     }
 
+    /// Whether variable `i` is movable joint `i` with multiplier 1 and offset
+    /// 0 for every joint (no eliminated mimic joints).
+    #[inline]
+    pub fn has_identity_map(&self) -> bool {
+        self.variables.len() == self.joints.len()
+    }
+
     /// Geometric Jacobian (6 × dof, rows vx vy vz wx wy wz, base axes) of the
     /// tip origin, written into `out` (column-major, length 6·dof).
     pub fn tip_jacobian_into(&self, state: &KinematicState, out: &mut [f64]) {
@@ -472,7 +492,7 @@ impl Chain {
         w: &Vector3<f64>,
         out: &mut [f64],
     ) {
-        if self.variables.len() == self.joints.len() {
+        if self.has_identity_map() {
             // identity map (no eliminated mimics): write each column once
             let (moving, still) = out.split_at_mut((6 * upto).min(out.len()));
             still.fill(0.0);
@@ -560,16 +580,61 @@ impl Chain {
 }
 
 /// A rotation whose z column is the unit vector `a` (maps e_z to `a`).
-fn align_z(a: &Vector3<f64>) -> Matrix3<f64> {
-    let z = Vector3::z();
-    if (a - z).norm() < 1e-15 {
-        return Matrix3::identity();
+/// Chooses the stored (axis-aligned) frame of every joint and fills the
+/// joints' `translation`, `tilt` and `delta`: returns the start rotation and,
+/// per joint, the rotation from its URDF frame to its stored frame.
+///
+/// Joint i's stored frame is reached from joint i−1's by its translation,
+/// Rx(tilt_i) and Rz(v_i + delta_i). With M = A_{i−1}ᵀ·O_i (O_i the joint's
+/// origin rotation, A_{i−1} the previous alignment) the axis in the previous
+/// stored frame is w = M·axis = Rz(a)·Rx(b)·e_z: the Rz(a) is absorbed into
+/// the previous joint (delta_{i−1} += a, or the start rotation for the first
+/// joint), the tilt is b, and A_i = (Rz(a)ᵀ·M)ᵀ·Rx(b) maps e_z to the axis.
+fn align_frames(joints: &mut [ChainJoint]) -> (Matrix3<f64>, Vec<Matrix3<f64>>) {
+    // Below this, a rotation angle is taken as exactly zero (URDF rpy of
+    // ±π/2 gives cos = 6e-17, not 0).
+    const EPS: f64 = 1e-15;
+    let mut start = Matrix3::identity();
+    let mut aligns: Vec<Matrix3<f64>> = Vec::with_capacity(joints.len());
+    for i in 0..joints.len() {
+        let prev = aligns.last().copied().unwrap_or(start);
+        let mut m = prev.transpose() * joints[i].origin.rotation;
+        let mut w = m * joints[i].axis;
+        let s = w.x.hypot(w.y);
+        if s > EPS {
+            // Rz(a) with cos a = −w_y/s, sin a = w_x/s
+            let (ca, sa) = (-w.y / s, w.x / s);
+            let rz = Matrix3::new(ca, -sa, 0.0, sa, ca, 0.0, 0.0, 0.0, 1.0);
+            if sa.abs() > EPS || ca < 0.0 {
+                match i.checked_sub(1) {
+                    Some(k) => {
+                        joints[k].delta += sa.atan2(ca);
+                        aligns[k] *= rz;
+                    }
+                    None => start = rz,
+                }
+                m = rz.transpose() * m;
+                w = rz.transpose() * w;
+            }
+        }
+        let prev = aligns.last().copied().unwrap_or(start);
+        // w = (0, −sin b, cos b) with b ∈ [0, π]
+        let (mut cb, mut sb) = (w.z, -w.y);
+        if sb.abs() <= EPS {
+            sb = 0.0;
+            cb = cb.signum();
+        }
+        let r = cb.hypot(sb);
+        (cb, sb) = (cb / r, sb / r);
+        let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, cb, -sb, 0.0, sb, cb);
+        aligns.push(m.transpose() * rx);
+        let j = &mut joints[i];
+        j.translation = prev.transpose() * j.origin.translation;
+        j.has_translation = j.translation != Vector3::zeros();
+        j.tilt = (cb, sb);
+        j.tilted = sb != 0.0 || cb != 1.0;
     }
-    match nalgebra::Rotation3::rotation_between(&z, a) {
-        Some(r) => *r.matrix(),
-        // a = −z: half turn about x
-        None => Matrix3::new(1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0),
-    }
+    (start, aligns)
 }
 
 #[cfg(test)]

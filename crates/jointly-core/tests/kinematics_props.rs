@@ -78,6 +78,27 @@ proptest! {
     /// Cutting the robot at a middle link: FK(base -> tip) = FK(base -> mid) ∘
     /// FK(mid -> tip) with the corresponding slices of q, and the link frame of
     /// mid on the full chain equals FK(base -> mid).
+    /// Every link frame equals the plain URDF product (the chain stores
+    /// re-oriented joint frames and merges fixed runs: this checks both
+    /// against a reference that does neither).
+    #[test]
+    fn link_frames_equal_the_urdf_product((arm, q) in arm_and_q()) {
+        prop_assume!(arm.joints.iter().all(|j| j.mimic.is_none()));
+        let chain = arm.chain(MimicMode::Constraint);
+        let mut state = chain.state();
+        chain.update(&mut state, &q).unwrap();
+        let reference = arm.reference_link_frames(&q);
+        for (k, expected) in reference.iter().enumerate() {
+            let id = chain.link_id(&ArmSpec::link(k)).unwrap();
+            let got = chain.link_frame(&state, id);
+            let err = frame_diff(&got, expected);
+            let tol = rounding_tol(expected.translation.abs().max());
+            prop_assert!(err <= tol, "link l{} differs by {:e}", k, err);
+        }
+        let err = frame_diff(state.tip(), &reference[reference.len() - 1]);
+        prop_assert!(err <= rounding_tol(state.tip().translation.abs().max()), "tip differs by {:e}", err);
+    }
+
     #[test]
     fn fk_equals_composition_of_two_halves((arm, q) in arm_and_q(), cut in any::<Index>()) {
         let robot = arm.robot();

@@ -22,6 +22,9 @@ pub struct Elevation {
     from_name: String,
     to_name: String,
     reference: Vector3<f64>,
+    /// Every joint that moves `from` or `to` is revolute and the chain maps
+    /// variable i to joint i: the gradient takes the short path.
+    simple: bool,
 }
 
 impl Elevation {
@@ -45,12 +48,17 @@ impl Elevation {
         if from == to {
             return Err(bad("'from' and 'to' are the same link".into()));
         }
+        let (from_id, to_id) = (chain.require_link(from)?, chain.require_link(to)?);
+        let upto = chain.joints_above(from_id).max(chain.joints_above(to_id));
+        let simple =
+            chain.has_identity_map() && chain.joints()[..upto].iter().all(|j| j.is_angular());
         Ok(Self {
-            from: chain.require_link(from)?,
-            to: chain.require_link(to)?,
+            from: from_id,
+            to: to_id,
             from_name: from.to_string(),
             to_name: to.to_string(),
             reference: r / r.norm(),
+            simple,
         })
     }
 
@@ -65,7 +73,6 @@ impl Elevation {
 
     /// β (rad), with dβ/dq written into `g` (length dof).
     pub fn value_gradient(&self, chain: &Chain, state: &KinematicState, g: &mut [f64]) -> f64 {
-        g.fill(0.0);
         let p_to = chain.link_origin(state, self.to);
         let p_from = chain.link_origin(state, self.from);
         let v = p_to - p_from;
@@ -76,6 +83,7 @@ impl Elevation {
         let len2 = v.norm_squared();
         // At β = 0 or π (sin β < 1e-12) the gradient is set to zero.
         if len2 < 1e-300 || cr * cr < 1e-24 * len2 {
+            g.fill(0.0);
             return beta;
         }
         // dβ/dv = −r⊥ / (|v| sin β) with r⊥ = r − (r·v̂) v̂.
@@ -89,6 +97,29 @@ impl Elevation {
         // joints above both links move v rigidly: dv = z × v
         let both_x_g = to_x_g - from_x_g;
         let upto = n_to.max(n_from);
+        if self.simple && g.len() >= upto {
+            // Revolute joints, variable i = joint i: write each entry once.
+            // Joints above both ends, then those above one end only.
+            let common = n_to.min(n_from);
+            let (x_g, sign) = if n_to >= n_from {
+                (to_x_g, 1.0)
+            } else {
+                (from_x_g, -1.0)
+            };
+            let (moving, still) = g.split_at_mut(upto);
+            still.fill(0.0);
+            let (g_both, g_one) = moving.split_at_mut(common);
+            let (axes_both, axes_one) = state.axes()[..upto].split_at(common);
+            for (gi, z) in g_both.iter_mut().zip(axes_both) {
+                *gi = z.dot(&both_x_g);
+            }
+            let frames_one = &state.joint_frames()[common..upto];
+            for ((gi, z), f) in g_one.iter_mut().zip(axes_one).zip(frames_one) {
+                *gi = sign * z.dot(&(x_g - f.translation.cross(&g_v)));
+            }
+            return beta;
+        }
+        g.fill(0.0);
         let rows = chain.joints()[..upto]
             .iter()
             .zip(state.axes())

@@ -255,6 +255,35 @@ impl ArmSpec {
         robot
     }
 
+    /// Reference FK, independent of `Chain`: the frame of every link l0 …
+    /// l_n at the movable-joint values `q` (no mimics), as the plain URDF
+    /// product of origin · motion with nalgebra's axis-angle rotation.
+    pub fn reference_link_frames(&self, q: &[f64]) -> Vec<Frame> {
+        let mut frames = vec![Frame::identity()];
+        let mut values = q.iter();
+        for js in &self.joints {
+            let mut f = frames[frames.len() - 1].compose(&Frame::from_xyz_rpy(js.xyz, js.rpy));
+            let axis = Vector3::from(js.axis).normalize();
+            match js.kind {
+                Kind::Fixed => {}
+                Kind::Revolute | Kind::Continuous => {
+                    let v = *values.next().unwrap();
+                    let r = nalgebra::Rotation3::from_axis_angle(
+                        &nalgebra::Unit::new_normalize(axis),
+                        v,
+                    );
+                    f = f.compose(&Frame::new(*r.matrix(), Vector3::zeros()));
+                }
+                Kind::Prismatic => {
+                    let v = *values.next().unwrap();
+                    f = f.compose(&Frame::new(Matrix3::identity(), axis * v));
+                }
+            }
+            frames.push(f);
+        }
+        frames
+    }
+
     /// The chain base -> tip.
     pub fn chain(&self, mode: MimicMode) -> Chain {
         self.robot().chain(None, &self.tip(), mode).unwrap()
