@@ -226,3 +226,58 @@ fn bad_seeds_are_errors() {
         .is_err()
     );
 }
+
+/// Regression (2026-12-14): `IkSolver` cloned the model's `Arc` on every
+/// iteration, so two threads solving with the same model kept writing its
+/// shared reference count (the cache line that also holds the start of the
+/// model): each thread ran ~60% slower and a 2-thread batch gave 1.5x, not
+/// 2x. No solver may clone the `Arc` while it solves. A watcher thread reads
+/// the count throughout; a clone held across a step or a solve shows up as
+/// a higher count (this cannot fail spuriously: without clones the count
+/// never changes).
+#[test]
+fn two_threads_do_not_share_a_written_cache_line() {
+    use jointly::solver::{DiffIk, Method, Solver};
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let model = shipped("harmony");
+    let mut diff: Vec<DiffIk> = [Method::Jik, Method::Pg, Method::Cpg, Method::Priority]
+        .into_iter()
+        .map(|m| DiffIk::new(Arc::clone(&model), m, Settings::default()))
+        .collect();
+    let mut qp = jointly::qp::qp_solver(Arc::clone(&model), Settings::default());
+    let mut global = GlobalSolver::new(Arc::clone(&model), Settings::default());
+    let stop = Arc::new(AtomicBool::new(false));
+    let watcher = {
+        let (model, stop) = (Arc::clone(&model), Arc::clone(&stop));
+        std::thread::spawn(move || {
+            let mut seen = Arc::strong_count(&model);
+            while !stop.load(Ordering::Relaxed) {
+                seen = seen.max(Arc::strong_count(&model));
+            }
+            seen
+        })
+    };
+    // the watcher holds one handle; the main thread's `model` one more
+    let expected = Arc::strong_count(&model);
+    let targets = random_reachable_targets(&model, 200, TaskKind::Position, 3).unwrap();
+    let mut report = jointly::solver::Report::for_model(&model);
+    let mut global_report = GlobalReport::default();
+    for t in &targets {
+        for s in diff.iter_mut() {
+            let mut q = model.home.clone();
+            s.solve_into(&mut q, t, &mut report).unwrap();
+            s.step(&mut q, t).unwrap();
+        }
+        let mut q = model.home.clone();
+        qp.solve_into(&mut q, t, &mut report).unwrap();
+        global
+            .solve_into(&model.home, t, 1, &mut global_report)
+            .unwrap();
+    }
+    stop.store(true, Ordering::Relaxed);
+    let seen = watcher.join().unwrap();
+    assert_eq!(
+        seen, expected,
+        "a solver cloned the model's Arc while solving"
+    );
+}

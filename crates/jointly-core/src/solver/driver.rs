@@ -100,8 +100,7 @@ impl<R: StepRule> IkSolver<R> {
     /// # Errors
     /// q of the wrong length or non-finite.
     pub fn evaluate_errors(&mut self, q: &[f64], target: &Target) -> Result<&Workspace> {
-        let model = Arc::clone(&self.model);
-        self.ws.evaluate_errors(&model, q, target)?;
+        self.ws.evaluate_errors(&self.model, q, target)?;
         Ok(&self.ws)
     }
 
@@ -130,9 +129,12 @@ impl<R: StepRule> IkSolver<R> {
 
     /// Computes and applies one step at the evaluated workspace.
     fn advance(&mut self, q: &mut [f64]) -> Result<f64, Status> {
-        let model = Arc::clone(&self.model);
+        // Borrow the fields, never clone the Arc here: its reference count
+        // is shared by every thread solving with the same model, and an
+        // atomic write per iteration made two threads ~60% slower each
+        // (regression test `two_threads_do_not_share_a_written_cache_line`).
         self.rule
-            .compute(&model, &self.ws, q, &self.settings, &mut self.dtheta)?;
+            .compute(&self.model, &self.ws, q, &self.settings, &mut self.dtheta)?;
         Ok(self.apply_step(q))
     }
 
@@ -177,13 +179,8 @@ impl<R: StepRule> Solver for IkSolver<R> {
     fn step(&mut self, q: &mut [f64], target: &Target) -> Result<StepInfo> {
         self.settings.validate()?;
         self.ws.check(q, target)?;
-        let model = Arc::clone(&self.model);
-        self.ws.evaluate_with(
-            &model,
-            q,
-            target,
-            self.rule.needs_constraint_jacobian(&self.settings),
-        )?;
+        let jacobian = self.rule.needs_constraint_jacobian(&self.settings);
+        self.ws.evaluate_with(&self.model, q, target, jacobian)?;
         let step_norm = self.advance(q).unwrap_or(0.0);
         Ok(StepInfo {
             position_error: self.ws.position_error,
@@ -197,21 +194,16 @@ impl<R: StepRule> Solver for IkSolver<R> {
         let start = Instant::now();
         self.settings.validate()?;
         self.ws.check(q, target)?;
-        let model = Arc::clone(&self.model);
-        if report.constraint_errors.values().len() != model.constraints.len() {
-            report.constraint_errors = ConstraintErrors::for_model(&model);
+        if report.constraint_errors.values().len() != self.model.constraints.len() {
+            report.constraint_errors = ConstraintErrors::for_model(&self.model);
         }
+        let jacobian = self.rule.needs_constraint_jacobian(&self.settings);
         let mut best = f64::INFINITY;
         let mut stalled = 0;
         let mut iterations = 0;
         self.best_q.copy_from_slice(q);
         let status = loop {
-            self.ws.evaluate_with(
-                &model,
-                q,
-                target,
-                self.rule.needs_constraint_jacobian(&self.settings),
-            )?;
+            self.ws.evaluate_with(&self.model, q, target, jacobian)?;
             if self.converged() {
                 break Status::Converged;
             }
@@ -243,7 +235,7 @@ impl<R: StepRule> Solver for IkSolver<R> {
         };
         if !status.is_converged() {
             q.copy_from_slice(&self.best_q);
-            self.ws.evaluate_errors(&model, q, target)?;
+            self.ws.evaluate_errors(&self.model, q, target)?;
         }
         report.status = status;
         report.iterations = iterations;

@@ -496,6 +496,9 @@ pub struct GlobalReport {
 /// ```
 #[derive(Debug, Clone)]
 pub struct GlobalSolver {
+    /// The model, borrowed per solve (cloning the Arc per solve would write
+    /// its shared reference count from every thread).
+    model: Arc<Model>,
     inner: IkSolver<Levenberg>,
     settings: Settings,
     projector: Projector,
@@ -515,7 +518,8 @@ impl GlobalSolver {
             attempt: Report::for_model(&model),
             q: vec![0.0; n],
             best_q: vec![0.0; n],
-            inner: IkSolver::with_rule(model, rule, settings),
+            inner: IkSolver::with_rule(Arc::clone(&model), rule, settings),
+            model,
             settings,
         }
     }
@@ -552,7 +556,7 @@ impl GlobalSolver {
         self.settings.validate()?;
         let n = self.q.len();
         check_vector("seed", seed, n)?;
-        let model = Arc::clone(self.inner.model_arc());
+        let model = &*self.model;
         let limits = model.chain.limits();
         let budget = self
             .settings
@@ -597,7 +601,7 @@ impl GlobalSolver {
             }
             restarts += 1;
             sample_within_limits(limits, &mut rng, &mut self.q);
-            self.projector.project(&model, &mut self.q);
+            self.projector.project(model, &mut self.q);
         }
         if !success {
             // errors at the best attempt's answer (one FK)
