@@ -1,4 +1,5 @@
-//! A fused `sin_cos` for the FK hot path.
+//! A fused `sin_cos` for the FK hot path and an inlined `atan2` for the
+//! elevation input of constraints.
 //!
 //! `f64::sin_cos` in std calls `sin` and `cos` separately (two libm calls);
 //! this one reduces the argument once (Cody-Waite, three-part π/2 as in
@@ -47,9 +48,131 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     if n & 2 == 2 { (-s1, -c1) } else { (s1, c1) }
 }
 
+// fdlibm's atan kernel for |z| < 7/16 (s_atan.c), split into odd and even
+// parts.
+const AT: [f64; 11] = [
+    3.333_333_333_333_293e-1,
+    -1.999_999_999_987_648_3e-1,
+    1.428_571_427_250_346_6e-1,
+    -1.111_111_040_546_235_6e-1,
+    9.090_887_133_436_507e-2,
+    -7.691_876_205_044_83e-2,
+    6.661_073_137_387_531e-2,
+    -5.833_570_133_790_573_5e-2,
+    4.976_877_994_615_932_4e-2,
+    -3.653_157_274_421_691_6e-2,
+    1.628_582_011_536_578_2e-2,
+];
+const PI_4_HI: f64 = std::f64::consts::FRAC_PI_4;
+const PI_4_LO: f64 = 3.061_616_997_868_383e-17;
+const PI_2_HI: f64 = std::f64::consts::FRAC_PI_2;
+const PI_2_LO: f64 = 6.123_233_995_736_766e-17;
+const PI_HI: f64 = std::f64::consts::PI;
+const PI_LO: f64 = 1.224_646_799_147_353_2e-16;
+
+/// `atan2(y, x)` within 2 ulp of std (tested) for finite arguments, inlined:
+/// no libm call and no errno wrapper, one division. Zeros, infinities and
+/// NaN go to std.
+///
+/// The ratio t = min(|x|,|y|)/max(|x|,|y|) ∈ [0, 1] is reduced once more
+/// about t = 1 (z = (min − max)/(min + max), atan t = π/4 + atan z) so that
+/// |z| ≤ tan(π/8) < 7/16, where fdlibm's kernel holds.
+#[inline]
+pub fn atan2(y: f64, x: f64) -> f64 {
+    let (ax, ay) = (x.abs(), y.abs());
+    let (lo, hi) = if ay > ax { (ax, ay) } else { (ay, ax) };
+    if !(lo > 0.0 && hi < f64::INFINITY) {
+        return y.atan2(x);
+    }
+    // tan(π/8) = √2 − 1
+    let far = lo > 0.414_213_562_373_095_1 * hi;
+    let z = if far { (lo - hi) / (lo + hi) } else { lo / hi };
+    // Estrin's scheme (pairs, then powers of w): half the dependent steps
+    // of Horner's.
+    let s = z * z;
+    let w = s * s;
+    let w2 = w * w;
+    let w4 = w2 * w2;
+    let s1 = s * ((AT[0] + w * AT[2]) + w2 * (AT[4] + w * AT[6]) + w4 * (AT[8] + w * AT[10]));
+    let s2 = w * ((AT[1] + w * AT[3]) + w2 * (AT[5] + w * AT[7]) + w4 * AT[9]);
+    // atan of the ratio, in [0, π/4]
+    let mut r = if far {
+        PI_4_HI - ((z * (s1 + s2) - PI_4_LO) - z)
+    } else {
+        z - z * (s1 + s2)
+    };
+    if ay > ax {
+        r = PI_2_HI - (r - PI_2_LO);
+    }
+    if x < 0.0 {
+        r = PI_HI - (r - PI_LO);
+    }
+    r.copysign(y)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Distance in units in the last place.
+    fn ulps(a: f64, b: f64) -> u64 {
+        if a == b {
+            return 0;
+        }
+        let (ia, ib) = (a.to_bits() as i64, b.to_bits() as i64);
+        (ia - ib).unsigned_abs()
+    }
+
+    #[test]
+    fn atan2_matches_std_within_two_ulp() {
+        let mut rng = crate::rng::SplitMix64::new(7);
+        let mut worst = 0;
+        for _ in 0..2_000_000 {
+            // magnitudes over many decades, every quadrant, ratios near 1
+            // and near tan(π/8)
+            let m = 10f64.powf(rng.range(-8.0, 8.0));
+            let y = rng.range(-1.0, 1.0) * m;
+            let sign = if rng.next_u64().is_multiple_of(2) {
+                1.0
+            } else {
+                -1.0
+            };
+            let x = match rng.next_u64() % 3 {
+                0 => rng.range(-1.0, 1.0) * m,
+                1 => y * rng.range(0.999, 1.001) * sign,
+                _ => y * rng.range(2.40, 2.43) * sign,
+            };
+            let (got, want) = (atan2(y, x), y.atan2(x));
+            let u = ulps(got, want);
+            assert!(
+                u <= 2,
+                "atan2({y:e}, {x:e}) = {got:e}, std {want:e} ({u} ulp)"
+            );
+            worst = worst.max(u);
+        }
+        // not bit-identical to libm (which would make the test vacuous)
+        assert!(worst >= 1);
+        for (y, x) in [
+            (0.0, 1.0),
+            (0.0, -1.0),
+            (-0.0, -1.0),
+            (1.0, 0.0),
+            (-1.0, 0.0),
+            (0.0, 0.0),
+            (1.0, f64::INFINITY),
+            (f64::INFINITY, -1.0),
+            (f64::NAN, 1.0),
+            (1.0, f64::NAN),
+            (1e-310, 1.0),
+            (1.0, 1e-310),
+        ] {
+            let (got, want) = (atan2(y, x), y.atan2(x));
+            assert!(
+                got.to_bits() == want.to_bits() || ulps(got, want) <= 2,
+                "atan2({y}, {x}) = {got}, std {want}"
+            );
+        }
+    }
 
     #[test]
     fn matches_std_to_an_ulp_or_two() {

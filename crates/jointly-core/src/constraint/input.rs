@@ -11,7 +11,8 @@ use crate::error::{Error, Result};
 /// fixed reference direction. The humeral elevation β_h of the scapulohumeral
 /// rhythm is the elevation of GH → elbow from the downward vertical `[0,0,-1]`.
 ///
-/// β is computed as `atan2(|v × r|, v · r)`, finite everywhere. Its gradient
+/// β is computed as `atan2(|v × r|, v · r)` (an inlined `atan2` within 2 ulp
+/// of std, [`crate::fastmath`]), finite everywhere. Its gradient
 /// has magnitude `1/|v|` and is undefined exactly at β = 0 and β = π (a cone
 /// tip, like |x| at 0): there the gradient returned is zero (a valid
 /// subgradient), and it is finite everywhere else.
@@ -66,9 +67,7 @@ impl Elevation {
     #[inline]
     pub fn value(&self, chain: &Chain, state: &KinematicState) -> f64 {
         let v = chain.link_origin(state, self.to) - chain.link_origin(state, self.from);
-        v.cross(&self.reference)
-            .norm()
-            .atan2(v.dot(&self.reference))
+        crate::fastmath::atan2(v.cross(&self.reference).norm(), v.dot(&self.reference))
     }
 
     /// β (rad), with dβ/dq written into `g` (length dof).
@@ -79,7 +78,7 @@ impl Elevation {
         let r = &self.reference;
         let vr = v.dot(r);
         let cr = v.cross(r).norm(); // |v| sin β
-        let beta = cr.atan2(vr);
+        let beta = crate::fastmath::atan2(cr, vr);
         let len2 = v.norm_squared();
         // At β = 0 or π (sin β < 1e-12) the gradient is set to zero.
         if len2 < 1e-300 || cr * cr < 1e-24 * len2 {
@@ -107,7 +106,7 @@ impl Elevation {
                 (from_x_g, -1.0)
             };
             let (moving, still) = g.split_at_mut(upto);
-            still.fill(0.0);
+            zero_small(still);
             let (g_both, g_one) = moving.split_at_mut(common);
             let (axes_both, axes_one) = state.axes()[..upto].split_at(common);
             for (gi, z) in g_both.iter_mut().zip(axes_both) {
@@ -163,6 +162,18 @@ impl Elevation {
             super::fmt_num(r.y),
             super::fmt_num(r.z)
         )
+    }
+}
+
+/// `x.fill(0.0)` without a `memset` call for the one or two entries a
+/// gradient usually has below its last moving joint.
+#[inline]
+fn zero_small(x: &mut [f64]) {
+    match x {
+        [] => {}
+        [a] => *a = 0.0,
+        [a, b] => (*a, *b) = (0.0, 0.0),
+        _ => x.fill(0.0),
     }
 }
 
