@@ -7,6 +7,7 @@ use std::sync::Arc;
 use jointly::core::constraint::{Input, JointEquality, Linear, Polynomial, Units};
 use jointly::core::solver::{DiffIk, Method, Settings, Solver, Status, Target};
 use jointly::core::{ConstraintSet, Frame, Joint, JointKind, MimicMode, Model, Robot, TaskKind};
+use nalgebra::DMatrix;
 use proptest::prelude::*;
 
 /// A random revolute chain of `n` joints with random axes and link offsets,
@@ -81,9 +82,8 @@ struct Case {
     target: Target,
 }
 
-/// Smallest singular value of J·N_C (position rows) at q.
-fn projected_sigma_min(model: &Model, q: &[f64]) -> f64 {
-    use nalgebra::DMatrix;
+/// The position rows J_p of the tip Jacobian and the constraint rows C at q.
+fn task_and_constraint_rows(model: &Model, q: &[f64]) -> (DMatrix<f64>, DMatrix<f64>) {
     let n = model.dof();
     let j = model.chain.jacobian(q).expect("jacobian");
     let jp = DMatrix::from_fn(3, n, |r, c| j[(r, c)]);
@@ -95,34 +95,30 @@ fn projected_sigma_min(model: &Model, q: &[f64]) -> f64 {
     model
         .constraints
         .jacobian_into(&model.chain, &state, &mut res, &mut rows);
-    let c = DMatrix::from_row_slice(p, n, &rows);
-    let cp = c.clone().pseudo_inverse(1e-12).expect("pinv");
-    let nc = DMatrix::identity(n, n) - cp * c;
-    let sv = (jp * nc).singular_values();
+    (jp, DMatrix::from_row_slice(p, n, &rows))
+}
+
+/// Smallest singular value of `a` restricted to the null space of `b`.
+fn sigma_min_in_null_space(a: DMatrix<f64>, b: DMatrix<f64>) -> f64 {
+    let n = b.ncols();
+    let bp = b.clone().pseudo_inverse(1e-12).expect("pinv");
+    let nb = DMatrix::identity(n, n) - bp * b;
+    let sv = (a * nb).singular_values();
     sv.iter().copied().fold(f64::INFINITY, f64::min)
+}
+
+/// Smallest singular value of J·N_C (position rows) at q.
+fn projected_sigma_min(model: &Model, q: &[f64]) -> f64 {
+    let (jp, c) = task_and_constraint_rows(model, q);
+    sigma_min_in_null_space(jp, c)
 }
 
 /// Smallest singular value of C·N_J at q: how well the constraints can be
 /// corrected inside the task's null space. Exact-gradient PG/CPG descend H
 /// there at a linear rate of about 1 − k·σ² per iteration.
 fn constraint_sigma_min_in_task_null_space(model: &Model, q: &[f64]) -> f64 {
-    use nalgebra::DMatrix;
-    let n = model.dof();
-    let j = model.chain.jacobian(q).expect("jacobian");
-    let jp = DMatrix::from_fn(3, n, |r, c| j[(r, c)]);
-    let mut state = model.chain.state();
-    model.chain.update(&mut state, q).expect("fk");
-    let p = model.constraints.len();
-    let mut res = vec![0.0; p];
-    let mut rows = vec![0.0; p * n];
-    model
-        .constraints
-        .jacobian_into(&model.chain, &state, &mut res, &mut rows);
-    let c = DMatrix::from_row_slice(p, n, &rows);
-    let jpinv = jp.clone().pseudo_inverse(1e-12).expect("pinv");
-    let nj = DMatrix::identity(n, n) - jpinv * jp;
-    let sv = (c * nj).singular_values();
-    sv.iter().copied().fold(f64::INFINITY, f64::min)
+    let (jp, c) = task_and_constraint_rows(model, q);
+    sigma_min_in_null_space(c, jp)
 }
 
 fn strict() -> Settings {
@@ -324,6 +320,81 @@ fn exact_gradient_mode_also_converges() {
     assert!((q[2] - q[1]).abs() < 0.05f64.to_radians());
 }
 
+// Shrunk proptest draws pinned by the regression tests below.
+#[rustfmt::skip]
+const CPG_SLOW_PARAMS: [f64; 72] = [
+    0.8280299290830783, -0.7663758073736777, 0.8936292449144535, 0.0, 0.0, 0.0, 0.9495963627944688,
+    -0.8544385345721489, -0.18795178017396758, 0.7338050280295052, -0.30386901954913986,
+    -0.3937382770824058, 0.0, 0.9088559981551958, 0.0, 0.7585027101641303, 0.0, -0.943868655445561,
+    -0.1681831140176172, -0.29314840848852136, -0.16711403324540652, 0.0, 0.0, -0.9066330949560577,
+    -0.5804115144263081, -0.47640578958699664, 0.0, 0.0, 0.15386739845448485, -0.35957527455554517,
+    -0.39764735493391934, -0.667778134971012, -0.6546353539674895, -0.16176959688633913, 0.0,
+    -0.559447029942212, 0.0, 0.14540862672006694, 0.0, 0.0, 0.0, 0.0, 0.0, -0.16062944879446786,
+    0.6011190903165464, 0.0, 0.0, 0.15210135923881948, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+];
+
+#[rustfmt::skip]
+const CPG_SLOW_Q: [f64; 12] = [
+    0.0, 0.0, 0.0, 0.6060782372502815, 0.0, 0.8883598866335247, 0.0, -0.31528144027065846, 0.0,
+    0.0, 0.0, 0.0,
+];
+
+#[rustfmt::skip]
+const CPG_SLOW_NOISE: [f64; 12] = [
+    0.03488906080257573, 0.0, 0.0, -0.13342743965927348, 0.0, 0.0, 0.0, 0.14545835124832518, 0.0,
+    0.0, 0.0, 0.0,
+];
+
+#[rustfmt::skip]
+const PRIORITY_SINGULAR_GOAL_PARAMS: [f64; 72] = [
+    0.8841835188778283, -0.14443651105217342, 0.14499045231633634, 0.0, 0.0, 0.0,
+    -0.6542888440162359, -0.37852631785352064, -0.4023161545283679, 0.0, 0.0, 0.40948992782549615,
+    -0.9489010270507126, -0.32816290960734396, -0.08227704110074896, -0.6847383132035717,
+    0.9061500006684404, -0.11721557384715586, 0.821638614517943, 0.6929001808847042, 0.0,
+    0.33975067513666724, 0.0, -0.07335016196495792, 0.07905264688845072, 0.28408701720001184,
+    -0.7223447615178986, 0.0, 0.8687140590963169, 0.0, 0.0, -0.42942816640106724,
+    -0.8021101247705251, -0.08968529184483033, 0.0, -0.9611578138966497, 0.0, 0.0, 0.0, 0.0, 0.0,
+    0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+];
+
+#[rustfmt::skip]
+const PRIORITY_SINGULAR_GOAL_Q: [f64; 12] = [
+    0.0, 0.0, 0.41166638057513855, -0.5403792065739997, 0.0, 0.7554553451631397, 0.0, 0.0, 0.0,
+    0.0, 0.0, 0.0,
+];
+
+#[rustfmt::skip]
+const PRIORITY_SINGULAR_GOAL_NOISE: [f64; 12] = [
+    0.0, 0.0, -0.07459790029739369, 0.10941794951233882, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+];
+
+#[rustfmt::skip]
+const PG_NORM_PARAMS: [f64; 72] = [
+    -0.26732862698610194, 0.5920383120921769, -0.3419216969098724, 0.0, 0.0, 0.0,
+    0.04768997448101438, 0.17153694994630195, -0.1546724620889215, -0.777028425261025,
+    0.277401228796639, 0.7668247197907073, 0.056407888053058325, -0.6485069027018326,
+    0.08590345739171894, -0.8524674264959428, -0.3623614005077981, -0.9991057517438638,
+    -0.9568492189948452, -0.652359097107062, 0.0, 0.48804817360038266, 0.5091492891795072,
+    0.5294389622510935, 0.08403130610044882, -0.08025963084443581, 0.44606907941014856,
+    -0.31622700058007536, 0.40824028178398997, -0.09850790045238117, 0.9415203046034308, 0.0,
+    0.6788843325833206, -0.5999509443102348, 0.0, 0.7884668313227926, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+];
+
+#[rustfmt::skip]
+const PG_NORM_Q: [f64; 12] = [
+    0.3807829679798243, 0.0, 0.5436894081219782, -0.4404032008280872, 0.0, -0.3333052381070618,
+    0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+];
+
+#[rustfmt::skip]
+const PG_NORM_NOISE: [f64; 12] = [
+    -0.0715695503645195, 0.0, 0.0, 0.08835096097645358, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+];
+
 /// A shrunk proptest draw (CI, 2026-12-14): exact-gradient CPG was still at
 /// |c| = 0.064° after 200 iterations. σ_min(C·N_J) = 0.18 there, so the
 /// descent of H runs at ≈ 0.97 per iteration: it converges, but needs ~220
@@ -331,114 +402,12 @@ fn exact_gradient_mode_also_converges() {
 /// slow case and that it does converge given the iterations.
 #[test]
 fn cpg_exact_gradient_needs_c_well_conditioned_in_the_task_null_space() {
-    let params = [
-        0.8280299290830783,
-        -0.7663758073736777,
-        0.8936292449144535,
-        0.0,
-        0.0,
-        0.0,
-        0.9495963627944688,
-        -0.8544385345721489,
-        -0.18795178017396758,
-        0.7338050280295052,
-        -0.30386901954913986,
-        -0.3937382770824058,
-        0.0,
-        0.9088559981551958,
-        0.0,
-        0.7585027101641303,
-        0.0,
-        -0.943868655445561,
-        -0.1681831140176172,
-        -0.29314840848852136,
-        -0.16711403324540652,
-        0.0,
-        0.0,
-        -0.9066330949560577,
-        -0.5804115144263081,
-        -0.47640578958699664,
-        0.0,
-        0.0,
-        0.15386739845448485,
-        -0.35957527455554517,
-        -0.39764735493391934,
-        -0.667778134971012,
-        -0.6546353539674895,
-        -0.16176959688633913,
-        0.0,
-        -0.559447029942212,
-        0.0,
-        0.14540862672006694,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        -0.16062944879446786,
-        0.6011190903165464,
-        0.0,
-        0.0,
-        0.15210135923881948,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-    ];
-    let q = [
-        0.0,
-        0.0,
-        0.0,
-        0.6060782372502815,
-        0.0,
-        0.8883598866335247,
-        0.0,
-        -0.31528144027065846,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-    ];
-    let noise = [
-        0.03488906080257573,
-        0.0,
-        0.0,
-        -0.13342743965927348,
-        0.0,
-        0.0,
-        0.0,
-        0.14545835124832518,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-    ];
     let Case {
         model,
         seed,
         target,
         ..
-    } = setup(8, &params, &q, &noise);
+    } = setup(8, &CPG_SLOW_PARAMS, &CPG_SLOW_Q, &CPG_SLOW_NOISE);
     let sigma = constraint_sigma_min_in_task_null_space(&model, &seed);
     assert!(sigma > 0.1 && sigma < 0.3, "σ_min(C·N_J) = {sigma}");
     let settings = strict()
@@ -458,114 +427,12 @@ fn cpg_exact_gradient_needs_c_well_conditioned_in_the_task_null_space() {
 /// raise one component while lowering the sum. The property compares ‖c‖₂.
 #[test]
 fn pg_lowers_the_norm_of_c_not_necessarily_its_largest_component() {
-    let params = [
-        -0.26732862698610194,
-        0.5920383120921769,
-        -0.3419216969098724,
-        0.0,
-        0.0,
-        0.0,
-        0.04768997448101438,
-        0.17153694994630195,
-        -0.1546724620889215,
-        -0.777028425261025,
-        0.277401228796639,
-        0.7668247197907073,
-        0.056407888053058325,
-        -0.6485069027018326,
-        0.08590345739171894,
-        -0.8524674264959428,
-        -0.3623614005077981,
-        -0.9991057517438638,
-        -0.9568492189948452,
-        -0.652359097107062,
-        0.0,
-        0.48804817360038266,
-        0.5091492891795072,
-        0.5294389622510935,
-        0.08403130610044882,
-        -0.08025963084443581,
-        0.44606907941014856,
-        -0.31622700058007536,
-        0.40824028178398997,
-        -0.09850790045238117,
-        0.9415203046034308,
-        0.0,
-        0.6788843325833206,
-        -0.5999509443102348,
-        0.0,
-        0.7884668313227926,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-    ];
-    let q = [
-        0.3807829679798243,
-        0.0,
-        0.5436894081219782,
-        -0.4404032008280872,
-        0.0,
-        -0.3333052381070618,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-    ];
-    let noise = [
-        -0.0715695503645195,
-        0.0,
-        0.0,
-        0.08835096097645358,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-    ];
     let Case {
         model,
         seed,
         target,
         ..
-    } = setup(6, &params, &q, &noise);
+    } = setup(6, &PG_NORM_PARAMS, &PG_NORM_Q, &PG_NORM_NOISE);
     let start = model.chain.fk(&seed).expect("fk").translation;
     let pg = strict().with_pg_mode(jointly::core::solver::PgMode::ExactGradient);
     let mut last = Vec::new();
@@ -596,114 +463,17 @@ fn pg_lowers_the_norm_of_c_not_necessarily_its_largest_component() {
 /// gets there, slowly, and that σ_min at the goal is what explains it.
 #[test]
 fn priority_is_linear_near_a_singular_goal_with_a_regular_seed() {
-    let params = [
-        0.8841835188778283,
-        -0.14443651105217342,
-        0.14499045231633634,
-        0.0,
-        0.0,
-        0.0,
-        -0.6542888440162359,
-        -0.37852631785352064,
-        -0.4023161545283679,
-        0.0,
-        0.0,
-        0.40948992782549615,
-        -0.9489010270507126,
-        -0.32816290960734396,
-        -0.08227704110074896,
-        -0.6847383132035717,
-        0.9061500006684404,
-        -0.11721557384715586,
-        0.821638614517943,
-        0.6929001808847042,
-        0.0,
-        0.33975067513666724,
-        0.0,
-        -0.07335016196495792,
-        0.07905264688845072,
-        0.28408701720001184,
-        -0.7223447615178986,
-        0.0,
-        0.8687140590963169,
-        0.0,
-        0.0,
-        -0.42942816640106724,
-        -0.8021101247705251,
-        -0.08968529184483033,
-        0.0,
-        -0.9611578138966497,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-    ];
-    let q = [
-        0.0,
-        0.0,
-        0.41166638057513855,
-        -0.5403792065739997,
-        0.0,
-        0.7554553451631397,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-    ];
-    let noise = [
-        0.0,
-        0.0,
-        -0.07459790029739369,
-        0.10941794951233882,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-    ];
     let Case {
         model,
         goal,
         seed,
         target,
-    } = setup(6, &params, &q, &noise);
+    } = setup(
+        6,
+        &PRIORITY_SINGULAR_GOAL_PARAMS,
+        &PRIORITY_SINGULAR_GOAL_Q,
+        &PRIORITY_SINGULAR_GOAL_NOISE,
+    );
     assert!(projected_sigma_min(&model, &seed) > 0.03);
     assert!(projected_sigma_min(&model, &goal) < 0.01);
     let mut s = DiffIk::new(Arc::clone(&model), Method::Priority, strict());
