@@ -234,7 +234,8 @@ fn bad_seeds_are_errors() {
 /// 2x. No solver may clone the `Arc` while it solves. A watcher thread reads
 /// the count throughout; a clone held across a step or a solve shows up as
 /// a higher count (this cannot fail spuriously: without clones the count
-/// never changes).
+/// never changes; a clone per iteration is held for most of the run, so
+/// sampling finds it).
 #[test]
 fn two_threads_do_not_share_a_written_cache_line() {
     use jointly::solver::{DiffIk, Method, Solver};
@@ -251,8 +252,11 @@ fn two_threads_do_not_share_a_written_cache_line() {
         let (model, stop) = (Arc::clone(&model), Arc::clone(&stop));
         std::thread::spawn(move || {
             let mut seen = Arc::strong_count(&model);
+            // sample every ~20 µs rather than spin: a spinning watcher took
+            // a core from the wall-clock budget test running beside it
             while !stop.load(Ordering::Relaxed) {
                 seen = seen.max(Arc::strong_count(&model));
+                std::thread::sleep(std::time::Duration::from_micros(20));
             }
             seen
         })
