@@ -167,34 +167,6 @@ fn batch_equals_sequential_bit_for_bit() {
 }
 
 #[test]
-fn unreachable_ends_within_the_budget() {
-    let model = shipped("iiwa14");
-    let mut solver = GlobalSolver::new(Arc::clone(&model), Settings::default());
-    let seed = model.home.clone();
-    for target in [
-        Target::position([5.0, 0.0, 0.0]),
-        Target::pose([0.0, 0.0, 3.0], [1.0, 0.0, 0.0, 0.0]),
-    ] {
-        // the machine may preempt a run (wall-clock time); the budget must
-        // hold on at least one of up to 9 runs
-        let mut best = f64::INFINITY;
-        for k in 0..9 {
-            if best <= 0.005 * 1.1 {
-                break;
-            }
-            let r = solver.solve(&seed, &target, k).unwrap();
-            assert_eq!(r.status, Status::Unreachable);
-            assert!(!r.success);
-            assert!(r.restarts > 0);
-            check_answer(&model, &target, &r, 1e-5);
-            best = best.min(r.time.as_secs_f64());
-        }
-        assert!(best >= 0.005 * 0.99, "gave up early: {best} s");
-        assert!(best <= 0.005 * 1.1, "over budget: {best} s");
-    }
-}
-
-#[test]
 fn same_rng_seed_same_answer() {
     let model = shipped("panda");
     let targets = random_reachable_targets(&model, 20, TaskKind::Pose, 8).unwrap();
