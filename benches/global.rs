@@ -2,7 +2,10 @@
 //! 1000 random reachable targets (q uniform within limits, FK), seed the
 //! middle of the joint ranges, 5 ms budget, tolerance 1e-5. One criterion
 //! iteration solves the next target (single thread). Batch throughput of
-//! `solve_batch` on 1 and 2 rayon threads over the same 1000 targets.
+//! `solve_batch` on 1 and 2 rayon threads over the same 5000 targets: with
+//! per-target times up to ~100x the median, the last heavy target of a
+//! 1000-target batch keeps one thread busy alone for up to ~10% of the
+//! batch, which is the bench's size, not the solver's scaling.
 //! Success rates and p50/p95/p99 are printed before the timings.
 //!
 //! Run: `cargo bench --bench global`.
@@ -19,6 +22,7 @@ use jointly::solver::{
 };
 
 const N: usize = 1000;
+const BATCH: usize = 5000;
 
 fn summary(name: &str, rs: &[GlobalReport]) {
     let mut t: Vec<f64> = rs.iter().map(|r| r.time.as_secs_f64() * 1e6).collect();
@@ -67,8 +71,9 @@ fn global(c: &mut Criterion) {
                 black_box(report.success);
             })
         });
+        let batch = random_reachable_targets(&model, BATCH, TaskKind::Pose, 2).expect("targets");
         let mut group = c.benchmark_group(format!("batch pose/{name}"));
-        group.throughput(Throughput::Elements(N as u64));
+        group.throughput(Throughput::Elements(BATCH as u64));
         group.sample_size(10);
         for threads in [1, 2] {
             let pool = rayon::ThreadPoolBuilder::new()
@@ -79,8 +84,7 @@ fn global(c: &mut Criterion) {
                 b.iter(|| {
                     pool.install(|| {
                         black_box(
-                            solve_batch(&model, &targets, Seeds::MidRange, settings)
-                                .expect("batch"),
+                            solve_batch(&model, &batch, Seeds::MidRange, settings).expect("batch"),
                         )
                     })
                 })
