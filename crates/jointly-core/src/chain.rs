@@ -80,6 +80,8 @@ pub struct ChainLink {
     pub after: Option<usize>,
     /// Fixed offset from that joint's frame to the link frame.
     pub offset: Frame,
+    /// The offset has a translation (else the link's origin is the joint's).
+    offset_moves: bool,
 }
 
 /// Index of a link on a chain, obtained from [`Chain::link_id`].
@@ -214,6 +216,7 @@ impl Chain {
             .map(|(name, after, offset)| ChainLink {
                 name,
                 after,
+                offset_moves: offset.translation != Vector3::zeros(),
                 offset: Frame::new(align_of(after).transpose(), Vector3::zeros()).compose(&offset),
             })
             .collect();
@@ -448,7 +451,11 @@ impl Chain {
             Some(i) => &state.frames[i + 1],
             None => &state.frames[0],
         };
-        f.transform_point(&l.offset.translation)
+        if l.offset_moves {
+            f.transform_point(&l.offset.translation)
+        } else {
+            f.translation
+        }
     }
 
     /// Number of movable joints that move a link (those at or above it).
