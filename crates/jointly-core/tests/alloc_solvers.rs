@@ -1,55 +1,18 @@
 //! `step` and `solve_into` of J-IK, PG, CPG and priority allocate nothing
 //! after construction (a counting global allocator).
-#![allow(unsafe_code)] // test-only: a GlobalAlloc wrapper must be `unsafe impl`.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests may panic on broken fixtures
 
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::Arc;
 
 use jointly_core::constraint::{Input, JointEquality, Linear, Polynomial, Units};
 use jointly_core::solver::{DiffIk, Method, PgMode, Report, Settings, Solver, Target};
 use jointly_core::{ConstraintSet, Frame, Joint, JointKind, MimicMode, Model, Robot, TaskKind};
 
-struct Counting;
-
-thread_local! {
-    // Per-thread counts: the harness's own threads and the other tests of
-    // this binary (run in parallel) allocate at any time, which made a
-    // global counter flaky on a loaded machine.
-    static COUNTING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
-    static ALLOCS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
-}
-
-fn count() {
-    if COUNTING.with(std::cell::Cell::get) {
-        ALLOCS.with(|c| c.set(c.get() + 1));
-    }
-}
-
-fn allocs() -> usize {
-    ALLOCS.with(std::cell::Cell::get)
-}
-
-// SAFETY: forwards every call to `System` unchanged; only counts.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+#[path = "common/counting_alloc.rs"]
+mod counting_alloc;
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: counting_alloc::Counting = counting_alloc::Counting;
 
 fn model() -> Arc<Model> {
     let mut r = Robot::new("arm").with_link("l0");
@@ -99,8 +62,7 @@ fn regression_flaky_count_steps_and_solves_allocate_nothing_after_construction()
             let mut report = Report::for_model(&model);
             let t = Target::position([0.05, 0.05, 1.0]);
             let pose = Target::frame(&model.chain.fk(&model.home).expect("fk"));
-            COUNTING.with(|c| c.set(true));
-            let before = allocs();
+            let before = counting_alloc::allocations();
             for _ in 0..10 {
                 let info = s.step(&mut q, &t).expect("step");
                 assert!(q.iter().all(|v| v.is_finite()), "{m:?} step {info:?} {q:?}");
@@ -112,8 +74,7 @@ fn regression_flaky_count_steps_and_solves_allocate_nothing_after_construction()
                 s.solve_into(&mut q, &pose, &mut report)
                     .expect("solve pose");
             }
-            let after = allocs();
-            COUNTING.with(|c| c.set(false));
+            let after = counting_alloc::allocations();
             assert_eq!(
                 after - before,
                 0,
@@ -138,16 +99,14 @@ fn global_solver_allocates_nothing_after_construction() {
     let unreachable = Target::position([5.0, 0.0, 0.0]);
     s.solve_into(&seed, &reachable, 1, &mut report)
         .expect("warm-up");
-    COUNTING.with(|c| c.set(true));
-    let before = allocs();
+    let before = counting_alloc::allocations();
     for k in 0..5 {
         s.solve_into(&seed, &reachable, k, &mut report)
             .expect("solve");
         s.solve_into(&seed, &unreachable, k, &mut report)
             .expect("solve");
     }
-    let after = allocs();
-    COUNTING.with(|c| c.set(false));
+    let after = counting_alloc::allocations();
     assert!(report.restarts > 0, "the unreachable target restarts");
     assert_eq!(
         after - before,

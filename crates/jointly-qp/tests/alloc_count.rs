@@ -4,64 +4,16 @@
 //! the numbers. Clarabel allocates internally; this only measures and reports (and guards
 //! against this crate adding allocations: the count must not grow with the solve count).
 
-// Test-only: a `GlobalAlloc` impl is unavoidably `unsafe`. It forwards to `System`
-// unchanged and only bumps counters. The library itself stays `#![forbid(unsafe_code)]`.
-#![allow(unsafe_code)]
 #![allow(clippy::unwrap_used, clippy::expect_used)]
-
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use jointly_qp::{QpProblem, QpStep};
 
-struct Counting;
-
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-thread_local! {
-    // Per-thread count: the tests of this binary run in parallel and the
-    // harness allocates too; each test reads only its own thread's count.
-    static LOCAL: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
-}
-
-fn local_allocs() -> usize {
-    LOCAL.with(std::cell::Cell::get)
-}
-
-fn count_one() {
-    ALLOCS.fetch_add(1, Ordering::Relaxed);
-    LOCAL.with(|c| c.set(c.get() + 1));
-}
-static BYTES: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: every method forwards to `System` with the caller's arguments unchanged.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count_one();
-        BYTES.fetch_add(layout.size(), Ordering::Relaxed);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        count_one();
-        BYTES.fetch_add(layout.size(), Ordering::Relaxed);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count_one();
-        BYTES.fetch_add(new_size, Ordering::Relaxed);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
+// The counting allocator of jointly-core's allocation tests (per-thread counts).
+#[path = "../../jointly-core/tests/common/counting_alloc.rs"]
+mod counting_alloc;
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: counting_alloc::Counting = counting_alloc::Counting;
 
 /// Allocations of `QpStep` (counted on this test's thread only).
 #[test]
@@ -88,9 +40,9 @@ fn allocations_per_solve() {
     };
 
     refill(&mut j, &mut dx, &mut c_mat, &mut c);
-    let before_new = local_allocs();
+    let before_new = counting_alloc::allocations();
     let mut step = QpStep::new(n, m, p).unwrap();
-    let after_new = local_allocs();
+    let after_new = counting_alloc::allocations();
 
     let first = {
         let pr = QpProblem {
@@ -103,9 +55,9 @@ fn allocations_per_solve() {
             upper: &hi,
             damping: 1e-3,
         };
-        let a = local_allocs();
+        let a = counting_alloc::allocations();
         step.solve(&pr).unwrap();
-        local_allocs() - a
+        counting_alloc::allocations() - a
     };
 
     let solves = 200;
@@ -123,9 +75,9 @@ fn allocations_per_solve() {
             upper: &hi,
             damping: 1e-3,
         };
-        let a = local_allocs();
+        let a = counting_alloc::allocations();
         step.solve(&pr).unwrap();
-        let used = local_allocs() - a;
+        let used = counting_alloc::allocations() - a;
         per_solve.push(used);
         total += used;
     }
@@ -188,11 +140,11 @@ fn regression_parallel_tests_qp_solver_step_allocations_are_measured() {
     let t = Target::position([0.5, 0.3, 0.4]);
     s.step(&mut q, &t).expect("first step builds the solver");
     let steps = 50;
-    let a = local_allocs();
+    let a = counting_alloc::allocations();
     for _ in 0..steps {
         s.step(&mut q, &t).expect("step");
     }
-    let per_step = (local_allocs() - a) as f64 / steps as f64;
+    let per_step = (counting_alloc::allocations() - a) as f64 / steps as f64;
     println!("QP solver: {per_step} allocations per step (all inside Clarabel)");
     assert!(per_step <= 2.0, "{per_step} allocations per step");
 }
