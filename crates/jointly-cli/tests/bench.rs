@@ -3,28 +3,10 @@
 //! naming the file and the line).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::process::{Command, Output};
+mod common;
 
+use common::{floats, jointly, ok_json};
 use jointly_urdf::load;
-use serde_json::Value;
-
-fn jointly(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_jointly"))
-        .args(args)
-        .output()
-        .expect("run jointly")
-}
-
-fn json(args: &[&str]) -> Value {
-    let o = jointly(args);
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    serde_json::from_slice(&o.stdout).expect("valid JSON")
-}
 
 fn tmp(name: &str, text: &str) -> String {
     let dir = std::env::temp_dir().join(format!("jointly-bench-{}", std::process::id()));
@@ -32,15 +14,6 @@ fn tmp(name: &str, text: &str) -> String {
     let p = dir.join(name);
     std::fs::write(&p, text).unwrap();
     p.to_string_lossy().into_owned()
-}
-
-fn q_of(sol: &Value) -> Vec<f64> {
-    sol["q"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect()
 }
 
 /// (w, x, y, z) of the rotation of a frame (Shepperd's method).
@@ -86,7 +59,7 @@ fn quaternion(r: &impl std::ops::Index<(usize, usize), Output = f64>) -> [f64; 4
 fn json_shape_of_random_targets() {
     // a 10 s budget: only success or the restart cap end a search, so the
     // answers cannot depend on timing (a loaded machine made this flaky)
-    let v = json(&[
+    let v = ok_json(&[
         "bench",
         "iiwa14",
         "--n",
@@ -127,12 +100,12 @@ fn json_shape_of_random_targets() {
         let mut sk: Vec<&str> = s.as_object().unwrap().keys().map(String::as_str).collect();
         sk.sort_unstable();
         assert_eq!(sk, ["iterations", "q", "restarts", "success", "time_us"]);
-        assert_eq!(q_of(s).len(), 7);
+        assert_eq!(floats(&s["q"]).len(), 7);
         assert!(s["time_us"].as_f64().unwrap() > 0.0);
         assert!(s["iterations"].is_u64() && s["restarts"].is_u64());
     }
     // the answers do not depend on the thread count
-    let one = json(&[
+    let one = ok_json(&[
         "bench",
         "iiwa14",
         "--n",
@@ -144,7 +117,7 @@ fn json_shape_of_random_targets() {
         "10000000",
     ]);
     for (a, b) in sols.iter().zip(one["solutions"].as_array().unwrap()) {
-        assert_eq!(q_of(a), q_of(b));
+        assert_eq!(floats(&a["q"]), floats(&b["q"]));
     }
 }
 
@@ -182,14 +155,14 @@ fn targets_file_with_3_and_7_columns() {
         p1.x, p1.y, p1.z, p2.x, p2.y, p2.z, quat[0], quat[1], quat[2], quat[3]
     );
     let file = tmp("targets.csv", &text);
-    let v = json(&["bench", "panda", "--targets", &file, "--json"]);
+    let v = ok_json(&["bench", "panda", "--targets", &file, "--json"]);
     assert_eq!(v["n"], 2);
     let sols = v["solutions"].as_array().unwrap();
     assert_eq!(sols[0]["success"], true);
     assert_eq!(sols[1]["success"], true);
-    let a = model.chain.fk(&q_of(&sols[0])).unwrap();
+    let a = model.chain.fk(&floats(&sols[0]["q"])).unwrap();
     assert!((a.translation - p1).norm() < 1e-5);
-    let b = model.chain.fk(&q_of(&sols[1])).unwrap();
+    let b = model.chain.fk(&floats(&sols[1]["q"])).unwrap();
     assert!((b.translation - p2).norm() < 1e-5);
     let rel = f2.rotation * b.rotation.transpose();
     let angle = (0.5 * (rel.trace() - 1.0)).clamp(-1.0, 1.0).acos();

@@ -4,11 +4,13 @@
 //! errors exit 2).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)]
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
+mod common;
 
+use std::path::PathBuf;
+use std::process::Output;
+
+use common::{floats, jointly, ok_json};
 use jointly_urdf::{LoadOptions, load};
-use serde_json::Value;
 
 fn fixture(name: &str) -> String {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -16,13 +18,6 @@ fn fixture(name: &str) -> String {
         .join(name)
         .to_string_lossy()
         .into_owned()
-}
-
-fn jointly(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_jointly"))
-        .args(args)
-        .output()
-        .expect("run jointly")
 }
 
 fn stdout(o: &Output) -> String {
@@ -45,20 +40,6 @@ fn fails(args: &[&str], needles: &[&str]) -> String {
         assert!(err.contains(n), "stderr {err:?} does not name {n:?}");
     }
     err
-}
-
-fn fk_json(args: &[&str]) -> Value {
-    let o = jointly(args);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    serde_json::from_str(&stdout(&o)).expect("valid JSON")
-}
-
-fn floats(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .expect("array")
-        .iter()
-        .map(|x| x.as_f64().expect("number"))
-        .collect()
 }
 
 #[test]
@@ -128,7 +109,7 @@ fn check_eliminate_mode() {
 #[test]
 fn fk_json_shape_and_values_match_the_library() {
     let q = [0.3, -0.7];
-    let v = fk_json(&[
+    let v = ok_json(&[
         "fk",
         &fixture("fixed_runs.urdf"),
         "--tip",
@@ -181,7 +162,7 @@ fn fk_json_shape_and_values_match_the_library() {
 
 #[test]
 fn fk_planar_golden_and_both_negative_q_syntaxes() {
-    let a = fk_json(&[
+    let a = ok_json(&[
         "fk",
         &fixture("planar2.urdf"),
         "--tip",
@@ -189,7 +170,7 @@ fn fk_planar_golden_and_both_negative_q_syntaxes() {
         "--q=1.5707963267948966,-1.5707963267948966",
         "--json",
     ]);
-    let b = fk_json(&[
+    let b = ok_json(&[
         "fk",
         &fixture("planar2.urdf"),
         "--tip",
@@ -201,7 +182,7 @@ fn fk_planar_golden_and_both_negative_q_syntaxes() {
     assert_eq!(a, b);
     let p = floats(&a["position"]);
     assert!((p[0] - 0.5).abs() < 1e-12 && (p[1] - 1.0).abs() < 1e-12);
-    let c = fk_json(&[
+    let c = ok_json(&[
         "fk",
         &fixture("planar2.urdf"),
         "--tip",
@@ -209,7 +190,7 @@ fn fk_planar_golden_and_both_negative_q_syntaxes() {
         "--q=-0.1,0.2",
         "--json",
     ]);
-    let d = fk_json(&[
+    let d = ok_json(&[
         "fk",
         &fixture("planar2.urdf"),
         "--tip",
@@ -223,13 +204,13 @@ fn fk_planar_golden_and_both_negative_q_syntaxes() {
     let expected_x = (-0.1f64).cos() + 0.5 * (0.1f64).cos();
     assert!((p[0] - expected_x).abs() < 1e-12);
     // Default q = zeros.
-    let z = fk_json(&["fk", &fixture("planar2.urdf"), "--tip", "tip", "--json"]);
+    let z = ok_json(&["fk", &fixture("planar2.urdf"), "--tip", "tip", "--json"]);
     assert_eq!(floats(&z["position"]), [1.5, 0.0, 0.0]);
 }
 
 #[test]
 fn fk_eliminate_exposes_reduced_joint_list() {
-    let v = fk_json(&[
+    let v = ok_json(&[
         "fk",
         &fixture("mimic.urdf"),
         "--tip",
@@ -240,7 +221,7 @@ fn fk_eliminate_exposes_reduced_joint_list() {
         "--json",
     ]);
     assert_eq!(v["joints"], serde_json::json!(["j1", "j4"]));
-    let full = fk_json(&[
+    let full = ok_json(&[
         "fk",
         &fixture("mimic.urdf"),
         "--tip",

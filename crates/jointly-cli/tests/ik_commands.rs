@@ -1,25 +1,12 @@
 //! `jointly solve`, `track`, `compare` and `reproduce` through the binary.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
 use std::path::PathBuf;
-use std::process::{Command, Output};
 use std::time::Instant;
 
-use serde_json::Value;
-
-fn jointly(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_jointly"))
-        .args(args)
-        .output()
-        .expect("run jointly")
-}
-
-fn ok_json(args: &[&str]) -> Value {
-    let o = jointly(args);
-    let err = String::from_utf8_lossy(&o.stderr).to_string();
-    assert!(o.status.success(), "{args:?}: {err}");
-    serde_json::from_slice(&o.stdout).expect("JSON")
-}
+use common::{jointly, ok_json};
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("jointly-cli-{}-{name}", std::process::id()));
