@@ -7,7 +7,7 @@
 //! This facade re-exports the workspace crates:
 //! [`core`] (chains, kinematics, constraints, solvers), [`urdf`] (loading),
 //! [`qp`] (the Clarabel QP solver), [`eval`] (trajectories, metrics,
-//! experiments) and [`harmony`] (the Harmony exoskeleton model).
+//! experiments) and [`models`] (the shipped models and the Harmony generator).
 //!
 //! # Examples
 //! ```
@@ -31,7 +31,7 @@
 
 pub use jointly_core as core;
 pub use jointly_eval as eval;
-pub use jointly_harmony as harmony;
+pub use jointly_models as models;
 pub use jointly_qp as qp;
 pub use jointly_urdf as urdf;
 

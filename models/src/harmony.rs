@@ -7,25 +7,23 @@
 //! constraint θ2′ = −θ2 (paper Eq. 8). Scapular elevation follows the
 //! scapulohumeral rhythm θ1 = 0.0036 β² + 0.085 β, in degrees (paper Eq. 7).
 //!
-//! This crate generates the URDF of either arm from the user's sizes
+//! This module generates the URDF of either arm from the user's sizes
 //! ([`urdf`]), generates the matching model file ([`model_toml`]) and ships
 //! the files generated with [`Sizes::default`] ([`RIGHT_URDF`], [`LEFT_URDF`],
 //! [`RIGHT_MODEL_TOML`], [`LEFT_MODEL_TOML`]). Which parameters are facts
-//! about the real robot and which are assumptions is listed in the crate's
-//! `README.md`.
-#![forbid(unsafe_code)]
-
+//! about the real robot and which are assumptions is listed in
+//! `models/harmony/README.md`.
 use std::fmt;
 use std::fmt::Write as _;
 
 /// The shipped right-arm URDF, equal to `urdf(&Sizes::default(), Side::Right)`.
-pub const RIGHT_URDF: &str = include_str!("../harmony-right.urdf");
+pub const RIGHT_URDF: &str = include_str!("../harmony/harmony-right.urdf");
 /// The shipped left-arm URDF, equal to `urdf(&Sizes::default(), Side::Left)`.
-pub const LEFT_URDF: &str = include_str!("../harmony-left.urdf");
+pub const LEFT_URDF: &str = include_str!("../harmony/harmony-left.urdf");
 /// The shipped right-arm model file, equal to `model_toml(Side::Right)`.
-pub const RIGHT_MODEL_TOML: &str = include_str!("../harmony-right.toml");
+pub const RIGHT_MODEL_TOML: &str = include_str!("../harmony/harmony-right.toml");
 /// The shipped left-arm model file, equal to `model_toml(Side::Left)`.
-pub const LEFT_MODEL_TOML: &str = include_str!("../harmony-left.toml");
+pub const LEFT_MODEL_TOML: &str = include_str!("../harmony/harmony-left.toml");
 
 /// Lateral distance (m) from the sternal notch to the scapular elevation
 /// pivot (assumption: the pivot sits near the sternoclavicular joint).
@@ -325,7 +323,7 @@ fn prefixed(side: Side, link: &str) -> String {
 ///
 /// # Examples
 /// ```
-/// use jointly_harmony::{Sizes, Side, urdf};
+/// use jointly_models::harmony::{Sizes, Side, urdf};
 ///
 /// let sizes = Sizes::from_mm(1150.0, 380.0, 290.0, 240.0);
 /// let text = urdf(&sizes, Side::Right)?;
@@ -333,7 +331,7 @@ fn prefixed(side: Side, link: &str) -> String {
 ///
 /// let bad = Sizes { humeral_length: -0.3, ..Sizes::default() };
 /// assert!(urdf(&bad, Side::Left).unwrap_err().to_string().contains("humeral_length"));
-/// # Ok::<(), jointly_harmony::SizeError>(())
+/// # Ok::<(), jointly_models::harmony::SizeError>(())
 /// ```
 pub fn urdf(sizes: &Sizes, side: Side) -> Result<String, SizeError> {
     sizes.validate()?;
@@ -626,7 +624,7 @@ mod tests {
         let bless = std::env::var("JOINTLY_BLESS").is_ok_and(|v| v == "1");
         for (name, generated, shipped) in files {
             if bless {
-                let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(name);
+                let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("harmony").join(name);
                 std::fs::write(path, &generated).unwrap();
             } else {
                 assert_eq!(
