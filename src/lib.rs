@@ -4,22 +4,25 @@
 //! equality constraints (scapulohumeral rhythm, parallelogram virtual joints,
 //! URDF mimic joints), loaded from a URDF plus a TOML model file.
 //!
-//! This facade re-exports the workspace crates:
-//! [`core`] (chains, kinematics, constraints, solvers), [`urdf`] (loading),
-//! [`qp`] (the Clarabel QP solver), [`eval`] (trajectories, metrics,
-//! experiments) and [`models`] (the shipped models and the Harmony generator).
+//! This facade re-exports the workspace crates: [`core`] (chains,
+//! kinematics, constraints, tasks, solvers), and by feature [`urdf`]
+//! (loading, feature `urdf`), [`models`] (the shipped models), [`qp`] (the
+//! QP formulations on Clarabel, feature `qp`), [`eval`] (trajectories,
+//! metrics, experiments, feature `eval`; plots with `plots`). Features
+//! `serde` and `parallel` (rayon batches) pass through to the core.
+//! [`SolverKind`] builds any built-in solver by name.
 //!
 //! # Examples
 //! ```
 //! use std::sync::Arc;
-//! use jointly::solver::{Settings, Solver, Target};
+//! use jointly::solver::{Settings, Target};
 //! use jointly::SolverKind;
 //!
 //! // The shipped Harmony exoskeleton (right arm): SHR + parallelogram constraints.
 //! let model = Arc::new(jointly::load("harmony", &Default::default())?.model);
-//! let mut q = model.home.clone();
-//! let mut solver = SolverKind::Priority.build(Arc::clone(&model), Settings::default());
-//! let home = model.chain.fk(&q)?.translation;
+//! let mut q = model.home().to_vec();
+//! let mut solver = SolverKind::Priority.build(Arc::clone(&model), Settings::default())?;
+//! let home = model.chain().fk(&q)?.translation;
 //! let target = Target::position([home.x, home.y + 0.05, home.z + 0.05]);
 //! let report = solver.solve(&mut q, &target)?;
 //! assert!(report.status.is_converged());
@@ -29,22 +32,29 @@
 //! ```
 #![forbid(unsafe_code)]
 
+mod solver_kind;
+
 pub use jointly_core as core;
+#[cfg(feature = "eval")]
 pub use jointly_eval as eval;
+#[cfg(feature = "urdf")]
 pub use jointly_models as models;
+#[cfg(feature = "qp")]
 pub use jointly_qp as qp;
+#[cfg(feature = "urdf")]
 pub use jointly_urdf as urdf;
 
 pub use jointly_core::constraint::{self, JointEquality};
 pub use jointly_core::solver;
 pub use jointly_core::{
     Chain, ConstraintSet, Error, Frame, Joint, JointKind, KinematicState, Limits, MimicMode, Model,
-    Robot, TaskKind,
+    ModelError, Robot, SolveError, Task, TaskKind, Warning,
 };
-pub use jointly_eval::SolverKind;
+#[cfg(feature = "urdf")]
 pub use jointly_urdf::{LoadError, LoadOptions, Loaded, load};
+pub use solver_kind::{SolverConfig, SolverKind, UnknownSolver};
 
 /// The README's code blocks are compiled and run as doctests.
-#[cfg(doctest)]
+#[cfg(all(doctest, feature = "urdf", feature = "qp"))]
 #[doc = include_str!("../README.md")]
 pub struct ReadmeDoctests;

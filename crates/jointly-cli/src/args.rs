@@ -2,12 +2,12 @@
 //! subcommand that works on a model and is flattened into each.
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use jointly_core::MimicMode;
-use jointly_core::solver::Settings;
-use jointly_eval::SolverKind;
-use jointly_eval::experiment::ExperimentSpec;
-use jointly_eval::trajectory::{Plane, Speed};
-use jointly_urdf::{LoadOptions, Loaded};
+use jointly::core::{MimicMode, TaskKind};
+use jointly::core::solver::Settings;
+use jointly::{SolverConfig, SolverKind};
+use jointly::eval::experiment::ExperimentSpec;
+use jointly::eval::trajectory::{Plane, Speed};
+use jointly::urdf::{LoadOptions, Loaded};
 
 use crate::report::CliError;
 
@@ -77,13 +77,18 @@ pub struct ModelArgs {
 impl ModelArgs {
     /// Loads the model with these options.
     pub fn load(&self) -> Result<Loaded, CliError> {
+        self.load_with_task(None)
+    }
+
+    /// Loads the model with these options and a task kind override.
+    pub fn load_with_task(&self, task: Option<TaskKind>) -> Result<Loaded, CliError> {
         let options = LoadOptions {
             base: self.base.clone(),
             tip: self.tip.clone(),
             mimic: self.mimic.map(Into::into),
-            task: None,
+            task,
         };
-        Ok(jointly_urdf::load(&self.model, &options)?)
+        Ok(jointly::urdf::load(&self.model, &options)?)
     }
 }
 
@@ -112,7 +117,7 @@ pub struct FkArgs {
 
 fn parse_solver(s: &str) -> Result<SolverKind, String> {
     s.parse()
-        .map_err(|e: jointly_eval::UnknownSolver| e.to_string())
+        .map_err(|e: jointly::UnknownSolver| e.to_string())
 }
 
 /// Solver settings that every IK subcommand accepts.
@@ -137,7 +142,7 @@ pub struct SettingsArgs {
 
 impl SettingsArgs {
     /// The solver settings.
-    pub fn settings(&self) -> Result<Settings, CliError> {
+    pub fn settings(&self) -> Result<SolverConfig, CliError> {
         for (flag, v) in [
             ("--task-tolerance", self.task_tolerance),
             ("--joint-tolerance-deg", self.joint_tolerance_deg),
@@ -150,16 +155,22 @@ impl SettingsArgs {
             }
         }
         let mode = if self.exact_gradient {
-            jointly_core::solver::PgMode::ExactGradient
+            jointly::core::solver::PgMode::ExactGradient
         } else {
-            jointly_core::solver::PgMode::Paper
+            jointly::core::solver::PgMode::Paper
         };
-        Ok(Settings::default()
-            .with_task_tolerance(self.task_tolerance)
+        let mut config = SolverConfig::with_settings(
+            Settings::default()
+                .with_task_tolerance(self.task_tolerance)
+                .with_max_iterations(self.max_iterations),
+        );
+        config.methods.differential = config
+            .methods
+            .differential
             .with_joint_tolerance(self.joint_tolerance_deg.to_radians())
-            .with_max_iterations(self.max_iterations)
             .with_gain(self.gain)
-            .with_pg_mode(mode))
+            .with_pg_mode(mode);
+        Ok(config)
     }
 }
 
@@ -188,12 +199,12 @@ pub struct SolveArgs {
 
 fn parse_plane(s: &str) -> Result<Plane, String> {
     s.parse()
-        .map_err(|e: jointly_eval::trajectory::ParseEnumError| e.to_string())
+        .map_err(|e: jointly::eval::trajectory::ParseEnumError| e.to_string())
 }
 
 fn parse_speed(s: &str) -> Result<Speed, String> {
     s.parse()
-        .map_err(|e: jointly_eval::trajectory::ParseEnumError| e.to_string())
+        .map_err(|e: jointly::eval::trajectory::ParseEnumError| e.to_string())
 }
 
 /// A comma-separated list of solvers (`jik,pg,qp`).

@@ -12,11 +12,11 @@ use std::fmt::Write;
 use std::sync::Arc;
 use std::time::Instant;
 
-use jointly_core::TaskKind;
-use jointly_core::solver::{
-    GlobalReport, GlobalSolver, Settings, Target, mid_range, random_reachable_targets, stream_seed,
+use jointly::core::TaskKind;
+use jointly::core::solver::{
+    Budget, GlobalReport, GlobalSettings, Seeds, Settings, Target, mid_range,
+    random_reachable_targets, solve_batch,
 };
-use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::args::{BenchArgs, BenchTask};
@@ -107,13 +107,13 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
 
 /// Runs `jointly bench`.
 pub fn run(args: &BenchArgs) -> Result<(), CliError> {
-    let loaded = args.model.load()?;
+    let task = args.task.map(|t| match t {
+        BenchTask::Pose => TaskKind::Pose,
+        BenchTask::Position => TaskKind::Position,
+    });
+    let loaded = args.model.load_with_task(task)?;
     let model = Arc::new(loaded.model);
-    let task = match args.task {
-        Some(BenchTask::Pose) => TaskKind::Pose,
-        Some(BenchTask::Position) => TaskKind::Position,
-        None => model.task,
-    };
+    let task = model.task_kind();
     let (targets, source) = match &args.targets {
         Some(file) => {
             let text = std::fs::read_to_string(file)
@@ -128,23 +128,26 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
                 return Err(CliError("--n must be at least 1".into()));
             }
             (
-                random_reachable_targets(&model, args.n, task, args.rng_seed)?,
+                random_reachable_targets(&model, args.n, args.rng_seed)?,
                 format!("random reachable, rng seed {}", args.rng_seed),
             )
         }
     };
     let seed = match &args.seed_q {
         Some(s) => {
-            parse_q(Some(s), &model.chain).map_err(|e| CliError(e.0.replace("--q", "--seed-q")))?
+            parse_q(Some(s), model.chain()).map_err(|e| CliError(e.0.replace("--q", "--seed-q")))?
         }
         None => mid_range(&model),
     };
     if args.timeout_us == 0 {
         return Err(CliError("--timeout-us must be at least 1".into()));
     }
-    let settings = Settings::default()
-        .with_deadline_us(Some(args.timeout_us))
-        .with_rng_seed(args.rng_seed);
+    let settings = Settings::default();
+    let global = GlobalSettings {
+        budget: Budget::Time(args.timeout_us),
+        rng_seed: args.rng_seed,
+        ..GlobalSettings::default()
+    };
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(k) = args.threads {
         if k == 0 {
@@ -158,19 +161,15 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
     let threads = pool.current_num_threads();
     let progress = Progress::new(targets.len() as u64, "bench");
     let wall = Instant::now();
-    let results: Result<Vec<GlobalReport>, jointly_core::Error> = pool.install(|| {
-        targets
-            .par_iter()
-            .enumerate()
-            .map_init(
-                || GlobalSolver::new(Arc::clone(&model), settings),
-                |solver, (i, t)| {
-                    let r = solver.solve(&seed, t, stream_seed(settings.rng_seed, i as u64));
-                    progress.inc();
-                    r
-                },
-            )
-            .collect()
+    let results: Result<Vec<GlobalReport>, jointly::core::Error> = pool.install(|| {
+        solve_batch(
+            &model,
+            &targets,
+            Seeds::Same(&seed),
+            global,
+            settings,
+            &|| progress.inc(),
+        )
     });
     let wall = wall.elapsed();
     progress.finish();
@@ -214,9 +213,9 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
     let _ = writeln!(
         s,
         "model: {}  joints: {}  constraints: {}  task: {}",
-        model.name,
+        model.name(),
         model.dof(),
-        model.constraints.len(),
+        model.constraints().len(),
         task.as_str()
     );
     let _ = writeln!(

@@ -3,7 +3,7 @@
 
 use std::fmt::Write;
 
-use jointly_core::MimicMode;
+use jointly::core::MimicMode;
 
 use crate::args::CheckArgs;
 use crate::report::{self, CliError, num};
@@ -12,20 +12,20 @@ use crate::report::{self, CliError, num};
 pub fn run(args: &CheckArgs) -> Result<(), CliError> {
     let loaded = args.model.load()?;
     let m = &loaded.model;
-    let chain = &m.chain;
+    let chain = m.chain();
     let mode = match chain.mimic_mode() {
         MimicMode::Constraint => "constraint",
         MimicMode::Eliminate => "eliminate",
     };
     let mut s = String::new();
-    let _ = writeln!(s, "model: {} (from {})", m.name, loaded.source);
+    let _ = writeln!(s, "model: {} (from {})", m.name(), loaded.source);
     let _ = writeln!(
         s,
         "chain: {} -> {}, {} variables, task {}, mimic {}",
         chain.base(),
         chain.tip(),
         chain.dof(),
-        m.task.as_str(),
+        m.task_kind().as_str(),
         mode
     );
     let _ = writeln!(s, "joints ({} movable on the path):", chain.joints().len());
@@ -63,26 +63,26 @@ pub fn run(args: &CheckArgs) -> Result<(), CliError> {
         }
         let _ = writeln!(s, "{line}");
     }
-    if m.constraints.is_empty() {
+    if m.constraints().is_empty() {
         let _ = writeln!(s, "constraints: none");
     } else {
-        let _ = writeln!(s, "constraints ({}):", m.constraints.len());
-        for c in m.constraints.iter() {
+        let _ = writeln!(s, "constraints ({}):", m.constraints().len());
+        for c in m.constraints().iter() {
             let _ = writeln!(s, "  {}", c.describe(chain));
         }
     }
     let _ = writeln!(s, "home (projected onto the constraints):");
-    for (v, q) in m.home.iter().enumerate() {
+    for (v, q) in m.home().iter().enumerate() {
         let j = chain.variable_joint(v);
         let _ = writeln!(s, "  {:width$}  {}", j.name, report::value(&j.kind, *q));
     }
-    if !m.constraints.is_empty() {
+    if !m.constraints().is_empty() {
         let mut state = chain.state();
-        chain.update(&mut state, &m.home)?;
-        let mut r = vec![0.0; m.constraints.len()];
-        m.constraints.residuals_into(chain, &state, &mut r);
+        chain.update(&mut state, m.home())?;
+        let mut r = vec![0.0; m.constraints().len()];
+        m.constraints().residuals_into(chain, &state, &mut r);
         let _ = writeln!(s, "residuals at home:");
-        for (c, r) in m.constraints.iter().zip(&r) {
+        for (c, r) in m.constraints().iter().zip(&r) {
             let _ = writeln!(s, "  {:width$}  {:.3e}", c.name(), r);
         }
     }

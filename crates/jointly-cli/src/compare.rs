@@ -4,8 +4,8 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use jointly_eval::experiment::{Experiment, run_all};
-use jointly_eval::output::{compare_markdown, write_compare};
+use jointly::eval::experiment::{Experiment, run_all};
+use jointly::eval::output::{compare_markdown, write_compare};
 
 use crate::args::CompareArgs;
 use crate::progress::Progress;
@@ -15,15 +15,16 @@ use crate::report::{self, CliError};
 pub fn run(args: &CompareArgs) -> Result<(), CliError> {
     let loaded = args.model.load()?;
     let model = Arc::new(loaded.model);
-    let settings = args.settings.settings()?;
+    let config = args.settings.settings()?;
     let spec = args.experiment.spec();
-    let total = (Experiment::ALL.len() * 3 * args.solvers.0.len() * spec.points) as u64;
+    let solvers: Vec<_> = args.solvers.0.iter().map(|k| k.spec(&config)).collect();
+    let total = (Experiment::ALL.len() * 3 * solvers.len() * spec.points) as u64;
     let bar = Progress::new(total, "compare");
     let results = run_all(
         &model,
         &Experiment::ALL,
-        &args.solvers.0,
-        settings,
+        &solvers,
+        config.settings,
         &spec,
         &mut || bar.inc(),
     )
@@ -31,7 +32,7 @@ pub fn run(args: &CompareArgs) -> Result<(), CliError> {
     bar.finish();
     let table = format!(
         "# {}: solver comparison\n{}",
-        model.name,
+        model.name(),
         compare_markdown(&results)
     );
     write_compare(Path::new(&args.out), &model, &results, &table)

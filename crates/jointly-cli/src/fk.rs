@@ -3,7 +3,7 @@
 
 use std::fmt::Write;
 
-use jointly_core::Chain;
+use jointly::core::Chain;
 use serde::Serialize;
 
 use crate::args::FkArgs;
@@ -57,7 +57,7 @@ pub fn parse_q(text: Option<&str>, chain: &Chain) -> Result<Vec<f64>, CliError> 
 /// Runs `jointly fk`.
 pub fn run(args: &FkArgs) -> Result<(), CliError> {
     let loaded = args.model.load()?;
-    let chain = &loaded.model.chain;
+    let chain = &loaded.model.chain();
     let q = parse_q(args.q.as_deref(), chain)?;
     let mut state = chain.state();
     chain.update(&mut state, &q)?;
@@ -96,7 +96,7 @@ pub fn run(args: &FkArgs) -> Result<(), CliError> {
     let _ = writeln!(
         out,
         "model: {} ({} -> {})",
-        loaded.model.name,
+        loaded.model.name(),
         chain.base(),
         chain.tip()
     );

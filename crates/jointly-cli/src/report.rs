@@ -3,7 +3,7 @@
 use std::fmt;
 use std::io::Write;
 
-use jointly_core::{JointKind, Limits};
+use jointly::core::{JointKind, Limits};
 
 /// An error of the CLI: one line, printed as `jointly: <message>`.
 #[derive(Debug)]
@@ -16,14 +16,32 @@ impl fmt::Display for CliError {
     }
 }
 
-impl From<jointly_urdf::LoadError> for CliError {
-    fn from(e: jointly_urdf::LoadError) -> Self {
+impl From<jointly::urdf::LoadError> for CliError {
+    fn from(e: jointly::urdf::LoadError) -> Self {
         Self(e.to_string())
     }
 }
 
-impl From<jointly_core::Error> for CliError {
-    fn from(e: jointly_core::Error) -> Self {
+impl From<jointly::core::Error> for CliError {
+    fn from(e: jointly::core::Error) -> Self {
+        Self(e.to_string())
+    }
+}
+
+impl From<jointly::core::ModelError> for CliError {
+    fn from(e: jointly::core::ModelError) -> Self {
+        Self(e.to_string())
+    }
+}
+
+impl From<jointly::core::SolveError> for CliError {
+    fn from(e: jointly::core::SolveError) -> Self {
+        Self(e.to_string())
+    }
+}
+
+impl From<jointly::eval::experiment::ExperimentError> for CliError {
+    fn from(e: jointly::eval::experiment::ExperimentError) -> Self {
         Self(e.to_string())
     }
 }

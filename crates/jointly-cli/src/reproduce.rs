@@ -5,9 +5,9 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::Instant;
 
-use jointly_eval::SolverKind;
-use jointly_eval::experiment::{Experiment, run_all};
-use jointly_eval::output::{table_markdown, table_rows, write_compare};
+use jointly::SolverKind;
+use jointly::eval::experiment::{Experiment, run_all};
+use jointly::eval::output::{table_markdown, table_rows, write_compare};
 
 use crate::args::ReproduceArgs;
 use crate::progress::Progress;
@@ -16,17 +16,18 @@ use crate::report::{self, CliError};
 /// Runs `jointly reproduce`.
 pub fn run(args: &ReproduceArgs) -> Result<(), CliError> {
     let start = Instant::now();
-    let loaded = jointly_urdf::load("harmony", &jointly_urdf::LoadOptions::default())?;
+    let loaded = jointly::urdf::load("harmony", &jointly::urdf::LoadOptions::default())?;
     let model = Arc::new(loaded.model);
-    let settings = args.settings.settings()?;
+    let config = args.settings.settings()?;
     let spec = args.experiment.spec();
-    let total = (Experiment::ALL.len() * 3 * SolverKind::ALL.len() * spec.points) as u64;
+    let solvers: Vec<_> = SolverKind::all().iter().map(|k| k.spec(&config)).collect();
+    let total = (Experiment::ALL.len() * 3 * solvers.len() * spec.points) as u64;
     let bar = Progress::new(total, "reproduce");
     let results = run_all(
         &model,
         &Experiment::ALL,
-        &SolverKind::ALL,
-        settings,
+        &solvers,
+        config.settings,
         &spec,
         &mut || bar.inc(),
     )
@@ -41,7 +42,7 @@ pub fn run(args: &ReproduceArgs) -> Result<(), CliError> {
         let table = format!(
             "# Table I on {} (ours | paper), aggregated over the frontal, sagittal and horizontal planes\n\
              Eθ1 = max |θ1 − SHR(β_h)|, Eθ2 = max |θ2' + θ2| in degrees; E3D in mm; S_M = Σ_joints ∫|d³θ/dt³| dt in rad/s² (the paper: a.u.).\n{}",
-            model.name,
+            model.name(),
             table_markdown(&rows)
         );
         report::print(&format!(

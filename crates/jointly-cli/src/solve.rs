@@ -4,7 +4,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::sync::Arc;
 
-use jointly_core::solver::Target;
+use jointly::core::solver::Target;
 use serde::Serialize;
 
 use crate::args::SolveArgs;
@@ -50,14 +50,14 @@ pub fn run(args: &SolveArgs) -> Result<(), CliError> {
     let target = parse_target(&args.target)?;
     let mut q = match &args.seed {
         Some(s) => {
-            parse_q(Some(s), &model.chain).map_err(|e| CliError(e.0.replace("--q", "--seed")))?
+            parse_q(Some(s), &model.chain()).map_err(|e| CliError(e.0.replace("--q", "--seed")))?
         }
-        None => model.home.clone(),
+        None => model.home().to_vec(),
     };
-    let settings = args.settings.settings()?;
-    let mut solver = args.solver.build(Arc::clone(&model), settings);
+    let config = args.settings.settings()?;
+    let mut solver = args.solver.build_with(Arc::clone(&model), &config)?;
     let report = solver.solve(&mut q, &target)?;
-    let joints: Vec<&str> = model.chain.variable_names().collect();
+    let joints: Vec<&str> = model.chain().variable_names().collect();
     if args.json {
         let out = SolveJson {
             status: report.status.as_str(),
@@ -92,7 +92,7 @@ pub fn run(args: &SolveArgs) -> Result<(), CliError> {
     for (name, v) in report.constraint_errors.iter() {
         let _ = writeln!(s, "  constraint {name}: residual {v:.3e}");
     }
-    if let jointly_core::solver::Status::Infeasible(inf) = &report.status {
+    if let jointly::core::solver::Status::Infeasible(inf) = &report.status {
         let _ = writeln!(
             s,
             "  infeasible rows: equalities {:?}, lower bounds {:?}, upper bounds {:?}",

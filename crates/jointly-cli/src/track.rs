@@ -3,9 +3,9 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use jointly_eval::output::{RunRow, write_track};
-use jointly_eval::runner::track;
-use jointly_eval::trajectory::{Shape, TrajectorySpec, generate};
+use jointly::eval::output::{RunRow, write_track};
+use jointly::eval::runner::track;
+use jointly::eval::trajectory::{Shape, TrajectorySpec, generate};
 
 use crate::args::TrackArgs;
 use crate::progress::Progress;
@@ -22,7 +22,7 @@ pub fn run(args: &TrackArgs) -> Result<(), CliError> {
             } else {
                 Shape::Square
             };
-            let start = jointly_eval::experiment::home_position(&model)?;
+            let start = jointly::eval::experiment::home_position(&model)?;
             let mut spec = TrajectorySpec::new(shape, args.plane, start)
                 .with_speed(args.speed)
                 .with_seed(args.seed);
@@ -45,15 +45,21 @@ pub fn run(args: &TrackArgs) -> Result<(), CliError> {
             }
             generate(&spec).map_err(|e| CliError(format!("trajectory: {e}")))?
         }
-        file => jointly_eval::csv::read_trajectory(Path::new(file))
+        file => jointly::eval::csv::read_trajectory(Path::new(file))
             .map_err(|e| CliError(e.to_string()))?,
     };
-    let settings = args.settings.settings()?;
+    let config = args.settings.settings()?;
     let solvers = &args.solver.0;
     let bar = Progress::new((trajectory.len() * solvers.len()) as u64, "track");
     let mut runs = Vec::new();
     for &k in solvers {
-        runs.push(track(&model, k, settings, &trajectory, &mut || bar.inc())?);
+        runs.push(track(
+            &model,
+            &k.spec(&config),
+            config.settings,
+            &trajectory,
+            &mut || bar.inc(),
+        )?);
     }
     bar.finish();
     write_track(Path::new(&args.out), &model, &trajectory, &runs)

@@ -6,7 +6,7 @@
 mod common;
 
 use common::{floats, jointly, ok_json};
-use jointly_urdf::load;
+use jointly::urdf::load;
 
 fn tmp(name: &str, text: &str) -> String {
     let dir = std::env::temp_dir().join(format!("jointly-bench-{}", std::process::id()));
@@ -145,8 +145,8 @@ fn targets_file_with_3_and_7_columns() {
     let model = load("panda", &Default::default()).unwrap().model;
     let q1 = [0.3, -0.4, 0.2, -2.0, 0.1, 1.5, 0.5];
     let q2 = [-0.5, 0.2, -0.3, -1.5, 0.4, 2.0, -0.7];
-    let f1 = model.chain.fk(&q1).unwrap();
-    let f2 = model.chain.fk(&q2).unwrap();
+    let f1 = model.chain().fk(&q1).unwrap();
+    let f2 = model.chain().fk(&q2).unwrap();
     let quat = quaternion(&f2.rotation);
     let p1 = f1.translation;
     let p2 = f2.translation;
@@ -160,9 +160,9 @@ fn targets_file_with_3_and_7_columns() {
     let sols = v["solutions"].as_array().unwrap();
     assert_eq!(sols[0]["success"], true);
     assert_eq!(sols[1]["success"], true);
-    let a = model.chain.fk(&floats(&sols[0]["q"])).unwrap();
+    let a = model.chain().fk(&floats(&sols[0]["q"])).unwrap();
     assert!((a.translation - p1).norm() < 1e-5);
-    let b = model.chain.fk(&floats(&sols[1]["q"])).unwrap();
+    let b = model.chain().fk(&floats(&sols[1]["q"])).unwrap();
     assert!((b.translation - p2).norm() < 1e-5);
     let rel = f2.rotation * b.rotation.transpose();
     let angle = (0.5 * (rel.trace() - 1.0)).clamp(-1.0, 1.0).acos();

@@ -10,7 +10,7 @@ use std::path::PathBuf;
 use std::process::Output;
 
 use common::{floats, jointly, ok_json};
-use jointly_urdf::{LoadOptions, load};
+use jointly::urdf::{LoadOptions, load};
 
 fn fixture(name: &str) -> String {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -128,8 +128,8 @@ fn fk_json_shape_and_values_match_the_library() {
         },
     )
     .unwrap();
-    let f = l.model.chain.fk(&q).unwrap();
-    let j = l.model.chain.jacobian(&q).unwrap();
+    let f = l.model.chain().fk(&q).unwrap();
+    let j = l.model.chain().jacobian(&q).unwrap();
     let p = floats(&v["position"]);
     for k in 0..3 {
         assert!((p[k] - f.translation[k]).abs() < 1e-12);

@@ -3,7 +3,8 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use crate::error::{Error, Result};
+use crate::error::{ModelError as Error, Result, SolveError};
+use crate::warning::Warning;
 use crate::frame::Frame;
 use crate::joint::{JointKind, Limits, Mimic};
 use crate::robot::{Robot, TreeIndex};
@@ -103,8 +104,14 @@ pub struct Chain {
     /// from (a rotation about the base z axis, often the identity).
     start: Matrix3<f64>,
     mimic_mode: MimicMode,
-    warnings: Vec<String>,
+    warnings: Vec<Warning>,
+    /// Identifies the chain (and its clones) for constraint sets and
+    /// kinematic states built on it.
+    id: u64,
 }
+
+/// Source of [`Chain::id`].
+static NEXT_CHAIN_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
 
 /// The kinematic state of a chain at one q: every joint frame, the world axes
 /// and the tip frame. Built once with [`Chain::state`], filled in place by
@@ -247,10 +254,11 @@ impl Chain {
                     cur = robot.joints[idx.joint_index[source]].mimic.as_ref();
                 }
                 if source != cj.name && position(source).is_none() {
-                    warnings.push(format!(
-                        "mimic joint '{}' follows '{}', which is not on the chain: kept as an independent joint",
-                        cj.name, source
-                    ));
+                    warnings.push(Warning::MimicSourceOffChain {
+                        joint: cj.name.clone(),
+                        source: source.to_string(),
+                        consequence: "kept as an independent joint",
+                    });
                     source = cj.name.as_str();
                     mult = 1.0;
                     off = 0.0;
@@ -276,10 +284,11 @@ impl Chain {
                 && mimic_mode == MimicMode::Constraint
                 && position(&m.joint).is_none()
             {
-                warnings.push(format!(
-                    "mimic joint '{}' follows '{}', which is not on the chain: left uncoupled",
-                    cj.name, m.joint
-                ));
+                warnings.push(Warning::MimicSourceOffChain {
+                    joint: cj.name.clone(),
+                    source: m.joint.clone(),
+                    consequence: "left uncoupled",
+                });
             }
         }
         Ok(Chain {
@@ -293,7 +302,14 @@ impl Chain {
             start,
             mimic_mode,
             warnings,
+            id: NEXT_CHAIN_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
         })
+    }
+
+    /// An identifier shared by this chain and its clones only (constraint
+    /// sets and models check they were built on the same chain).
+    pub fn id(&self) -> u64 {
+        self.id
     }
 
     /// Base link name.
@@ -313,8 +329,17 @@ impl Chain {
         &self.joints
     }
     /// The joint driving variable `v`.
+    ///
+    /// # Panics
+    /// If `v >= self.dof()`; [`Chain::get_variable_joint`] is the checked
+    /// form.
     pub fn variable_joint(&self, v: usize) -> &ChainJoint {
         &self.joints[self.variables[v]]
+    }
+
+    /// The joint driving variable `v`, `None` when `v >= self.dof()`.
+    pub fn get_variable_joint(&self, v: usize) -> Option<&ChainJoint> {
+        self.variables.get(v).map(|&j| &self.joints[j])
     }
     /// Names of the variables of q, base to tip.
     pub fn variable_names(&self) -> impl Iterator<Item = &str> {
@@ -347,7 +372,7 @@ impl Chain {
         self.mimic_mode
     }
     /// Warnings found while building the chain.
-    pub fn warnings(&self) -> &[String] {
+    pub fn warnings(&self) -> &[Warning] {
         &self.warnings
     }
 
@@ -369,9 +394,9 @@ impl Chain {
     ///
     /// # Errors
     /// A q of the wrong length or with a non-finite value.
-    pub fn update(&self, state: &mut KinematicState, q: &[f64]) -> Result<()> {
+    pub fn update(&self, state: &mut KinematicState, q: &[f64]) -> Result<(), SolveError> {
         if q.len() != self.dof() {
-            return crate::error::check_vector("q", q, self.dof());
+            return crate::error::check_input("q", q, self.dof());
         }
         if state.frames.len() != self.joints.len() + 1 || state.q.len() != q.len() {
             *state = self.state();
@@ -379,7 +404,7 @@ impl Chain {
         // copy and check finiteness in one pass
         for (index, (d, v)) in state.q.iter_mut().zip(q).enumerate() {
             if !v.is_finite() {
-                return Err(crate::error::Error::NonFiniteInput { what: "q", index });
+                return Err(SolveError::NonFiniteInput { what: "q", index });
             }
             *d = *v;
         }
@@ -432,7 +457,25 @@ impl Chain {
         s.tip = Frame::new(Matrix3::from_columns(&[c0, c1, c2]), pos).compose(&self.tip_offset);
     }
 
+    /// The frame of a link on the chain, in base coordinates, `None` when
+    /// the link id or the state belongs to another chain.
+    pub fn try_link_frame(&self, state: &KinematicState, link: LinkId) -> Option<Frame> {
+        let l = self.links.get(link.0)?;
+        if state.frames.len() != self.joints.len() + 1 {
+            return None;
+        }
+        let f = match l.after {
+            Some(i) => &state.frames[i + 1],
+            None => &state.frames[0],
+        };
+        Some(f.compose(&l.offset))
+    }
+
     /// The frame of a link on the chain, in base coordinates.
+    ///
+    /// # Panics
+    /// If the link id or the state belongs to a longer chain;
+    /// [`Chain::try_link_frame`] is the checked form.
     pub fn link_frame(&self, state: &KinematicState, link: LinkId) -> Frame {
         let l = &self.links[link.0];
         let f = match l.after {
@@ -543,7 +586,7 @@ impl Chain {
     ///
     /// # Errors
     /// A q of the wrong length or with a non-finite value.
-    pub fn fk(&self, q: &[f64]) -> Result<Frame> {
+    pub fn fk(&self, q: &[f64]) -> Result<Frame, SolveError> {
         let mut s = self.state();
         self.update(&mut s, q)?;
         Ok(s.tip)
@@ -553,7 +596,7 @@ impl Chain {
     ///
     /// # Errors
     /// A q of the wrong length or with a non-finite value.
-    pub fn jacobian(&self, q: &[f64]) -> Result<nalgebra::Matrix6xX<f64>> {
+    pub fn jacobian(&self, q: &[f64]) -> Result<nalgebra::Matrix6xX<f64>, SolveError> {
         let mut s = self.state();
         self.update(&mut s, q)?;
         let mut j = nalgebra::Matrix6xX::zeros(self.dof());
@@ -843,7 +886,10 @@ mod tests {
                 chain
                     .warnings()
                     .iter()
-                    .any(|w| w.contains("'on'") && w.contains("'off'")),
+                    .any(|w| {
+                        let w = w.to_string();
+                        w.contains("'on'") && w.contains("'off'")
+                    }),
                 "{:?}",
                 chain.warnings()
             );
@@ -856,7 +902,7 @@ mod tests {
         let err = chain.fk(&[0.0]).unwrap_err();
         assert_eq!(
             err,
-            Error::Dimension {
+            SolveError::Dimension {
                 what: "q",
                 expected: 2,
                 got: 1
@@ -866,7 +912,7 @@ mod tests {
         let err = chain.fk(&[0.0, f64::NAN]).unwrap_err();
         assert_eq!(
             err,
-            Error::NonFiniteInput {
+            SolveError::NonFiniteInput {
                 what: "q",
                 index: 1
             }

@@ -1,11 +1,21 @@
-//! Typed errors of the core. Every variant names the item at fault.
+//! Typed errors of the core, in two families:
+//!
+//! * [`ModelError`]: building a robot, a chain, constraints, tasks, a model or
+//!   a solver (checked once, at construction);
+//! * [`SolveError`]: a call at run time with bad input (a q of the wrong
+//!   length, a non-finite target, a target that does not fit the model's
+//!   tasks).
+//!
+//! Every variant names the item at fault. [`Error`] holds either, for code
+//! that does both with one `?`.
 
 use thiserror::Error;
 
-/// An error building a robot, a chain or a constraint set, or evaluating it on
-/// bad input.
+/// An error building a robot, a chain, a constraint set, the tasks, a model
+/// or a solver.
 #[derive(Debug, Clone, PartialEq, Error)]
-pub enum Error {
+#[non_exhaustive]
+pub enum ModelError {
     /// Two links share a name.
     #[error("duplicate link name '{0}'")]
     DuplicateLink(String),
@@ -126,9 +136,10 @@ pub enum Error {
     /// A constraint whose dependent joint is also one of its sources.
     #[error("constraint on joint '{0}' couples the joint to itself")]
     SelfCoupling(String),
-    /// Constraints depend on each other in a cycle.
-    #[error("constraints form a cycle: {0}")]
-    ConstraintCycle(String),
+    /// Constraints depend on each other in a cycle: the dependent joints
+    /// along it, the first repeated at the end.
+    #[error("constraints form a cycle: {}", .0.join(" <- "))]
+    ConstraintCycle(Vec<String>),
     /// A bad constraint parameter.
     #[error("constraint on joint '{joint}': {message}")]
     BadConstraint {
@@ -137,6 +148,68 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
+    /// A vector given at construction (a home posture, a reference
+    /// posture, joint selections) of the wrong length.
+    #[error("{what} has {got} values, expected {expected}")]
+    Dimension {
+        /// What vector.
+        what: &'static str,
+        /// Expected length.
+        expected: usize,
+        /// Actual length.
+        got: usize,
+    },
+    /// A NaN or infinite value given at construction.
+    #[error("{what} has a non-finite value at index {index}")]
+    NonFinite {
+        /// What vector.
+        what: &'static str,
+        /// Index of the first bad value.
+        index: usize,
+    },
+    /// A solver setting out of its range (NaN, negative, zero where it
+    /// must be positive).
+    #[error("setting '{field}' is {value}, expected {expected}")]
+    InvalidSetting {
+        /// The setting.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// The valid range.
+        expected: &'static str,
+    },
+    /// A bad task definition.
+    #[error("task '{task}': {message}")]
+    BadTask {
+        /// The task name.
+        task: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// The home posture cannot be projected onto the constraints.
+    #[error("the home posture cannot be moved onto the constraints ({constraints}): {message}")]
+    BadHome {
+        /// The constraints involved.
+        constraints: String,
+        /// What went wrong.
+        message: String,
+    },
+    /// A solver that cannot run on this model.
+    #[error("solver '{solver}': {message}")]
+    Unsupported {
+        /// The solver.
+        solver: &'static str,
+        /// Why.
+        message: String,
+    },
+}
+
+/// A run-time error: an input of a call (q, seed, target) that cannot be
+/// used. Never a status of a solve: a solve either runs and reports a
+/// [`crate::solver::Status`], or fails with this.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum SolveError {
     /// A vector of the wrong length.
     #[error("{what} has {got} values, expected {expected}")]
     Dimension {
@@ -147,17 +220,6 @@ pub enum Error {
         /// Actual length.
         got: usize,
     },
-    /// A solver setting out of its range (NaN, negative, zero where it
-    /// must be positive).
-    #[error("setting '{field}' is {value}, expected {expected}")]
-    InvalidSetting {
-        /// The [`crate::solver::Settings`] field.
-        field: &'static str,
-        /// The value given.
-        value: f64,
-        /// The valid range.
-        expected: &'static str,
-    },
     /// A NaN or infinite input value.
     #[error("{what} has a non-finite value at index {index}")]
     NonFiniteInput {
@@ -166,22 +228,76 @@ pub enum Error {
         /// Index of the first bad value.
         index: usize,
     },
+    /// A target that does not fit the model's tasks (wrong number of goals,
+    /// a position goal for a pose task, …).
+    #[error("target does not fit task '{task}': {message}")]
+    TargetMismatch {
+        /// The task.
+        task: String,
+        /// What does not fit, and how to fix it.
+        message: String,
+    },
+    /// A request for more items than can be allocated.
+    #[error("cannot allocate {requested} {what}")]
+    Capacity {
+        /// What was asked for.
+        what: &'static str,
+        /// How many.
+        requested: usize,
+    },
+    /// A kinematic state used with a chain it was not built for.
+    #[error("the kinematic state was built for another chain ({got} joints, expected {expected})")]
+    ForeignState {
+        /// Joints of this chain.
+        expected: usize,
+        /// Joints of the state.
+        got: usize,
+    },
 }
 
-/// Result alias of the core.
-pub type Result<T, E = Error> = std::result::Result<T, E>;
+/// Either error family, for code that builds and solves with one `?`.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// Building failed.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// A call failed on its input.
+    #[error(transparent)]
+    Solve(#[from] SolveError),
+}
 
-/// Checks that a slice has the expected length and only finite values.
-pub(crate) fn check_vector(what: &'static str, v: &[f64], expected: usize) -> Result<()> {
+/// Result alias of the core (model errors by default).
+pub type Result<T, E = ModelError> = std::result::Result<T, E>;
+
+/// Checks that a run-time slice has the expected length and only finite
+/// values.
+pub(crate) fn check_input(what: &'static str, v: &[f64], expected: usize) -> Result<(), SolveError> {
     if v.len() != expected {
-        return Err(Error::Dimension {
+        return Err(SolveError::Dimension {
             what,
             expected,
             got: v.len(),
         });
     }
     if let Some(index) = v.iter().position(|x| !x.is_finite()) {
-        return Err(Error::NonFiniteInput { what, index });
+        return Err(SolveError::NonFiniteInput { what, index });
+    }
+    Ok(())
+}
+
+/// Checks that a slice given at construction has the expected length and
+/// only finite values.
+pub(crate) fn check_given(what: &'static str, v: &[f64], expected: usize) -> Result<()> {
+    if v.len() != expected {
+        return Err(ModelError::Dimension {
+            what,
+            expected,
+            got: v.len(),
+        });
+    }
+    if let Some(index) = v.iter().position(|x| !x.is_finite()) {
+        return Err(ModelError::NonFinite { what, index });
     }
     Ok(())
 }

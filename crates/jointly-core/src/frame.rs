@@ -108,6 +108,29 @@ pub fn rpy_matrix(rpy: [f64; 3]) -> Matrix3<f64> {
     )
 }
 
+/// `v / |v|` computed without overflow or underflow: `v` is first divided by
+/// its largest |component|, so `[1e200, 1e200, 0]` gives `(1, 1, 0)/√2`
+/// instead of zeros. `None` for a zero or non-finite `v`.
+///
+/// # Examples
+/// ```
+/// let d = jointly_core::frame::normalize_scaled(&[1e200, 1e200, 0.0]).expect("direction");
+/// assert!((d[0] - std::f64::consts::FRAC_1_SQRT_2).abs() < 1e-15);
+/// assert!(jointly_core::frame::normalize_scaled(&[0.0; 3]).is_none());
+/// ```
+pub fn normalize_scaled<const N: usize>(v: &[f64; N]) -> Option<[f64; N]> {
+    if !v.iter().all(|x| x.is_finite()) {
+        return None;
+    }
+    let m = v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    if m == 0.0 {
+        return None;
+    }
+    let scaled = v.map(|x| x / m);
+    let norm = scaled.iter().map(|x| x * x).sum::<f64>().sqrt();
+    Some(scaled.map(|x| x / norm))
+}
+
 /// The skew-symmetric matrix `[a]×` with `[a]× b = a × b`.
 #[inline]
 pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {

@@ -4,7 +4,7 @@
 use std::collections::HashMap;
 
 use crate::chain::{Chain, MimicMode};
-use crate::error::{Error, Result};
+use crate::error::{ModelError as Error, Result};
 use crate::joint::{Joint, JointKind};
 
 /// A robot as a tree of named links and joints (what a URDF describes).

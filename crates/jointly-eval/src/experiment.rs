@@ -7,13 +7,12 @@ use std::fmt;
 use std::str::FromStr;
 use std::sync::Arc;
 
+use jointly_core::Model;
 use jointly_core::solver::Settings;
-use jointly_core::{Model, Result};
 use serde::Serialize;
 
 use crate::metrics::{RunData, RunMetrics};
-use crate::runner::{Run, track};
-use crate::solvers::SolverKind;
+use crate::runner::{Run, SolverName, SolverSpec, track};
 use crate::trajectory::{Plane, Shape, Speed, Trajectory, TrajectorySpec, generate};
 
 /// One of Table I's three blocks.
@@ -112,8 +111,8 @@ impl Default for ExperimentSpec {
 ///
 /// # Errors
 /// Never for a valid model (the home posture is finite).
-pub fn home_position(model: &Model) -> Result<[f64; 3]> {
-    Ok(model.chain.fk(&model.home)?.translation.into())
+pub fn home_position(model: &Model) -> std::result::Result<[f64; 3], jointly_core::SolveError> {
+    Ok(model.chain().fk(model.home())?.translation.into())
 }
 
 /// The trajectory of `experiment` in `plane` for `model`.
@@ -146,7 +145,7 @@ pub struct ExperimentRuns {
     /// Which block.
     pub experiment: Experiment,
     /// Which solver.
-    pub solver: SolverKind,
+    pub solver: SolverName,
     /// One run per plane, in [`Plane::ALL`] order.
     pub runs: Vec<(Plane, Trajectory, Run)>,
 }
@@ -166,7 +165,7 @@ impl ExperimentRuns {
 pub fn run_all(
     model: &Arc<Model>,
     experiments: &[Experiment],
-    solvers: &[SolverKind],
+    solvers: &[SolverSpec<'_>],
     settings: Settings,
     spec: &ExperimentSpec,
     progress: &mut dyn FnMut(),
@@ -177,15 +176,15 @@ pub fn run_all(
             .iter()
             .map(|&p| trajectory(model, experiment, p, spec).map(|t| (p, t)))
             .collect::<std::result::Result<_, _>>()?;
-        for &solver in solvers {
+        for spec in solvers {
             let mut runs = Vec::new();
             for (plane, traj) in &trajs {
-                let run = track(model, solver, settings, traj, progress)?;
+                let run = track(model, spec, settings, traj, progress)?;
                 runs.push((*plane, traj.clone(), run));
             }
             out.push(ExperimentRuns {
                 experiment,
-                solver,
+                solver: spec.name.clone(),
                 runs,
             });
         }
@@ -202,6 +201,9 @@ pub enum ExperimentError {
     /// A solver or model error.
     #[error(transparent)]
     Core(#[from] jointly_core::Error),
+    /// The home tip position could not be computed.
+    #[error(transparent)]
+    Solve(#[from] jointly_core::SolveError),
     /// Writing an output file failed.
     #[error("{path}: {message}")]
     Io {
@@ -212,58 +214,58 @@ pub enum ExperimentError {
     },
 }
 
-/// The paper's Table I: (experiment, solver, I# median, IQR, E3D mm, Eθ1 deg,
-/// Eθ2 deg, S_M).
-pub const PAPER_TABLE_I: [(Experiment, SolverKind, [f64; 6]); 9] = [
+/// The paper's Table I: (experiment, solver name, I# median, IQR, E3D mm,
+/// Eθ1 deg, Eθ2 deg, S_M).
+pub const PAPER_TABLE_I: [(Experiment, &str, [f64; 6]); 9] = [
     (
         Experiment::CircleConstant,
-        SolverKind::Jik,
+        "jik",
         [1.0, 0.0, 0.0032, 8.100, 17.44, 0.004],
     ),
     (
         Experiment::CircleConstant,
-        SolverKind::Pg,
+        "pg",
         [1.0, 0.0, 0.0034, 0.207, 0.387, 0.015],
     ),
     (
         Experiment::CircleConstant,
-        SolverKind::Cpg,
+        "cpg",
         [4.0, 1.0, 0.0027, 0.049, 0.050, 1.060],
     ),
     (
         Experiment::CircleVariable,
-        SolverKind::Jik,
+        "jik",
         [1.0, 0.0, 0.0116, 8.140, 17.45, 9.946],
     ),
     (
         Experiment::CircleVariable,
-        SolverKind::Pg,
+        "pg",
         [1.0, 0.0, 0.0107, 0.254, 0.494, 10.58],
     ),
     (
         Experiment::CircleVariable,
-        SolverKind::Cpg,
+        "cpg",
         [3.0, 2.0, 0.0072, 0.050, 0.049, 15.03],
     ),
     (
         Experiment::SquareConstant,
-        SolverKind::Jik,
+        "jik",
         [1.0, 0.0, 0.0052, 9.006, 22.13, 0.448],
     ),
     (
         Experiment::SquareConstant,
-        SolverKind::Pg,
+        "pg",
         [1.0, 0.0, 0.0063, 0.235, 0.453, 0.555],
     ),
     (
         Experiment::SquareConstant,
-        SolverKind::Cpg,
+        "cpg",
         [4.0, 3.0, 0.0001, 0.035, 0.050, 1.827],
     ),
 ];
 
 /// The paper's numbers for one row, if the paper has that row.
-pub fn paper_row(experiment: Experiment, solver: SolverKind) -> Option<[f64; 6]> {
+pub fn paper_row(experiment: Experiment, solver: &str) -> Option<[f64; 6]> {
     PAPER_TABLE_I
         .iter()
         .find(|(e, s, _)| *e == experiment && *s == solver)

@@ -2,13 +2,13 @@
 //! performance metrics and the plots of the paper's experiments (section IV,
 //! Table I, Fig. 4).
 //!
-//! [`solvers`] builds any solver by name, [`runner`] tracks a trajectory with
-//! it; the other modules take and return plain data (slices, arrays, maps):
+//! [`runner`] tracks a trajectory with any solver (a [`SolverSpec`]: name,
+//! label, factory); the other modules take and return plain data (slices, arrays, maps):
 //! * [`trajectory`]: circle / square paths in the frontal, sagittal and horizontal
 //!   planes at constant or variable speed;
 //! * [`csv`]: trajectory and joint-table CSV files;
 //! * [`metrics`]: `I#`, `E3D`, `Eθ`, `S_M` and their aggregation over planes;
-//! * [`plot`]: SVG + PNG line charts and path projections;
+//! * `plot` (feature `plots`): SVG + PNG line charts and path projections;
 //! * [`rng`]: a small deterministic RNG (SplitMix64).
 #![forbid(unsafe_code)]
 
@@ -16,10 +16,10 @@ pub mod csv;
 pub mod experiment;
 pub mod metrics;
 pub mod output;
+#[cfg(feature = "plots")]
 pub mod plot;
 pub mod rng;
 pub mod runner;
-pub mod solvers;
 pub mod trajectory;
 
-pub use solvers::{SolverKind, UnknownSolver};
+pub use runner::{SolverName, SolverSpec};

@@ -11,6 +11,7 @@ use serde::Serialize;
 use crate::csv::{write_joint_table, write_trajectory};
 use crate::experiment::{Experiment, ExperimentError, ExperimentRuns, paper_row};
 use crate::metrics::RunMetrics;
+#[cfg(feature = "plots")]
 use crate::plot::{plot_paths, plot_series};
 use crate::runner::Run;
 use crate::trajectory::Trajectory;
@@ -53,6 +54,8 @@ pub struct TableRow {
     pub trajectory: String,
     /// Solver name.
     pub solver: String,
+    /// Solver label (`CPG-IK`).
+    pub label: String,
     /// Median iterations per point (pooled over planes).
     pub iterations_median: f64,
     /// IQR of iterations per point.
@@ -72,7 +75,7 @@ pub struct TableRow {
 pub fn theta_constraints(model: &Model) -> (Option<String>, Option<String>) {
     let find = |kind: &str| {
         model
-            .constraints
+            .constraints()
             .iter()
             .find(|c| c.kind() == kind)
             .map(|c| c.name().to_string())
@@ -95,6 +98,7 @@ pub fn table_rows(model: &Model, results: &[ExperimentRuns]) -> Vec<TableRow> {
             TableRow {
                 trajectory: r.experiment.as_str().to_string(),
                 solver: r.solver.as_str().to_string(),
+                label: r.solver.label().to_string(),
                 iterations_median: m.iterations_median,
                 iterations_iqr: m.iterations_iqr,
                 e3d_mm: m.e3d_mm,
@@ -138,9 +142,8 @@ pub fn table_markdown(rows: &[TableRow]) -> String {
         s.push_str("| Algorithm | I# | E3D mm | Eθ1 ° | Eθ2 ° | S_M | paper I# | paper E3D | paper Eθ1 | paper Eθ2 | paper S_M |\n");
         s.push_str("|---|---|---|---|---|---|---|---|---|---|---|\n");
         for r in block {
-            let kind = r.solver.parse::<crate::SolverKind>().ok();
-            let paper = kind.and_then(|k| paper_row(e, k));
-            let label = kind.map_or(r.solver.as_str(), |k| k.label());
+            let paper = paper_row(e, &r.solver);
+            let label = r.label.as_str();
             let p = match paper {
                 Some(p) => format!(
                     "{} | {} | {} | {} | {}",
@@ -228,7 +231,7 @@ pub fn write_track(
     runs: &[Run],
 ) -> Result<(), ExperimentError> {
     write_file(&dir.join("target.csv"), &write_trajectory(trajectory))?;
-    let names: Vec<String> = model.chain.variable_names().map(String::from).collect();
+    let names: Vec<String> = model.chain().variable_names().map(String::from).collect();
     for r in runs {
         let table = write_joint_table(&names, &r.data.t, &r.data.q);
         write_file(&dir.join(format!("{}.csv", r.solver.as_str())), &table)?;
@@ -265,71 +268,8 @@ pub fn write_compare(
                 .filter_map(|b| b.runs.get(k).map(|x| x.2.clone()))
                 .collect();
             write_track(&sub, model, traj, &runs)?;
-            // path against target
-            let mut paths = vec![("target".to_string(), traj.positions.clone())];
-            for r in &runs {
-                paths.push((r.solver.label().to_string(), r.data.reached.clone()));
-            }
-            plot_paths(
-                &sub.join("path"),
-                &format!("{} — {} plane", e.title(), plane.as_str()),
-                *plane,
-                &paths,
-            )
-            .map_err(|er| io(&sub, er))?;
-            // iterations per point
-            let series: Vec<(String, Vec<(f64, f64)>)> = runs
-                .iter()
-                .map(|r| {
-                    let pts = r
-                        .data
-                        .t
-                        .iter()
-                        .zip(&r.data.iterations)
-                        .map(|(t, i)| (*t, *i as f64))
-                        .collect();
-                    (r.solver.label().to_string(), pts)
-                })
-                .collect();
-            plot_series(
-                &sub.join("iterations"),
-                &format!("Iterations per point — {} {}", e.as_str(), plane.as_str()),
-                "t [s]",
-                "iterations",
-                &series,
-            )
-            .map_err(|er| io(&sub, er))?;
-            // constraint errors vs time (Fig. 4)
-            for name in model.constraints.names().iter() {
-                let series: Vec<(String, Vec<(f64, f64)>)> = runs
-                    .iter()
-                    .filter_map(|r| {
-                        r.data.constraint_residuals.get(name).map(|v| {
-                            // log scale: the solvers span 1e-10° to 10°
-                            let pts = r
-                                .data
-                                .t
-                                .iter()
-                                .zip(v)
-                                .map(|(t, c)| (*t, c.abs().max(1e-12).log10()))
-                                .collect();
-                            (r.solver.label().to_string(), pts)
-                        })
-                    })
-                    .collect();
-                plot_series(
-                    &sub.join(format!("constraint-{name}")),
-                    &format!(
-                        "|{name}| constraint error — {} {}",
-                        e.as_str(),
-                        plane.as_str()
-                    ),
-                    "t [s]",
-                    "log10 |error| [deg] (floor 1e-12)",
-                    &series,
-                )
-                .map_err(|er| io(&sub, er))?;
-            }
+            #[cfg(feature = "plots")]
+            write_plots(&sub, model, e, *plane, traj, &runs)?;
         }
     }
     write_file(&dir.join("table.md"), table)?;
@@ -344,4 +284,84 @@ pub fn write_compare(
         .collect();
     let json = serde_json::to_string_pretty(&metrics).map_err(|e| io(dir, e))?;
     write_file(&dir.join("metrics.json"), &json)
+}
+
+/// The plots of one run directory: the path against the target, the
+/// iterations per point and each constraint's error against time.
+#[cfg(feature = "plots")]
+fn write_plots(
+    sub: &Path,
+    model: &Model,
+    e: Experiment,
+    plane: crate::trajectory::Plane,
+    traj: &Trajectory,
+    runs: &[Run],
+) -> Result<(), ExperimentError> {
+    let plane = &plane;
+    // path against target
+    let mut paths = vec![("target".to_string(), traj.positions.clone())];
+    for r in runs {
+        paths.push((r.solver.label().to_string(), r.data.reached.clone()));
+    }
+    plot_paths(
+        &sub.join("path"),
+        &format!("{} — {} plane", e.title(), plane.as_str()),
+        *plane,
+        &paths,
+    )
+    .map_err(|er| io(sub, er))?;
+    // iterations per point
+    let series: Vec<(String, Vec<(f64, f64)>)> = runs
+        .iter()
+        .map(|r| {
+            let pts = r
+                .data
+                .t
+                .iter()
+                .zip(&r.data.iterations)
+                .map(|(t, i)| (*t, *i as f64))
+                .collect();
+            (r.solver.label().to_string(), pts)
+        })
+        .collect();
+    plot_series(
+        &sub.join("iterations"),
+        &format!("Iterations per point — {} {}", e.as_str(), plane.as_str()),
+        "t [s]",
+        "iterations",
+        &series,
+    )
+    .map_err(|er| io(sub, er))?;
+    // constraint errors vs time (Fig. 4)
+    for name in model.constraints().names().iter() {
+        let series: Vec<(String, Vec<(f64, f64)>)> = runs
+            .iter()
+            .filter_map(|r| {
+                r.data.constraint_residuals.get(name).map(|v| {
+                    // log scale: the solvers span 1e-10° to 10°
+                    let pts = r
+                        .data
+                        .t
+                        .iter()
+                        .zip(v)
+                        .map(|(t, c)| (*t, c.abs().max(1e-12).log10()))
+                        .collect();
+                    (r.solver.label().to_string(), pts)
+                })
+            })
+            .collect();
+        plot_series(
+            &sub.join(format!("constraint-{name}")),
+            &format!(
+                "|{name}| constraint error — {} {}",
+                e.as_str(),
+                plane.as_str()
+            ),
+            "t [s]",
+            "log10 |error| [deg] (floor 1e-12)",
+            &series,
+        )
+        .map_err(|er| io(sub, er))?;
+    }
+    Ok(())
 }

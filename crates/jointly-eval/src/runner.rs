@@ -1,21 +1,90 @@
 //! Tracking a trajectory with a solver, point by point from the previous
 //! point's solution, and collecting the raw series behind the metrics.
+//!
+//! Experiments take any solver: a [`SolverSpec`] is a name, a label and a
+//! factory, so a user's own `StepRule` gets `track`, `compare`, metrics and
+//! plots like the built-in ones.
 
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
-use jointly_core::solver::{Report, Settings, Target};
-use jointly_core::{Model, Result};
+use jointly_core::solver::{Report, Settings, Solver, Target};
+use jointly_core::{Error, Model, ModelError};
 
 use crate::metrics::{RunData, RunMetrics};
-use crate::solvers::SolverKind;
 use crate::trajectory::Trajectory;
+
+/// A solver's short name and its label in tables.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct SolverName {
+    name: String,
+    label: String,
+}
+
+impl SolverName {
+    /// A name and a label.
+    pub fn new(name: &str, label: &str) -> Self {
+        Self {
+            name: name.to_string(),
+            label: label.to_string(),
+        }
+    }
+    /// The short name (`cpg`, `my-rule`).
+    pub fn as_str(&self) -> &str {
+        &self.name
+    }
+    /// The label in tables (`CPG-IK`).
+    pub fn label(&self) -> &str {
+        &self.label
+    }
+}
+
+impl std::fmt::Display for SolverName {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.name)
+    }
+}
+
+/// The factory of a [`SolverSpec`].
+pub type SolverFactory<'a> =
+    Box<dyn Fn(Arc<Model>, Settings) -> Result<Box<dyn Solver>, ModelError> + Send + Sync + 'a>;
+
+/// How experiments build a solver for each trajectory (with that
+/// trajectory's time step in the settings).
+pub struct SolverSpec<'a> {
+    /// Name and label.
+    pub name: SolverName,
+    /// Builds the solver.
+    pub build: SolverFactory<'a>,
+}
+
+impl std::fmt::Debug for SolverSpec<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SolverSpec")
+            .field("name", &self.name)
+            .finish_non_exhaustive()
+    }
+}
+
+impl<'a> SolverSpec<'a> {
+    /// A spec from a name, a label and a factory.
+    pub fn new(
+        name: &str,
+        label: &str,
+        build: impl Fn(Arc<Model>, Settings) -> Result<Box<dyn Solver>, ModelError> + Send + Sync + 'a,
+    ) -> Self {
+        Self {
+            name: SolverName::new(name, label),
+            build: Box::new(build),
+        }
+    }
+}
 
 /// One solver run over one trajectory: the raw series and the joint table.
 #[derive(Debug, Clone)]
 pub struct Run {
     /// Which solver.
-    pub solver: SolverKind,
+    pub solver: SolverName,
     /// Raw per-point series (constraint residuals in degrees for angular
     /// dependent joints, metres for prismatic ones).
     pub data: RunData,
@@ -28,48 +97,73 @@ impl Run {
     pub fn metrics(&self) -> RunMetrics {
         RunMetrics::from_run(&self.data)
     }
+    /// Points whose solve did not converge.
+    pub fn failed_points(&self) -> usize {
+        self.statuses.iter().filter(|s| **s != "converged").count()
+    }
 }
 
 /// Display factor of a constraint residual: degrees for angular dependent
 /// joints, 1 (metres) for prismatic ones.
 pub fn residual_scale(model: &Model, constraint: usize) -> f64 {
     let dep = model
-        .constraints
+        .constraints()
         .iter()
         .nth(constraint)
         .map(|c| c.dependent());
     match dep {
-        Some(d) if model.chain.variable_joint(d).kind.is_angular() => 180.0 / std::f64::consts::PI,
+        Some(d) if model.chain().variable_joint(d).kind.is_angular() => {
+            180.0 / std::f64::consts::PI
+        }
         _ => 1.0,
     }
 }
 
-/// Tracks `trajectory` with `solver` from the model's home posture. The
-/// time step of the trajectory is used as the QP's velocity-limit `dt`.
-/// `progress` is called once per point.
+/// The mean time step of a trajectory, if it has one.
+pub fn time_step(trajectory: &Trajectory) -> Option<f64> {
+    let t = &trajectory.t;
+    if t.len() < 2 {
+        return None;
+    }
+    let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
+    (dt.is_finite() && dt > 0.0).then_some(dt)
+}
+
+/// Builds the solver of `spec` with the trajectory's time step in
+/// `settings` (velocity limits then apply) and tracks `trajectory` from
+/// the model's home posture. `progress` is called once per point.
 ///
 /// # Errors
-/// A solver error (non-finite input, dimension mismatch).
+/// The solver cannot be built, or a solve fails on its input.
 pub fn track(
     model: &Arc<Model>,
-    solver: SolverKind,
+    spec: &SolverSpec<'_>,
     settings: Settings,
     trajectory: &Trajectory,
     progress: &mut dyn FnMut(),
-) -> Result<Run> {
-    let mut settings = settings;
-    if trajectory.t.len() > 1 {
-        let dt = (trajectory.t[trajectory.t.len() - 1] - trajectory.t[0])
-            / (trajectory.t.len() - 1) as f64;
-        if dt.is_finite() && dt > 0.0 {
-            settings.dt = dt;
-        }
-    }
-    let mut s = solver.build(Arc::clone(model), settings);
-    let mut q = model.home.clone();
+) -> Result<Run, Error> {
+    let settings = settings.with_dt(time_step(trajectory));
+    let mut solver = (spec.build)(Arc::clone(model), settings)?;
+    track_with(model, solver.as_mut(), spec.name.clone(), trajectory, progress)
+}
+
+/// Tracks `trajectory` with an already built `solver` from the model's home
+/// posture.
+///
+/// # Errors
+/// A solve fails on its input (non-finite target, a target that does not
+/// fit the model's tasks).
+pub fn track_with(
+    model: &Model,
+    solver: &mut dyn Solver,
+    name: SolverName,
+    trajectory: &Trajectory,
+    progress: &mut dyn FnMut(),
+) -> Result<Run, Error> {
+    let mut q = model.home().to_vec();
     let mut report = Report::for_model(model);
-    let mut state = model.chain.state();
-    let names: Vec<String> = model.constraints.names().iter().cloned().collect();
+    let mut state = model.chain().state();
+    let names: Vec<String> = model.constraints().names().iter().cloned().collect();
     let scales: Vec<f64> = (0..names.len()).map(|k| residual_scale(model, k)).collect();
     let mut residuals: BTreeMap<String, Vec<f64>> =
         names.iter().map(|n| (n.clone(), Vec::new())).collect();
@@ -88,8 +182,8 @@ pub fn track(
             Some(o) => Target::pose(*p, o[k]),
             None => Target::position(*p),
         };
-        s.solve_into(&mut q, &target, &mut report)?;
-        model.chain.update(&mut state, &q)?;
+        solver.solve_into(&mut q, &target, &mut report)?;
+        model.chain().update(&mut state, &q)?;
         data.iterations.push(report.iterations);
         data.targets.push(*p);
         data.reached.push(state.tip().translation.into());
@@ -108,7 +202,7 @@ pub fn track(
     }
     data.constraint_residuals = residuals;
     Ok(Run {
-        solver,
+        solver: name,
         data,
         statuses,
     })

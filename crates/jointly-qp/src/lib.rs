@@ -32,5 +32,5 @@ mod solver;
 mod step;
 
 pub use error::QpError;
-pub use solver::{QpIk, QpRule, qp_solver};
+pub use solver::{QpIk, QpKind, QpRule, QpSettings, qp_solver};
 pub use step::{INFINITE_BOUND, QpOptions, QpProblem, QpStats, QpStep, box_bounds};

@@ -1,31 +1,82 @@
 //! The QP step rule behind the common [`Solver`](jointly_core::solver::Solver)
 //! API: each iteration solves
-//! min ½‖J dθ − dx‖² + ½μ‖dθ‖² s.t. C dθ = −c, q_min ≤ q + dθ ≤ q_max,
-//! |dθ| ≤ v_max·dt with one [`QpStep`] kept alive.
+//! min ½‖J dθ − dx‖² + ½μ‖dθ‖² s.t. C dθ = −c, q_min ≤ q + dθ ≤ q_max, and
+//! |dθ| ≤ v_max·dt when the loop has a time step, with one [`QpStep`] kept
+//! alive.
 
 use std::sync::Arc;
 
-use jointly_core::Model;
 use jointly_core::solver::linalg::GramPinv;
-use jointly_core::solver::{IkSolver, Infeasibility, Pinv, Settings, Status, StepRule, Workspace};
+use jointly_core::solver::{
+    IkSolver, Infeasibility, Pinv, Settings, Status, StepRule, Workspace,
+};
+use jointly_core::{Model, ModelError};
 
-use crate::{QpError, QpOptions, QpProblem, QpStep, box_bounds};
+use crate::{QpError, QpOptions, QpProblem, QpStep};
+
+/// Settings of the QP rule.
+#[derive(Debug, Clone, PartialEq)]
+pub struct QpSettings {
+    /// Damping μ of the objective ½μ‖dθ‖². Default 1e-4: large enough that
+    /// the interior-point solution is the minimum-norm step, small enough
+    /// that the task converges by ~1e-3 per iteration.
+    pub damping: f64,
+    /// Largest |c| (rad or m) at convergence. Default 1e-10.
+    pub constraint_tolerance: f64,
+    /// Options of the inner QP (Clarabel). Default tolerance 1e-9: the IK
+    /// loop re-linearises and re-solves every iteration.
+    pub options: QpOptions,
+}
+
+impl Default for QpSettings {
+    fn default() -> Self {
+        Self {
+            damping: 1e-4,
+            constraint_tolerance: 1e-10,
+            options: QpOptions {
+                tolerance: 1e-9,
+                ..QpOptions::default()
+            },
+        }
+    }
+}
+
+impl QpSettings {
+    /// Checks every number.
+    ///
+    /// # Errors
+    /// [`ModelError::InvalidSetting`] naming the first bad field.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        if !(self.damping.is_finite() && self.damping >= 0.0) {
+            return Err(ModelError::InvalidSetting {
+                field: "damping",
+                value: self.damping,
+                expected: "a finite number >= 0",
+            });
+        }
+        if self.constraint_tolerance.is_nan() || self.constraint_tolerance <= 0.0 {
+            return Err(ModelError::InvalidSetting {
+                field: "constraint_tolerance",
+                value: self.constraint_tolerance,
+                expected: "a number > 0",
+            });
+        }
+        Ok(())
+    }
+}
 
 /// The QP step rule (see the module docs). Converges when the task error and
-/// every |c| < `Settings::constraint_tolerance`.
+/// every |c| < `QpSettings::constraint_tolerance`.
 #[derive(Debug)]
 pub struct QpRule {
-    qp: Option<QpStep>,
+    settings: QpSettings,
+    qp: QpStep,
+    m: usize,
     jac: Vec<f64>,
-    err: [f64; 6],
+    err: Vec<f64>,
     eq: Vec<f64>,
     lower: Vec<f64>,
     upper: Vec<f64>,
-    q_min: Vec<f64>,
-    q_max: Vec<f64>,
-    v_max: Vec<f64>,
-    no_min: Vec<f64>,
-    no_max: Vec<f64>,
     eq_pinv: GramPinv,
     eq_residual: Vec<f64>,
     correction: Vec<f64>,
@@ -38,7 +89,7 @@ pub struct QpRule {
 /// # Examples
 /// ```
 /// use std::sync::Arc;
-/// use jointly_core::{ConstraintSet, Frame, Joint, JointKind, MimicMode, Model, Robot, TaskKind};
+/// use jointly_core::{Frame, Joint, JointKind, MimicMode, Model, Robot};
 /// use jointly_core::solver::{Settings, Solver, Target};
 /// let robot = Robot::new("planar")
 ///     .with_link("base").with_link("l1").with_link("l2").with_link("tip")
@@ -48,63 +99,84 @@ pub struct QpRule {
 ///     .with_joint(Joint::new("t", JointKind::Fixed, "l2", "tip")
 ///         .with_origin(Frame::from_xyz_rpy([1.0, 0.0, 0.0], [0.0; 3])));
 /// let chain = robot.chain(None, "tip", MimicMode::Constraint)?;
-/// let model = Model::new("planar", chain, ConstraintSet::empty(), TaskKind::Position, None)?;
-/// let mut solver = jointly_qp::qp_solver(Arc::new(model), Settings::default());
+/// let model = Model::builder(chain).build()?;
+/// let mut solver = jointly_qp::qp_solver(Arc::new(model), Default::default(), Settings::default())?;
 /// let mut q = vec![0.3, 0.3];
 /// let report = solver.solve(&mut q, &Target::position([1.0, 1.0, 0.0]))?;
 /// assert!(report.status.is_converged());
-/// # Ok::<(), jointly_core::Error>(())
+/// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub type QpIk = IkSolver<QpRule>;
 
 impl QpRule {
     /// Buffers for `model`.
-    pub fn new(model: &Model) -> Self {
+    ///
+    /// # Errors
+    /// Invalid settings, a model with several task levels (use `hqp` or
+    /// `priority`), or a QP that cannot be set up.
+    pub fn new(model: &Model, settings: QpSettings) -> Result<Self, ModelError> {
+        settings.validate()?;
+        if model.levels() > 1 {
+            return Err(ModelError::Unsupported {
+                solver: "qp",
+                message: format!(
+                    "the model has {} priority levels; `qp` solves one level (use `hqp` or `priority`)",
+                    model.levels()
+                ),
+            });
+        }
         let n = model.dof();
-        let p = model.constraints.len();
-        let limits = model.chain.limits();
-        Self {
-            // The IK loop re-linearises and re-solves every iteration, so
-            // each QP need not be solved to 1e-11: 1e-9 takes 12% fewer
-            // instructions (callgrind, Harmony circle) for the same final
-            // accuracy (|c| < 1e-10 rad is still the exit test).
-            qp: QpStep::with_options(
-                n,
-                6,
-                p,
-                QpOptions {
-                    tolerance: 1e-9,
-                    ..QpOptions::default()
-                },
-            )
-            .ok(),
-            jac: vec![0.0; 6 * n],
-            err: [0.0; 6],
+        let p = model.constraints().len();
+        let m: usize = model
+            .tasks()
+            .iter()
+            .map(|t| t.max_rows(model.chain()))
+            .sum::<usize>()
+            .max(1);
+        let qp = QpStep::with_options(n, m, p, settings.options.clone()).map_err(|e| {
+            ModelError::Unsupported {
+                solver: "qp",
+                message: e.to_string(),
+            }
+        })?;
+        Ok(Self {
+            settings,
+            qp,
+            m,
+            jac: vec![0.0; m * n],
+            err: vec![0.0; m],
             eq: vec![0.0; p * n],
             lower: vec![0.0; n],
             upper: vec![0.0; n],
-            q_min: limits.iter().map(|l| l.lower).collect(),
-            q_max: limits.iter().map(|l| l.upper).collect(),
-            v_max: limits.iter().map(|l| l.velocity).collect(),
-            no_min: vec![f64::NEG_INFINITY; n],
-            no_max: vec![f64::INFINITY; n],
             eq_pinv: GramPinv::new(p),
             eq_residual: vec![0.0; p],
             correction: vec![0.0; n],
             last_error: None,
-        }
+        })
     }
 
     /// Statistics of the underlying QP (solves, in-place updates, …).
-    pub fn stats(&self) -> Option<crate::QpStats> {
-        self.qp.as_ref().map(QpStep::stats)
+    pub fn stats(&self) -> crate::QpStats {
+        self.qp.stats()
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &QpSettings {
+        &self.settings
     }
 }
 
 /// A QP solver for `model`.
-pub fn qp_solver(model: impl Into<Arc<Model>>, settings: Settings) -> QpIk {
+///
+/// # Errors
+/// As [`QpRule::new`] and [`IkSolver::with_rule`].
+pub fn qp_solver(
+    model: impl Into<Arc<Model>>,
+    rule: QpSettings,
+    settings: Settings,
+) -> Result<QpIk, ModelError> {
     let model = model.into();
-    let rule = QpRule::new(&model);
+    let rule = QpRule::new(&model, rule)?;
     IkSolver::with_rule(model, rule, settings)
 }
 
@@ -117,55 +189,38 @@ impl StepRule for QpRule {
         "qp"
     }
 
-    fn constraint_tolerance(&self, settings: &Settings) -> Option<f64> {
-        Some(settings.constraint_tolerance)
+    fn constraint_tolerance(&self) -> Option<f64> {
+        Some(self.settings.constraint_tolerance)
     }
 
     fn compute(
         &mut self,
         model: &Model,
         ws: &Workspace,
-        q: &[f64],
-        settings: &Settings,
+        _q: &[f64],
         dtheta: &mut [f64],
     ) -> Result<(), Status> {
-        let n = model.dof();
-        let p = model.constraints.len();
-        let r = ws.rows;
-        // task rows: row-major r×n -> column-major 6×n, zero-padded
+        let p = model.constraints().len();
+        let m = self.m;
+        let rows = ws.task_rows();
+        let r = rows.rows().min(m);
+        // task rows: row-major r×n -> column-major m×n, zero-padded
         self.jac.fill(0.0);
+        self.err.fill(0.0);
         for i in 0..r {
-            for j in 0..n {
-                self.jac[j * 6 + i] = ws.task[i * n + j];
+            for (j, v) in rows.row(i).iter().enumerate() {
+                self.jac[j * m + i] = *v;
             }
         }
-        self.err = [0.0; 6];
-        self.err[..r].copy_from_slice(&ws.task_error[..r]);
+        self.err[..r].copy_from_slice(&ws.task_error()[..r]);
+        let crows = ws.constraint_rows();
         for k in 0..p {
-            for j in 0..n {
-                self.eq[j * p + k] = ws.constraint_rows[k * n + j];
+            for (j, v) in crows.row(k).iter().enumerate() {
+                self.eq[j * p + k] = *v;
             }
         }
-        let (q_min, q_max): (&[f64], &[f64]) = if settings.respect_limits {
-            (&self.q_min, &self.q_max)
-        } else {
-            (&self.no_min, &self.no_max)
-        };
-        if let Err(e) = box_bounds(
-            q,
-            q_min,
-            q_max,
-            &self.v_max,
-            settings.dt,
-            &mut self.lower,
-            &mut self.upper,
-        ) {
-            self.last_error = Some(e);
-            return Err(Status::Unreachable);
-        }
-        let Some(qp) = self.qp.as_mut() else {
-            return Err(Status::Unreachable);
-        };
+        self.lower.copy_from_slice(&ws.lower);
+        self.upper.copy_from_slice(&ws.upper);
         let problem = QpProblem {
             jacobian: &self.jac,
             task_error: &self.err,
@@ -174,9 +229,9 @@ impl StepRule for QpRule {
             eq_residual: &ws.residuals,
             lower: &self.lower,
             upper: &self.upper,
-            damping: settings.qp_damping,
+            damping: self.settings.damping,
         };
-        match qp.solve(&problem) {
+        match self.qp.solve(&problem) {
             Ok(d) => {
                 dtheta.copy_from_slice(d);
                 // An interior-point solution meets C d = −c only to the
@@ -185,20 +240,12 @@ impl StepRule for QpRule {
                 // a minimum-norm correction d −= C⁺(C d + c) (≈ 1e-9 rad, so
                 // the box is kept up to the final clamp).
                 if p > 0 {
-                    let rows = &ws.constraint_rows[..p * n];
                     for (k, r) in self.eq_residual.iter_mut().enumerate() {
-                        let row = &rows[k * n..(k + 1) * n];
-                        *r = row
-                            .iter()
-                            .zip(dtheta.iter())
-                            .map(|(a, b)| a * b)
-                            .sum::<f64>()
-                            + ws.residuals[k];
+                        *r = crows.dot_row(k, dtheta) + ws.residuals[k];
                     }
+                    self.eq_pinv.factor(crows, Pinv::Svd { threshold: 1e-12 });
                     self.eq_pinv
-                        .factor(rows, p, n, Pinv::Svd { threshold: 1e-12 });
-                    self.eq_pinv
-                        .apply(rows, &self.eq_residual, &mut self.correction);
+                        .apply(crows, &self.eq_residual, &mut self.correction);
                     for ((d, c), (lo, hi)) in dtheta
                         .iter_mut()
                         .zip(&self.correction)
@@ -215,8 +262,8 @@ impl StepRule for QpRule {
                 lower_bound_vars,
                 upper_bound_vars,
             }) => {
-                let cname = |i: usize| model.constraints.names()[i].clone();
-                let jname = |i: usize| model.chain.variable_joint(i).name.clone();
+                let cname = |i: usize| model.constraints().names()[i].clone();
+                let jname = |i: usize| model.chain().variable_joint(i).name.clone();
                 Err(Status::Infeasible(Infeasibility {
                     equalities: names(&equality_rows, cname),
                     lower_bounds: names(&lower_bound_vars, jname),
@@ -224,9 +271,54 @@ impl StepRule for QpRule {
                 }))
             }
             Err(e) => {
+                let reason = e.to_string();
                 self.last_error = Some(e);
-                Err(Status::Unreachable)
+                Err(Status::Failed {
+                    solver: "clarabel".into(),
+                    reason,
+                })
             }
+        }
+    }
+}
+
+/// The QP solvers by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum QpKind {
+    /// Hard couplings, joint limits (and velocity limits × dt) as bounds.
+    Qp,
+}
+
+impl QpKind {
+    /// Every QP solver.
+    pub const ALL: [QpKind; 1] = [Self::Qp];
+
+    /// Short name (`qp`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Qp => "qp",
+        }
+    }
+
+    /// The name in tables.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Qp => "QP",
+        }
+    }
+
+    /// Builds the solver for `model`.
+    ///
+    /// # Errors
+    /// As [`qp_solver`].
+    pub fn build(
+        self,
+        model: Arc<Model>,
+        rule: &QpSettings,
+        settings: Settings,
+    ) -> Result<Box<dyn jointly_core::solver::Solver>, ModelError> {
+        match self {
+            Self::Qp => Ok(Box::new(qp_solver(model, rule.clone(), settings)?)),
         }
     }
 }

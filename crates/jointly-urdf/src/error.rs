@@ -95,7 +95,7 @@ pub enum LoadErrorKind {
     Invalid(String),
     /// An error of the core (robot, chain, constraints), naming the item.
     #[error("{0}")]
-    Core(#[from] jointly_core::Error),
+    Core(jointly_core::Error),
 }
 
 impl LoadError {
@@ -144,4 +144,16 @@ pub(crate) fn line_of(text: &str, offset: usize) -> usize {
         .filter(|&&b| b == b'\n')
         .count()
         + 1
+}
+
+impl From<jointly_core::Error> for LoadErrorKind {
+    fn from(e: jointly_core::Error) -> Self {
+        Self::Core(e)
+    }
+}
+
+impl From<jointly_core::ModelError> for LoadErrorKind {
+    fn from(e: jointly_core::ModelError) -> Self {
+        Self::Core(e.into())
+    }
 }

@@ -66,4 +66,4 @@ pub mod urdf;
 pub use error::{LoadError, LoadErrorKind};
 pub use load::{LoadOptions, Loaded, leaf_links, load, load_model_str, load_urdf_str};
 pub use shipped::shipped_names;
-pub use urdf::{JointWarning, UrdfRobot, read_urdf_file, read_urdf_str};
+pub use urdf::{UrdfRobot, read_urdf_file, read_urdf_str};

@@ -31,15 +31,15 @@ pub struct LoadOptions {
 /// A loaded model with what it was loaded from.
 #[derive(Debug, Clone)]
 pub struct Loaded {
-    /// The model (chain, constraints, task, projected home). Its `warnings`
-    /// include every load warning.
+    /// The model (chain, constraints, tasks, projected home). Its
+    /// `warnings()` include every load warning.
     pub model: Model,
     /// The whole robot tree from the URDF.
     pub robot: Robot,
     /// The file (or `<name> (shipped)`) the model came from.
     pub source: String,
-    /// Every warning (the same list as `model.warnings`).
-    pub warnings: Vec<String>,
+    /// Every warning (the same list as `model.warnings()`).
+    pub warnings: Vec<jointly_core::Warning>,
 }
 
 /// Loads a model from `spec`: a model TOML path (`*.toml`), a bare URDF path
@@ -65,7 +65,7 @@ pub struct Loaded {
 /// std::fs::write(&path, urdf).map_err(|e| e.to_string())?;
 /// let options = LoadOptions { tip: Some("tip".into()), ..Default::default() };
 /// let loaded = load(path.to_str().ok_or("path")?, &options)?;
-/// let tip = loaded.model.chain.fk(&[std::f64::consts::FRAC_PI_2])?;
+/// let tip = loaded.model.chain().fk(&[std::f64::consts::FRAC_PI_2])?;
 /// assert!((tip.translation.y - 1.0).abs() < 1e-12);
 /// # std::fs::remove_file(&path).ok();
 /// # Ok::<(), Box<dyn std::error::Error>>(())
@@ -224,7 +224,7 @@ fn finish(
         options,
     }
     .build(raw)?;
-    let warnings = model.warnings.clone();
+    let warnings = model.warnings().to_vec();
     Ok(Loaded {
         model,
         robot: urdf.robot.clone(),

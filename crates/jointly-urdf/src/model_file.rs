@@ -42,7 +42,7 @@ use std::collections::{BTreeMap, HashMap};
 use jointly_core::constraint::{
     Elevation, Input, JointEquality, Linear, Mirror, Polynomial, Units,
 };
-use jointly_core::{Chain, ConstraintSet, JointKind, MimicMode, Model, Robot, TaskKind};
+use jointly_core::{Chain, ConstraintSet, JointKind, MimicMode, Model, Robot, Task, TaskKind, Warning};
 use serde::Deserialize;
 use toml::Spanned;
 
@@ -294,8 +294,12 @@ impl Builder<'_> {
             (None, Some(t)) => match t.get_ref().as_str() {
                 "position" => TaskKind::Position,
                 "pose" => TaskKind::Pose,
+                "orientation" => TaskKind::Orientation,
                 other => {
-                    return Err(self.err(Some(t), unknown("task", other, "'position' or 'pose'")));
+                    return Err(self.err(
+                        Some(t),
+                        unknown("task", other, "'position', 'orientation' or 'pose'"),
+                    ));
                 }
             },
             (None, None) => TaskKind::Position,
@@ -316,10 +320,10 @@ impl Builder<'_> {
         };
         let chain = self.robot().chain(base, tip, mode).map_err(|e| {
             let line = match &e {
-                jointly_core::Error::UnknownChainLink { role: "base", .. } => base_line,
+                jointly_core::ModelError::UnknownChainLink { role: "base", .. } => base_line,
                 _ => tip_line,
             };
-            self.err_line(line, LoadErrorKind::Core(e))
+            self.err_line(line, LoadErrorKind::from(e))
         })?;
 
         let mut warnings = chain_warnings(self.urdf, &chain);
@@ -335,7 +339,7 @@ impl Builder<'_> {
                     continue;
                 }
                 let c = Linear::new(&chain, &cj.name, &[(&m.joint, m.multiplier)], m.offset)
-                    .map_err(|e| self.err_line(None, LoadErrorKind::Core(e)))?;
+                    .map_err(|e| self.err_line(None, LoadErrorKind::from(e)))?;
                 owners.insert(
                     cj.name.clone(),
                     Origin {
@@ -375,18 +379,22 @@ impl Builder<'_> {
         let dependents: Vec<String> = items.iter().map(|c| c.name().to_string()).collect();
         let constraints = ConstraintSet::new(&chain, items).map_err(|e| {
             let line = match &e {
-                jointly_core::Error::ConstraintCycle(names) => names
-                    .split(" <- ")
-                    .next()
+                jointly_core::ModelError::ConstraintCycle(names) => names
+                    .first()
                     .and_then(|first| dependents.iter().position(|d| d == first))
                     .and_then(|k| lines[k]),
                 _ => None,
             };
-            self.err_line(line, LoadErrorKind::Core(e))
+            self.err_line(line, LoadErrorKind::from(e))
         })?;
 
-        // Home.
-        let mut home = vec![0.0; chain.dof()];
+        // Home: the default rule (0 within the limits, else mid-range) for
+        // every joint the file does not list.
+        let mut home: Vec<f64> = chain
+            .limits()
+            .iter()
+            .map(jointly_core::model::default_home_value)
+            .collect();
         if let Some(h) = &raw.home {
             for (name, value) in h {
                 let n = name.get_ref();
@@ -394,9 +402,10 @@ impl Builder<'_> {
                 self.check_joint(&chain, name)?;
                 match chain.variable_index(n) {
                     Some(i) => home[i] = v,
-                    None => warnings.push(format!(
-                        "home value of joint '{n}' ignored: it is an eliminated mimic joint"
-                    )),
+                    None => warnings.push(Warning::HomeValueIgnored {
+                        joint: n.clone(),
+                        reason: "it is an eliminated mimic joint",
+                    }),
                 }
             }
         }
@@ -405,10 +414,21 @@ impl Builder<'_> {
             .as_ref()
             .map(|n| n.get_ref().clone())
             .unwrap_or_else(|| self.robot().name.clone());
-        let mut model = Model::new(&name, chain, constraints, task, Some(home))
-            .map_err(|e| self.err_line(None, LoadErrorKind::Core(e)))?;
-        model.warnings.extend(warnings);
-        Ok(model)
+        let tip_name = chain.tip().to_string();
+        let task = Task::link_task(task, &tip_name)
+            .map_err(|e| self.err_line(None, LoadErrorKind::from(e)))?;
+        let mut builder = Model::builder(chain)
+            .name(&name)
+            .without_mimic_constraints()
+            .constraint_set(constraints)
+            .task(task)
+            .home(home);
+        for w in warnings {
+            builder = builder.warning(w);
+        }
+        builder
+            .build()
+            .map_err(|e| self.err_line(None, LoadErrorKind::from(e)))
     }
 
     /// One `[[constraint]]`: returns it and its dependent joint name.
@@ -476,7 +496,7 @@ impl Builder<'_> {
             }
         }
         self.check_joint(chain, joint)?;
-        let core = |e: jointly_core::Error| self.err(Some(joint), LoadErrorKind::Core(e));
+        let core = |e: jointly_core::ModelError| self.err(Some(joint), LoadErrorKind::from(e));
         let c: Box<dyn JointEquality> = match kind.get_ref().as_str() {
             "mirror" => {
                 let Some(of) = &rc.of else {
@@ -595,7 +615,7 @@ impl Builder<'_> {
                 };
                 self.check_joint(chain, j)?;
                 Input::joint(chain, j.get_ref())
-                    .map_err(|e| self.err(Some(j), LoadErrorKind::Core(e)))
+                    .map_err(|e| self.err(Some(j), LoadErrorKind::from(e)))
             }
             "elevation" => {
                 if ri.joint.is_some() {
@@ -633,7 +653,7 @@ impl Builder<'_> {
                     ));
                 }
                 let e = Elevation::new(chain, from.get_ref(), to.get_ref(), v)
-                    .map_err(|e| self.err(Some(from), LoadErrorKind::Core(e)))?;
+                    .map_err(|e| self.err(Some(from), LoadErrorKind::from(e)))?;
                 Ok(Input::Elevation(e))
             }
             other => Err(self.err(
@@ -652,11 +672,14 @@ fn unknown(what: &str, value: &str, expected: &str) -> LoadErrorKind {
     }
 }
 
-/// URDF warnings about joints on the chain.
-pub(crate) fn chain_warnings(urdf: &UrdfRobot, chain: &Chain) -> Vec<String> {
+/// URDF warnings about joints on the chain (and those about no joint).
+pub(crate) fn chain_warnings(urdf: &UrdfRobot, chain: &Chain) -> Vec<Warning> {
     urdf.warnings
         .iter()
-        .filter(|w| chain.joints().iter().any(|cj| cj.name == w.joint))
-        .map(|w| w.message.clone())
+        .filter(|w| {
+            w.joint()
+                .is_none_or(|j| chain.joints().iter().any(|cj| cj.name == j))
+        })
+        .cloned()
         .collect()
 }

@@ -16,26 +16,20 @@
 
 use std::path::Path;
 
-use jointly_core::{Frame, Joint, JointKind, Limits, Mimic, Robot};
+use jointly_core::warning::Range;
+use jointly_core::{Frame, Joint, JointKind, Limits, Mimic, Robot, Warning};
 
 use crate::error::{LoadError, LoadErrorKind, one_line};
-
-/// A warning about one joint of a URDF (shown when the joint is on the chain).
-#[derive(Debug, Clone, PartialEq)]
-pub struct JointWarning {
-    /// The joint concerned.
-    pub joint: String,
-    /// The full warning text (names the joint).
-    pub message: String,
-}
 
 /// A robot read from a URDF, with the warnings found while reading it.
 #[derive(Debug, Clone)]
 pub struct UrdfRobot {
     /// The robot tree (validated).
     pub robot: Robot,
-    /// Warnings per joint (missing limits, contradictory mimic limits).
-    pub warnings: Vec<JointWarning>,
+    /// Warnings (missing limits, contradictory mimic limits, skipped
+    /// elements); those naming a joint are kept by a model only when the
+    /// joint is on its chain.
+    pub warnings: Vec<Warning>,
 }
 
 /// Reads and validates a URDF file.
@@ -83,7 +77,7 @@ pub fn read_urdf_str(text: &str, file: &str) -> Result<UrdfRobot, LoadError> {
         let joint = convert_joint(j, v12, &mut warnings).map_err(err)?;
         robot.joints.push(joint);
     }
-    robot.validate().map_err(|e| err(LoadErrorKind::Core(e)))?;
+    robot.validate().map_err(|e| err(LoadErrorKind::from(e)))?;
     mimic_range_warnings(&robot, &mut warnings);
     Ok(UrdfRobot { robot, warnings })
 }
@@ -101,7 +95,7 @@ fn urdf_version_at_least_1_2(v: Option<&str>) -> bool {
 fn convert_joint(
     j: &urdf_rs::Joint,
     v12: bool,
-    warnings: &mut Vec<JointWarning>,
+    warnings: &mut Vec<Warning>,
 ) -> Result<Joint, LoadErrorKind> {
     use urdf_rs::JointType as T;
     let kind = match j.joint_type {
@@ -151,9 +145,8 @@ fn convert_joint(
             ..Limits::UNLIMITED
         },
         JointKind::Revolute | JointKind::Prismatic if l.lower == 0.0 && l.upper == 0.0 => {
-            warnings.push(JointWarning {
+            warnings.push(Warning::NoLimits {
                 joint: j.name.clone(),
-                message: format!("joint '{}' has no <limit>: treated as unlimited", j.name),
             });
             Limits {
                 velocity,
@@ -192,7 +185,7 @@ fn convert_joint(
 /// Warns when a mimic joint's own limits do not contain the range of its
 /// source mapped through `multiplier · source + offset` (the Robotiq 2F-85
 /// inner fingers: multiplier −1, source 0…0.8, own limits [0, 0.8757]).
-fn mimic_range_warnings(robot: &Robot, warnings: &mut Vec<JointWarning>) {
+fn mimic_range_warnings(robot: &Robot, warnings: &mut Vec<Warning>) {
     for j in &robot.joints {
         let Some(m) = &j.mimic else { continue };
         let Some(src) = robot.joint(&m.joint) else {
@@ -209,31 +202,24 @@ fn mimic_range_warnings(robot: &Robot, warnings: &mut Vec<JointWarning>) {
         let (lo, hi) = (a.min(b), a.max(b));
         let tol = 1e-9;
         if lo < j.limits.lower - tol || hi > j.limits.upper + tol {
-            warnings.push(JointWarning {
+            let angular = j.kind.is_angular();
+            warnings.push(Warning::MimicLimitsContradict {
                 joint: j.name.clone(),
-                message: format!(
-                    "mimic joint '{}' = {}·'{}' + {}: the source range [{}, {}] maps to [{}, {}], \
-                     which is outside the joint's own limits [{}, {}]",
-                    j.name,
-                    fmt(m.multiplier),
-                    m.joint,
-                    fmt(m.offset),
-                    fmt(src.limits.lower),
-                    fmt(src.limits.upper),
-                    fmt(lo),
-                    fmt(hi),
-                    fmt(j.limits.lower),
-                    fmt(j.limits.upper)
-                ),
+                source: m.joint.clone(),
+                multiplier: m.multiplier,
+                own: Range {
+                    lower: j.limits.lower,
+                    upper: j.limits.upper,
+                    angular,
+                },
+                implied: Range {
+                    lower: lo,
+                    upper: hi,
+                    angular,
+                },
             });
         }
     }
-}
-
-fn fmt(v: f64) -> String {
-    let s = format!("{v:.6}");
-    let s = s.trim_end_matches('0').trim_end_matches('.').to_string();
-    if s == "-0" { "0".into() } else { s }
 }
 
 /// Maps a urdf-rs error to ours, recognising unknown joint types and naming

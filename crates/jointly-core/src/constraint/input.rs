@@ -4,7 +4,7 @@
 use nalgebra::Vector3;
 
 use crate::chain::{Chain, KinematicState, LinkId};
-use crate::error::{Error, Result};
+use crate::error::{ModelError as Error, Result};
 
 /// The elevation of a link axis: the angle β ∈ [0, π] between the vector from
 /// the origin of link `from` to the origin of link `to` (base axes) and a
@@ -35,17 +35,19 @@ impl Elevation {
     /// # Errors
     /// Unknown links, a zero or non-finite reference, or `from == to`.
     pub fn new(chain: &Chain, from: &str, to: &str, reference: [f64; 3]) -> Result<Self> {
-        let r = Vector3::new(reference[0], reference[1], reference[2]);
         let bad = |message: String| Error::BadConstraint {
             joint: format!("elevation({from} -> {to})"),
             message,
         };
-        if !r.iter().all(|v| v.is_finite()) {
+        if !reference.iter().all(|v| v.is_finite()) {
             return Err(bad("reference direction is not finite".into()));
         }
-        if r.norm() < 1e-12 {
+        // Scaled before normalising: [1e300, 1e300, 0] is the direction
+        // (1, 1, 0)/√2, not an overflow to zero.
+        let Some(unit) = crate::frame::normalize_scaled(&reference) else {
             return Err(bad("reference direction is zero".into()));
-        }
+        };
+        let r = Vector3::new(unit[0], unit[1], unit[2]);
         if from == to {
             return Err(bad("'from' and 'to' are the same link".into()));
         }
@@ -58,7 +60,7 @@ impl Elevation {
             to: to_id,
             from_name: from.to_string(),
             to_name: to.to_string(),
-            reference: r / r.norm(),
+            reference: r,
             simple,
         })
     }

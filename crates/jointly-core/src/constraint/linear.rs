@@ -3,7 +3,7 @@
 
 use super::{JointEquality, fmt_num};
 use crate::chain::{Chain, KinematicState};
-use crate::error::{Error, Result};
+use crate::error::{ModelError as Error, Result};
 
 /// `θ_dep = Σ m_k θ_k + offset`. Zero sources lock the joint at `offset`.
 #[derive(Debug, Clone)]

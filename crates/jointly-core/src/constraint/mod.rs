@@ -9,11 +9,13 @@
 mod input;
 mod linear;
 mod polynomial;
+mod projector;
 mod set;
 
 pub use input::{Elevation, Input};
 pub use linear::{Linear, Mirror};
 pub use polynomial::{Polynomial, Units};
+pub use projector::Projector;
 pub use set::ConstraintSet;
 
 use crate::chain::{Chain, KinematicState};

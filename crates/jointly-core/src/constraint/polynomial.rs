@@ -3,7 +3,7 @@
 
 use super::{Input, JointEquality, fmt_num};
 use crate::chain::{Chain, KinematicState};
-use crate::error::{Error, Result};
+use crate::error::{ModelError as Error, Result};
 
 /// Units in which the polynomial is written; they apply to both sides.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -2,11 +2,9 @@
 
 use std::sync::Arc;
 
-use nalgebra::{DMatrix, DVector};
-
 use super::JointEquality;
 use crate::chain::{Chain, KinematicState};
-use crate::error::{Error, Result};
+use crate::error::{ModelError as Error, Result};
 
 /// The constraints of a model, validated together: no joint is dependent
 /// twice, none is coupled to itself, and explicit joint dependencies form no
@@ -15,6 +13,8 @@ use crate::error::{Error, Result};
 pub struct ConstraintSet {
     items: Vec<Arc<dyn JointEquality>>,
     names: Arc<[String]>,
+    /// [`Chain::id`] of the chain the set was validated on.
+    chain: u64,
 }
 
 impl ConstraintSet {
@@ -43,7 +43,48 @@ impl ConstraintSet {
         Self::from_arcs(chain, items)
     }
 
-    fn from_arcs(chain: &Chain, items: Vec<Arc<dyn JointEquality>>) -> Result<Self> {
+    /// A `Linear` constraint for every URDF `<mimic>` joint of the chain
+    /// whose source is also on the chain, named after the mimic joint
+    /// (empty in [`crate::MimicMode::Eliminate`], where mimics are not
+    /// variables).
+    ///
+    /// # Errors
+    /// As [`ConstraintSet::new`] (a mimic cycle cannot reach here: the robot
+    /// rejects those).
+    pub fn from_mimics(chain: &Chain) -> Result<Self> {
+        let mut items: Vec<Box<dyn JointEquality>> = Vec::new();
+        if chain.mimic_mode() == crate::MimicMode::Constraint {
+            for cj in chain.joints() {
+                let Some(m) = &cj.mimic else { continue };
+                if chain.variable_index(&m.joint).is_none() {
+                    continue;
+                }
+                items.push(Box::new(super::Linear::new(
+                    chain,
+                    &cj.name,
+                    &[(&m.joint, m.multiplier)],
+                    m.offset,
+                )?));
+            }
+        }
+        Self::new(chain, items)
+    }
+
+    /// The constraints, shared.
+    pub fn arcs(&self) -> &[Arc<dyn JointEquality>] {
+        &self.items
+    }
+
+    /// True when the set was validated on `chain` (or a clone of it).
+    pub fn is_for(&self, chain: &Chain) -> bool {
+        self.chain == chain.id() || self.items.is_empty()
+    }
+
+    /// Validates shared constraints on `chain` (see [`ConstraintSet::new`]).
+    ///
+    /// # Errors
+    /// As [`ConstraintSet::new`].
+    pub fn from_arcs(chain: &Chain, items: Vec<Arc<dyn JointEquality>>) -> Result<Self> {
         let n = chain.dof();
         let mut owner: Vec<Option<usize>> = vec![None; n];
         for (k, c) in items.iter().enumerate() {
@@ -95,7 +136,7 @@ impl ConstraintSet {
                             .map(|&p| chain.variable_joint(items[p].dependent()).name.clone())
                             .collect();
                         names.push(chain.variable_joint(items[o].dependent()).name.clone());
-                        return Err(Error::ConstraintCycle(names.join(" <- ")));
+                        return Err(Error::ConstraintCycle(names));
                     }
                     if mark[o] == 0 {
                         visit(o, items, owner, mark, path, chain)?;
@@ -112,7 +153,11 @@ impl ConstraintSet {
             }
         }
         let names: Arc<[String]> = items.iter().map(|c| c.name().to_string()).collect();
-        Ok(Self { items, names })
+        Ok(Self {
+            items,
+            names,
+            chain: chain.id(),
+        })
     }
 
     /// Number of constraints.
@@ -163,51 +208,26 @@ impl ConstraintSet {
 
     /// Moves q onto the constraints by changing only the dependent joints
     /// (Newton on c(q) = 0 over the dependent variables, independent joints
-    /// kept as given). Falls back to a minimum-norm step over all joints if
-    /// the dependent block is singular. Not for hot paths (allocates).
+    /// kept as given), falling back to a minimum-norm step over all joints
+    /// if the dependent block is singular. Allocates its buffers; for a
+    /// loop, keep a [`super::Projector`].
     ///
     /// # Errors
     /// A q of the wrong length or non-finite; `BadConstraint` if it does not
     /// converge to |c| < `tol` in 100 iterations.
-    pub fn project(&self, chain: &Chain, q: &mut [f64], tol: f64) -> Result<()> {
-        let p = self.len();
-        if p == 0 {
-            return crate::error::check_vector("q", q, chain.dof());
+    pub fn project(&self, chain: &Chain, q: &mut [f64], tol: f64) -> Result<(), crate::Error> {
+        crate::error::check_input("q", q, chain.dof())?;
+        if self.is_empty() {
+            return Ok(());
         }
-        let n = chain.dof();
-        let mut state = chain.state();
-        let mut res = vec![0.0; p];
-        let mut rows = vec![0.0; p * n];
-        let deps: Vec<usize> = self.items.iter().map(|c| c.dependent()).collect();
-        for _ in 0..100 {
-            chain.update(&mut state, q)?;
-            self.jacobian_into(chain, &state, &mut res, &mut rows);
-            if res.iter().all(|r| r.abs() < tol) {
-                return Ok(());
-            }
-            let c = DMatrix::from_row_slice(p, n, &rows);
-            let r = DVector::from_column_slice(&res);
-            let block = DMatrix::from_fn(p, p, |i, j| c[(i, deps[j])]);
-            if let Some(step) = block.lu().solve(&r) {
-                for (j, &d) in deps.iter().enumerate() {
-                    q[d] -= step[j];
-                }
-            } else {
-                let cct = &c * c.transpose() + DMatrix::identity(p, p) * 1e-12;
-                let y = cct.lu().solve(&r).unwrap_or_else(|| DVector::zeros(p));
-                let step = c.transpose() * y;
-                for (v, s) in q.iter_mut().zip(step.iter()) {
-                    *v -= s;
-                }
-            }
-            if q.iter().any(|v| !v.is_finite()) {
-                break;
-            }
+        if super::Projector::new(chain, self).project(chain, self, q, tol, 100) {
+            return Ok(());
         }
         Err(Error::BadConstraint {
             joint: self.names.join(", "),
             message: "could not project the posture onto the constraints".into(),
-        })
+        }
+        .into())
     }
 }
 
@@ -336,11 +356,11 @@ mod tests {
         assert!(
             matches!(
                 err,
-                Error::Dimension {
+                crate::Error::Solve(crate::SolveError::Dimension {
                     expected: 4,
                     got: 3,
                     ..
-                }
+                })
             ),
             "{err}"
         );

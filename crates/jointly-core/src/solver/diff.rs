@@ -1,5 +1,7 @@
-//! The differential solvers: J-IK (paper Eq. 2-3), PG-IK (Algorithm 1),
-//! CPG-IK (Algorithm 2) and task-priority, sharing one loop.
+//! The paper's differential solvers: J-IK (Eq. 2-3), PG-IK (Algorithm 1)
+//! and CPG-IK (Algorithm 2), one step rule on the shared loop. They solve
+//! one level of tasks (the paper's single task); a model with several
+//! priority levels is refused when the solver is built.
 //!
 //! ## How we read the paper's pseudo-code
 //! * Algorithm 1 and 2 compute `e_task = x_{i+1} − x_i`, the change of the
@@ -20,17 +22,27 @@
 //! * The loop checks convergence before each step, so a point that is
 //!   already within tolerance costs 0 iterations (a trajectory point never is).
 
+//! * Limit-aware mode (opt-in, `DiffSettings::limit_aware`): the PG/CPG
+//!   step is planned within the joint-limit box by saturation in the null
+//!   space (see `sns.rs`): a joint that would cross its limit is held at
+//!   it and the task is re-solved with the others, instead of the paper's
+//!   clamp after the step (which can stall at a limit).
+
 use std::sync::Arc;
 
 use super::driver::{IkSolver, StepRule};
-use super::linalg::{GramPinv, Pinv};
+use super::linalg::{GramPinv, Pinv, dot};
 use super::report::Status;
-use super::settings::Settings;
+use super::settings::{Settings, non_negative, positive};
+use super::sns::Stack;
 use super::workspace::Workspace;
+use crate::error::ModelError;
 use crate::model::Model;
 
 /// The perturbation Δq projected into the null space by PG and CPG.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum PgMode {
     /// Paper Eq. 11: Δq_i = −k(θ_i − θ̄_i) on each dependent joint i.
     #[default]
@@ -39,76 +51,158 @@ pub enum PgMode {
     ExactGradient,
 }
 
-/// Which differential method [`DiffIk`] runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Method {
+/// Which of the paper's methods [`DiffIk`] runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+pub enum DiffMethod {
     /// J-IK: dθ = J⁺dx; ignores the constraints.
     Jik,
     /// PG-IK: dθ = J⁺dx + (I − J⁺J)Δq; exits on the task error only.
     Pg,
     /// CPG-IK: the PG step; exits when task AND constraint errors are small.
     Cpg,
-    /// Task priority: constraints first (C dθ = −c), the task in their null
-    /// space; exits when the task error and |c| < `constraint_tolerance`.
-    Priority,
 }
 
-impl Method {
-    /// Short name (`jik`, `pg`, `cpg`, `priority`).
+impl DiffMethod {
+    /// Short name (`jik`, `pg`, `cpg`).
     pub fn as_str(self) -> &'static str {
         match self {
             Self::Jik => "jik",
             Self::Pg => "pg",
             Self::Cpg => "cpg",
-            Self::Priority => "priority",
         }
     }
 }
 
-/// The step rule of J-IK, PG, CPG and priority (see [`Method`]).
+/// Settings of J-IK, PG and CPG.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct DiffSettings {
+    /// Pseudo-inverse of the task Jacobian. Default: adaptive DLS.
+    pub pinv: Pinv,
+    /// Null-space gain k of PG/CPG (paper: k = 1).
+    pub gain: f64,
+    /// Null-space perturbation of PG/CPG. Default: the paper's.
+    pub pg_mode: PgMode,
+    /// Constraint tolerance thr_joint of CPG (rad). Default 0.05° (paper).
+    pub joint_tolerance: f64,
+    /// Plan PG/CPG steps within the joint limits (module docs). Default
+    /// false: the paper's step, clamped afterwards.
+    pub limit_aware: bool,
+}
+
+impl Default for DiffSettings {
+    fn default() -> Self {
+        Self {
+            pinv: Pinv::default(),
+            gain: 1.0,
+            pg_mode: PgMode::Paper,
+            joint_tolerance: 0.05_f64.to_radians(),
+            limit_aware: false,
+        }
+    }
+}
+
+impl DiffSettings {
+    /// Checks every number.
+    ///
+    /// # Errors
+    /// [`ModelError::InvalidSetting`] naming the first bad field.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        non_negative("gain", self.gain)?;
+        positive("joint_tolerance", self.joint_tolerance)?;
+        self.pinv.validate()
+    }
+    /// Sets [`DiffSettings::gain`].
+    pub fn with_gain(mut self, gain: f64) -> Self {
+        self.gain = gain;
+        self
+    }
+    /// Sets [`DiffSettings::pg_mode`].
+    pub fn with_pg_mode(mut self, mode: PgMode) -> Self {
+        self.pg_mode = mode;
+        self
+    }
+    /// Sets [`DiffSettings::joint_tolerance`] (rad).
+    pub fn with_joint_tolerance(mut self, tol: f64) -> Self {
+        self.joint_tolerance = tol;
+        self
+    }
+    /// Sets [`DiffSettings::pinv`].
+    pub fn with_pinv(mut self, pinv: Pinv) -> Self {
+        self.pinv = pinv;
+        self
+    }
+    /// Sets [`DiffSettings::limit_aware`].
+    pub fn with_limit_aware(mut self, on: bool) -> Self {
+        self.limit_aware = on;
+        self
+    }
+}
+
+/// The step rule of J-IK, PG and CPG (see [`DiffMethod`]).
 #[derive(Debug, Clone)]
 pub struct Differential {
-    method: Method,
+    method: DiffMethod,
+    settings: DiffSettings,
     pinv: GramPinv,
-    cpinv: GramPinv,
     dq: Vec<f64>,
     tmp: Vec<f64>,
-    projected: Vec<f64>,
-    rhs: [f64; 6],
-    cy: Vec<f64>,
+    rhs: Vec<f64>,
+    stack: Option<Stack>,
 }
 
 impl Differential {
-    /// Buffers for `model`.
-    pub fn new(model: &Model, method: Method) -> Self {
+    /// The rule for `model`.
+    ///
+    /// # Errors
+    /// Invalid settings, or a model with several priority levels (the
+    /// paper's methods solve one task level; use `priority`).
+    pub fn new(model: &Model, method: DiffMethod, settings: DiffSettings) -> Result<Self, ModelError> {
+        settings.validate()?;
+        if model.levels() > 1 {
+            return Err(ModelError::Unsupported {
+                solver: method.as_str(),
+                message: format!(
+                    "the paper's methods solve one task level, the model has {} priority levels; use the `priority` or `hqp` solver",
+                    model.levels()
+                ),
+            });
+        }
         let n = model.dof();
-        let p = model.constraints.len();
-        Self {
+        let rows: usize = model.tasks().iter().map(|t| t.max_rows(model.chain())).sum();
+        let rows = rows.max(1);
+        let stack = (settings.limit_aware && method != DiffMethod::Jik).then(|| Stack::new(model));
+        Ok(Self {
             method,
-            pinv: GramPinv::new(6),
-            cpinv: GramPinv::new(p),
+            settings,
+            pinv: GramPinv::new(rows),
             dq: vec![0.0; n],
             tmp: vec![0.0; n],
-            projected: vec![0.0; 6 * n],
-            rhs: [0.0; 6],
-            cy: vec![0.0; p.max(1)],
-        }
+            rhs: vec![0.0; rows],
+            stack,
+        })
     }
 
     /// The method.
-    pub fn method(&self) -> Method {
+    pub fn method(&self) -> DiffMethod {
         self.method
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &DiffSettings {
+        &self.settings
     }
 }
 
-/// A differential IK solver (J-IK, PG, CPG or priority). Build once per
-/// model and thread; reuse.
+/// A J-IK, PG or CPG solver. Build once per model and thread; reuse.
 ///
 /// # Examples
 /// ```
 /// use std::sync::Arc;
-/// use jointly_core::{ConstraintSet, Joint, JointKind, MimicMode, Model, Robot, TaskKind, Frame};
-/// use jointly_core::solver::{DiffIk, Method, Settings, Solver, Target};
+/// use jointly_core::{Joint, JointKind, MimicMode, Model, Robot, Frame};
+/// use jointly_core::solver::{DiffIk, DiffMethod, DiffSettings, Settings, Solver, Target};
 /// let robot = Robot::new("planar")
 ///     .with_link("base").with_link("l1").with_link("l2").with_link("tip")
 ///     .with_joint(Joint::new("j1", JointKind::Revolute, "base", "l1"))
@@ -117,26 +211,34 @@ impl Differential {
 ///     .with_joint(Joint::new("t", JointKind::Fixed, "l2", "tip")
 ///         .with_origin(Frame::from_xyz_rpy([1.0, 0.0, 0.0], [0.0; 3])));
 /// let chain = robot.chain(None, "tip", MimicMode::Constraint)?;
-/// let model = Model::new("planar", chain, ConstraintSet::empty(), TaskKind::Position, None)?;
-/// let mut solver = DiffIk::new(Arc::new(model), Method::Jik, Settings::default());
+/// let model = Arc::new(Model::builder(chain).build()?);
+/// let mut solver = DiffIk::new(model, DiffMethod::Jik, DiffSettings::default(), Settings::default())?;
 /// let mut q = vec![0.3, 0.3];
 /// let report = solver.solve(&mut q, &Target::position([1.0, 1.0, 0.0]))?;
 /// assert!(report.status.is_converged());
 /// assert!(report.position_error < 1e-5);
-/// # Ok::<(), jointly_core::Error>(())
+/// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub type DiffIk = IkSolver<Differential>;
 
 impl IkSolver<Differential> {
-    /// A differential solver for `model` (allocates its workspace once).
-    pub fn new(model: impl Into<Arc<Model>>, method: Method, settings: Settings) -> Self {
+    /// A J-IK, PG or CPG solver for `model` (allocates its workspace once).
+    ///
+    /// # Errors
+    /// As [`Differential::new`] and [`IkSolver::with_rule`].
+    pub fn new(
+        model: impl Into<Arc<Model>>,
+        method: DiffMethod,
+        rule: DiffSettings,
+        settings: Settings,
+    ) -> Result<Self, ModelError> {
         let model = model.into();
-        let rule = Differential::new(&model, method);
+        let rule = Differential::new(&model, method, rule)?;
         IkSolver::with_rule(model, rule, settings)
     }
 
     /// The method.
-    pub fn method(&self) -> Method {
+    pub fn method(&self) -> DiffMethod {
         self.rule().method
     }
 }
@@ -146,19 +248,17 @@ impl StepRule for Differential {
         self.method.as_str()
     }
 
-    fn constraint_tolerance(&self, settings: &Settings) -> Option<f64> {
+    fn constraint_tolerance(&self) -> Option<f64> {
         match self.method {
-            Method::Jik | Method::Pg => None,
-            Method::Cpg => Some(settings.joint_tolerance),
-            Method::Priority => Some(settings.constraint_tolerance),
+            DiffMethod::Jik | DiffMethod::Pg => None,
+            DiffMethod::Cpg => Some(self.settings.joint_tolerance),
         }
     }
 
-    fn needs_constraint_jacobian(&self, settings: &Settings) -> bool {
+    fn needs_constraint_jacobian(&self) -> bool {
         match self.method {
-            Method::Jik => false,
-            Method::Pg | Method::Cpg => settings.pg_mode == PgMode::ExactGradient,
-            Method::Priority => true,
+            DiffMethod::Jik => false,
+            DiffMethod::Pg | DiffMethod::Cpg => self.settings.pg_mode == PgMode::ExactGradient,
         }
     }
 
@@ -167,85 +267,54 @@ impl StepRule for Differential {
         model: &Model,
         ws: &Workspace,
         _q: &[f64],
-        settings: &Settings,
         dtheta: &mut [f64],
     ) -> Result<(), Status> {
-        let n = model.dof();
-        let r = ws.rows;
-        let p = model.constraints.len();
-        let a = &ws.task[..r * n];
-        let e = &ws.task_error[..r];
-        match self.method {
-            Method::Jik => {
-                self.pinv.factor(a, r, n, settings.pinv);
-                self.pinv.apply(a, e, dtheta);
-            }
-            Method::Pg | Method::Cpg => {
-                self.pinv.factor(a, r, n, settings.pinv);
-                self.pinv.apply(a, e, dtheta);
-                let k = settings.gain;
-                self.dq.fill(0.0);
-                match settings.pg_mode {
-                    PgMode::Paper => {
-                        for (c, res) in model.constraints.iter().zip(&ws.residuals) {
-                            self.dq[c.dependent()] -= k * res;
-                        }
-                    }
-                    PgMode::ExactGradient => {
-                        for (j, res) in ws.residuals.iter().enumerate() {
-                            let row = &ws.constraint_rows[j * n..(j + 1) * n];
-                            for (d, g) in self.dq.iter_mut().zip(row) {
-                                *d -= k * res * g;
-                            }
-                        }
-                    }
-                }
-                // (I − J⁺J)Δq = Δq − J⁺(JΔq)
-                for (i, rhs) in self.rhs[..r].iter_mut().enumerate() {
-                    let row = &a[i * n..(i + 1) * n];
-                    *rhs = dot(row, &self.dq);
-                }
-                self.pinv.apply(a, &self.rhs[..r], &mut self.tmp);
-                for ((d, q), t) in dtheta.iter_mut().zip(&self.dq).zip(&self.tmp) {
-                    *d += q - t;
+        let a = ws.task_rows();
+        let e = ws.task_error();
+        let r = a.rows();
+        let mode = self.settings.pinv;
+        self.pinv.factor(a, mode);
+        if self.method == DiffMethod::Jik {
+            self.pinv.apply(a, e, dtheta);
+            return Ok(());
+        }
+        let k = self.settings.gain;
+        self.dq.fill(0.0);
+        match self.settings.pg_mode {
+            PgMode::Paper => {
+                for (c, res) in model.constraints().iter().zip(&ws.residuals) {
+                    self.dq[c.dependent()] -= k * res;
                 }
             }
-            Method::Priority => {
-                let cr = &ws.constraint_rows[..p * n];
-                let threshold = settings.regularization.sqrt().max(1e-12);
-                self.cpinv.factor(cr, p, n, Pinv::Svd { threshold });
-                // dθ1 = C⁺(−c)
-                for (y, c) in self.cy.iter_mut().zip(&ws.residuals) {
-                    *y = -c;
-                }
-                self.cpinv.apply(cr, &self.cy[..p], &mut self.dq);
-                // Task rows projected into null(C): row − C⁺(C row).
-                for i in 0..r {
-                    let row = &a[i * n..(i + 1) * n];
-                    for (j, y) in self.cy[..p].iter_mut().enumerate() {
-                        *y = dot(&cr[j * n..(j + 1) * n], row);
+            PgMode::ExactGradient => {
+                let rows = ws.constraint_rows();
+                for (j, res) in ws.residuals.iter().enumerate() {
+                    for (d, g) in self.dq.iter_mut().zip(rows.row(j)) {
+                        *d -= k * res * g;
                     }
-                    self.cpinv.apply(cr, &self.cy[..p], &mut self.tmp);
-                    let out = &mut self.projected[i * n..(i + 1) * n];
-                    for ((o, x), t) in out.iter_mut().zip(row).zip(&self.tmp) {
-                        *o = x - t;
-                    }
-                    // task error left after the constraint step
-                    self.rhs[i] = e[i] - dot(row, &self.dq);
-                }
-                let jt = &self.projected[..r * n];
-                self.pinv.factor(jt, r, n, settings.pinv);
-                self.pinv.apply(jt, &self.rhs[..r], dtheta);
-                for (d, q) in dtheta.iter_mut().zip(&self.dq) {
-                    *d += q;
                 }
             }
         }
+        // (I − J⁺J)Δq = Δq − J⁺(JΔq)
+        for (i, rhs) in self.rhs[..r].iter_mut().enumerate() {
+            *rhs = dot(a.row(i), &self.dq);
+        }
+        self.pinv.apply(a, &self.rhs[..r], &mut self.tmp);
+        for (d, t) in self.dq.iter_mut().zip(&self.tmp) {
+            *d -= t;
+        }
+        if let Some(stack) = self.stack.as_mut() {
+            // Limit-aware: the null-space motion is the base of the task
+            // level, solved with saturation in the box.
+            dtheta.copy_from_slice(&self.dq);
+            stack.reset();
+            stack.level(a, e, &ws.lower, &ws.upper, mode, true, dtheta);
+            return Ok(());
+        }
+        self.pinv.apply(a, e, dtheta);
+        for (d, q) in dtheta.iter_mut().zip(&self.dq) {
+            *d += q;
+        }
         Ok(())
     }
-}
-
-#[inline]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }

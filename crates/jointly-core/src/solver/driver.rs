@@ -2,35 +2,53 @@
 //! the best iterate, detect stalls and deadlines, step, apply limits. A
 //! solver is this loop plus a [`StepRule`] that turns the evaluated
 //! workspace into a joint step.
+//!
+//! ## The best iterate
+//! Iterates are compared lexicographically: first how far the couplings are
+//! beyond the method's tolerance (0 within it), then the link tasks level by
+//! level (each normalised by the tolerances, 0 within them). So an iterate
+//! that holds the couplings and is closer to the target wins, whatever the
+//! size of residuals below the tolerance — the out-of-reach optimum is not
+//! lost to a seed that happens to hold the couplings exactly.
+//!
+//! ## How a solve ends
+//! `Converged` when every link task is within tolerance and the couplings
+//! within the method's tolerance; `Unreachable` when the step vanishes or
+//! the best iterate has not improved by 0.01% for `stall_iterations`
+//! (a local optimum that misses the target); `MaxIterations`; `Deadline`;
+//! or a status from the rule (`Infeasible`, `Failed`).
 
 use std::sync::Arc;
 use std::time::Instant;
 
 use super::Solver;
-use super::report::{ConstraintErrors, Report, Status, StepInfo};
+use super::report::{Report, Status, StepInfo};
 use super::settings::Settings;
 use super::target::Target;
 use super::workspace::Workspace;
-use crate::error::Result;
+use crate::error::{ModelError, SolveError};
 use crate::model::Model;
 
 /// How one iteration's joint step is computed from the evaluated workspace.
+/// A rule owns its own settings, validated when it is built.
 pub trait StepRule: Send {
     /// Short name (`jik`, `pg`, …).
     fn name(&self) -> &'static str;
 
     /// `Some(tol)` when the constraint residuals must be below `tol` to
-    /// converge; `None` when only the task counts.
-    fn constraint_tolerance(&self, settings: &Settings) -> Option<f64>;
+    /// converge; `None` when only the tasks count.
+    fn constraint_tolerance(&self) -> Option<f64>;
 
-    /// Whether `compute` reads the constraint Jacobian (`constraint_rows`);
-    /// when not, each iteration computes only the residuals. Default true.
-    fn needs_constraint_jacobian(&self, settings: &Settings) -> bool {
-        let _ = settings;
+    /// Whether `compute` reads the constraint Jacobian; when not, each
+    /// iteration computes only the residuals. Default true.
+    fn needs_constraint_jacobian(&self) -> bool {
         true
     }
 
-    /// Writes the step dθ for the evaluated `ws` at `q` into `dtheta`.
+    /// Writes the step dθ for the evaluated `ws` at `q` into `dtheta`. The
+    /// loop scales it to `max_step` and clamps q into the limits afterwards;
+    /// rules that plan within the bounds (`ws.lower ≤ dθ ≤ ws.upper`) leave
+    /// nothing to clamp.
     ///
     /// # Errors
     /// A status that ends the solve (e.g. [`Status::Infeasible`]).
@@ -39,7 +57,6 @@ pub trait StepRule: Send {
         model: &Model,
         ws: &Workspace,
         q: &[f64],
-        settings: &Settings,
         dtheta: &mut [f64],
     ) -> Result<(), Status>;
 }
@@ -53,21 +70,48 @@ pub struct IkSolver<R> {
     ws: Workspace,
     dtheta: Vec<f64>,
     best_q: Vec<f64>,
+    merit: Vec<f64>,
+    best: Vec<f64>,
+    q_min: Vec<f64>,
+    q_max: Vec<f64>,
+    v_max: Vec<f64>,
 }
+
+/// Relative change below which two merit components count as equal.
+const SAME: f64 = 1e-9;
+/// Relative improvement of the best iterate that counts as progress.
+const PROGRESS: f64 = 1e-4;
+/// A step whose ∞-norm is below this (rad or m) does not move.
+const STILL: f64 = 1e-14;
 
 impl<R: StepRule> IkSolver<R> {
     /// A solver for `model` running `rule`.
-    pub fn with_rule(model: impl Into<Arc<Model>>, rule: R, settings: Settings) -> Self {
+    ///
+    /// # Errors
+    /// Invalid settings ([`Settings::validate`]).
+    pub fn with_rule(
+        model: impl Into<Arc<Model>>,
+        rule: R,
+        settings: Settings,
+    ) -> Result<Self, ModelError> {
+        settings.validate()?;
         let model = model.into();
         let n = model.dof();
-        Self {
+        let limits = model.chain().limits();
+        let levels = model.levels() + 1;
+        Ok(Self {
             ws: Workspace::new(&model),
             dtheta: vec![0.0; n],
             best_q: vec![0.0; n],
+            merit: vec![0.0; levels],
+            best: vec![f64::INFINITY; levels],
+            q_min: limits.iter().map(|l| l.lower).collect(),
+            q_max: limits.iter().map(|l| l.upper).collect(),
+            v_max: limits.iter().map(|l| l.velocity).collect(),
             model,
             settings,
             rule,
-        }
+        })
     }
 
     /// The step rule.
@@ -85,9 +129,14 @@ impl<R: StepRule> IkSolver<R> {
         &self.ws
     }
 
-    /// Replaces the settings.
-    pub fn set_settings(&mut self, settings: Settings) {
+    /// Replaces the loop settings.
+    ///
+    /// # Errors
+    /// Invalid settings ([`Settings::validate`]); the old ones are kept.
+    pub fn set_settings(&mut self, settings: Settings) -> Result<(), ModelError> {
+        settings.validate()?;
         self.settings = settings;
+        Ok(())
     }
 
     /// The shared model.
@@ -98,47 +147,112 @@ impl<R: StepRule> IkSolver<R> {
     /// FK and errors (no Jacobians) at `q` into the workspace.
     ///
     /// # Errors
-    /// q of the wrong length or non-finite.
-    pub fn evaluate_errors(&mut self, q: &[f64], target: &Target) -> Result<&Workspace> {
+    /// q of the wrong length or non-finite, or a target that does not fit.
+    pub fn evaluate_errors(&mut self, q: &[f64], target: &Target) -> Result<&Workspace, SolveError> {
+        self.ws.check(&self.model, q, target)?;
         self.ws.evaluate_errors(&self.model, q, target)?;
         Ok(&self.ws)
     }
 
-    fn task_ok(&self) -> bool {
-        self.ws.position_error < self.settings.task_tolerance
-            && self.ws.orientation_error < self.settings.orientation_tolerance
+    fn task_ok(&self, k: usize) -> bool {
+        let e = &self.ws.link_errors[k];
+        e.position < self.settings.task_tolerance
+            && e.orientation < self.settings.orientation_tolerance
     }
 
     fn converged(&self) -> bool {
-        self.task_ok()
+        (0..self.ws.link_errors.len()).all(|k| self.task_ok(k))
             && self
                 .rule
-                .constraint_tolerance(&self.settings)
+                .constraint_tolerance()
                 .is_none_or(|tol| self.ws.max_residual() < tol)
     }
 
-    fn merit(&self) -> f64 {
+    /// The lexicographic merit of the evaluated iterate (module docs).
+    fn compute_merit(&mut self) {
         let s = &self.settings;
-        let task = self.ws.position_error / s.task_tolerance
-            + self.ws.orientation_error / s.orientation_tolerance;
-        match self.rule.constraint_tolerance(s) {
-            None => task,
-            Some(tol) => task + self.ws.max_residual() / tol,
+        self.merit.fill(0.0);
+        if let Some(tol) = self.rule.constraint_tolerance() {
+            let r = self.ws.max_residual() / tol;
+            self.merit[0] = if r < 1.0 { 0.0 } else { r };
+        }
+        let links = self.model.link_task_indices();
+        for (k, &ti) in links.iter().enumerate() {
+            let e = &self.ws.link_errors[k];
+            let m = e.position / s.task_tolerance + e.orientation / s.orientation_tolerance;
+            if m >= 1.0 || !self.task_ok(k) {
+                let level = self.model.tasks()[ti].priority();
+                if let Some(slot) = self.merit.get_mut(level) {
+                    *slot += m;
+                }
+            }
+        }
+    }
+
+    /// `Some(progress)` when the current merit beats the best one, with
+    /// `progress` true for a meaningful improvement.
+    fn better(&self) -> Option<bool> {
+        for (m, b) in self.merit.iter().zip(&self.best) {
+            if !b.is_finite() {
+                return Some(true);
+            }
+            if (m - b).abs() <= SAME * m.abs().max(*b) {
+                continue;
+            }
+            return if m < b {
+                Some(*m < *b * (1.0 - PROGRESS) || !b.is_finite())
+            } else {
+                None
+            };
+        }
+        None
+    }
+
+    /// The box of the next step: joint limits (when respected) and velocity
+    /// limits × dt (when dt is given). `max_step` is not part of it: the
+    /// loop scales the whole step down to it, which keeps a step that is
+    /// within the box within it.
+    fn set_bounds(&mut self, q: &[f64]) {
+        let s = &self.settings;
+        for i in 0..q.len() {
+            let mut lo = f64::NEG_INFINITY;
+            let mut hi = f64::INFINITY;
+            if let Some(dt) = s.dt {
+                let v = self.v_max[i] * dt;
+                lo = lo.max(-v);
+                hi = hi.min(v);
+            }
+            if s.respect_limits {
+                lo = lo.max(self.q_min[i] - q[i]);
+                hi = hi.min(self.q_max[i] - q[i]);
+            }
+            // A q outside its limits (a clamped seed cannot be, but a
+            // disabled-then-enabled limit can): allow moving back in only.
+            if lo > hi {
+                if q[i] < self.q_min[i] {
+                    hi = lo;
+                } else {
+                    lo = hi;
+                }
+            }
+            self.ws.lower[i] = lo;
+            self.ws.upper[i] = hi;
         }
     }
 
     /// Computes and applies one step at the evaluated workspace.
     fn advance(&mut self, q: &mut [f64]) -> Result<f64, Status> {
+        self.set_bounds(q);
         // Borrow the fields, never clone the Arc here: its reference count
         // is shared by every thread solving with the same model, and an
         // atomic write per iteration made two threads ~60% slower each
         // (regression test `two_threads_do_not_share_a_written_cache_line`).
         self.rule
-            .compute(&self.model, &self.ws, q, &self.settings, &mut self.dtheta)?;
+            .compute(&self.model, &self.ws, q, &mut self.dtheta)?;
         Ok(self.apply_step(q))
     }
 
-    /// Applies dθ to q: NaN guard, step cap, joint limits.
+    /// Applies dθ to q: NaN guard, step cap, velocity bound, joint limits.
     fn apply_step(&mut self, q: &mut [f64]) -> f64 {
         if self.dtheta.iter().any(|v| !v.is_finite()) {
             self.dtheta.fill(0.0);
@@ -150,16 +264,35 @@ impl<R: StepRule> IkSolver<R> {
             for d in &mut self.dtheta {
                 *d *= s;
             }
-            norm = self.settings.max_step;
         }
-        let limits = self.model.chain.limits();
-        for ((qi, d), lim) in q.iter_mut().zip(&self.dtheta).zip(limits) {
-            *qi += d;
-            if self.settings.respect_limits {
-                *qi = lim.clamp(*qi);
+        let respect = self.settings.respect_limits;
+        let velocity = self.settings.dt.is_some();
+        norm = 0.0;
+        for (i, (qi, d)) in q.iter_mut().zip(&self.dtheta).enumerate() {
+            let mut d = *d;
+            if velocity {
+                d = d.clamp(self.ws.lower[i].min(0.0), self.ws.upper[i].max(0.0));
             }
+            let before = *qi;
+            *qi += d;
+            if respect {
+                *qi = qi.max(self.q_min[i]).min(self.q_max[i]);
+            }
+            norm = norm.max((*qi - before).abs());
         }
         norm
+    }
+
+    fn fill_report(&self, report: &mut Report) {
+        report.position_error = self.ws.position_error;
+        report.orientation_error = self.ws.orientation_error;
+        report.constraint_errors.set(&self.ws.residuals);
+        for (k, t) in report.tasks.values_mut().iter_mut().enumerate() {
+            let e = &self.ws.link_errors[k];
+            t.position = e.position;
+            t.orientation = e.orientation;
+            t.converged = self.task_ok(k);
+        }
     }
 }
 
@@ -176,11 +309,11 @@ impl<R: StepRule> Solver for IkSolver<R> {
         &self.settings
     }
 
-    fn step(&mut self, q: &mut [f64], target: &Target) -> Result<StepInfo> {
-        self.settings.validate()?;
-        self.ws.check(q, target)?;
-        let jacobian = self.rule.needs_constraint_jacobian(&self.settings);
-        self.ws.evaluate_with(&self.model, q, target, jacobian)?;
+    fn step(&mut self, q: &mut [f64], target: &Target) -> Result<StepInfo, SolveError> {
+        self.ws.check(&self.model, q, target)?;
+        let jacobian = self.rule.needs_constraint_jacobian();
+        self.ws
+            .evaluate_with(&self.model, q, target, true, jacobian)?;
         let step_norm = self.advance(q).unwrap_or(0.0);
         Ok(StepInfo {
             position_error: self.ws.position_error,
@@ -190,32 +323,40 @@ impl<R: StepRule> Solver for IkSolver<R> {
         })
     }
 
-    fn solve_into(&mut self, q: &mut [f64], target: &Target, report: &mut Report) -> Result<()> {
+    fn solve_into(
+        &mut self,
+        q: &mut [f64],
+        target: &Target,
+        report: &mut Report,
+    ) -> Result<(), SolveError> {
         let start = Instant::now();
-        self.settings.validate()?;
-        self.ws.check(q, target)?;
-        if report.constraint_errors.values().len() != self.model.constraints.len() {
-            report.constraint_errors = ConstraintErrors::for_model(&self.model);
+        self.ws.check(&self.model, q, target)?;
+        if !report.fits(&self.model) {
+            *report = Report::for_model(&self.model);
         }
-        let jacobian = self.rule.needs_constraint_jacobian(&self.settings);
-        let mut best = f64::INFINITY;
+        let jacobian = self.rule.needs_constraint_jacobian();
         let mut stalled = 0;
         let mut iterations = 0;
+        self.best.fill(f64::INFINITY);
         self.best_q.copy_from_slice(q);
         let status = loop {
-            self.ws.evaluate_with(&self.model, q, target, jacobian)?;
+            self.ws
+                .evaluate_with(&self.model, q, target, true, jacobian)?;
             if self.converged() {
                 break Status::Converged;
             }
-            let merit = self.merit();
-            if merit < best * (1.0 - 1e-3) {
-                stalled = 0;
-            } else {
-                stalled += 1;
-            }
-            if merit < best {
-                best = merit;
-                self.best_q.copy_from_slice(q);
+            self.compute_merit();
+            match self.better() {
+                Some(progress) => {
+                    if progress {
+                        stalled = 0;
+                    } else {
+                        stalled += 1;
+                    }
+                    self.best.copy_from_slice(&self.merit);
+                    self.best_q.copy_from_slice(q);
+                }
+                None => stalled += 1,
             }
             if iterations >= self.settings.max_iterations {
                 break Status::MaxIterations;
@@ -228,20 +369,24 @@ impl<R: StepRule> Solver for IkSolver<R> {
             {
                 break Status::Deadline;
             }
-            if let Err(status) = self.advance(q) {
-                break status;
+            match self.advance(q) {
+                Err(status) => break status,
+                Ok(norm) if norm <= STILL => {
+                    iterations += 1;
+                    break Status::Unreachable;
+                }
+                Ok(_) => {}
             }
             iterations += 1;
         };
         if !status.is_converged() {
+            // Every evaluated iterate was compared: return the best one.
             q.copy_from_slice(&self.best_q);
             self.ws.evaluate_errors(&self.model, q, target)?;
         }
         report.status = status;
         report.iterations = iterations;
-        report.position_error = self.ws.position_error;
-        report.orientation_error = self.ws.orientation_error;
-        report.constraint_errors.set(&self.ws.residuals);
+        self.fill_report(report);
         report.time = start.elapsed();
         Ok(())
     }

@@ -7,8 +7,149 @@
 //! values (σᵢ² = λᵢ) at a fraction of the cost for r ≪ n, and lets one
 //! mechanism serve both the exact pseudo-inverse and damped least squares.
 
+use std::ops::Range;
+
+/// A dense row-major matrix view, `rows × cols`: row `i` is
+/// `data[i·cols .. (i+1)·cols]`. Task and constraint Jacobians travel as
+/// `Rows` (one row per task or constraint equation); the tip Jacobian of a
+/// chain is column-major (`nalgebra::Matrix6xX`). The type says which.
+#[derive(Debug, Clone, Copy)]
+pub struct Rows<'a> {
+    data: &'a [f64],
+    rows: usize,
+    cols: usize,
+}
+
+impl<'a> Rows<'a> {
+    /// A view of the first `rows · cols` entries of `data`; `None` when
+    /// `data` is shorter.
+    pub fn new(data: &'a [f64], rows: usize, cols: usize) -> Option<Self> {
+        let len = rows.checked_mul(cols)?;
+        Some(Self {
+            data: data.get(..len)?,
+            rows,
+            cols,
+        })
+    }
+    /// Number of rows.
+    #[inline]
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+    /// Number of columns.
+    #[inline]
+    pub fn cols(&self) -> usize {
+        self.cols
+    }
+    /// Row `i`.
+    ///
+    /// # Panics
+    /// If `i >= self.rows()`.
+    #[inline]
+    pub fn row(&self, i: usize) -> &'a [f64] {
+        &self.data[i * self.cols..(i + 1) * self.cols]
+    }
+    /// The rows in `range` (clamped to the view).
+    pub fn range(&self, range: Range<usize>) -> Rows<'a> {
+        let end = range.end.min(self.rows);
+        let start = range.start.min(end);
+        Rows {
+            data: &self.data[start * self.cols..end * self.cols],
+            rows: end - start,
+            cols: self.cols,
+        }
+    }
+    /// The entries, row after row.
+    #[inline]
+    pub fn as_slice(&self) -> &'a [f64] {
+        self.data
+    }
+    /// Entry (i, j).
+    #[inline]
+    pub fn get(&self, i: usize, j: usize) -> f64 {
+        self.data[i * self.cols + j]
+    }
+    /// `row(i) · v`.
+    #[inline]
+    pub fn dot_row(&self, i: usize, v: &[f64]) -> f64 {
+        dot(self.row(i), v)
+    }
+}
+
+/// An owned row-major matrix with a fixed capacity of rows (allocated
+/// once); the number of rows in use changes without allocating.
+#[derive(Debug, Clone, Default)]
+pub struct RowMatrix {
+    data: Vec<f64>,
+    rows: usize,
+    cols: usize,
+}
+
+impl RowMatrix {
+    /// Zeros with room for `capacity` rows of `cols` entries; no rows in use.
+    pub fn with_capacity(capacity: usize, cols: usize) -> Self {
+        Self {
+            data: vec![0.0; capacity * cols],
+            rows: 0,
+            cols,
+        }
+    }
+    /// Zeros, `rows × cols`, all in use.
+    pub fn zeros(rows: usize, cols: usize) -> Self {
+        Self {
+            data: vec![0.0; rows * cols],
+            rows,
+            cols,
+        }
+    }
+    /// Sets the number of rows in use (at most the capacity).
+    pub fn set_rows(&mut self, rows: usize) {
+        self.rows = rows.min(self.capacity());
+    }
+    /// The capacity in rows.
+    pub fn capacity(&self) -> usize {
+        self.data.len().checked_div(self.cols).unwrap_or(0)
+    }
+    /// Rows in use.
+    #[inline]
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+    /// Columns.
+    #[inline]
+    pub fn cols(&self) -> usize {
+        self.cols
+    }
+    /// The rows in use, as a view.
+    #[inline]
+    pub fn view(&self) -> Rows<'_> {
+        Rows {
+            data: &self.data[..self.rows * self.cols],
+            rows: self.rows,
+            cols: self.cols,
+        }
+    }
+    /// Row `i` (within the capacity), mutably.
+    #[inline]
+    pub fn row_mut(&mut self, i: usize) -> &mut [f64] {
+        &mut self.data[i * self.cols..(i + 1) * self.cols]
+    }
+    /// Every entry of the capacity, mutably (row after row).
+    pub fn data_mut(&mut self) -> &mut [f64] {
+        &mut self.data
+    }
+}
+
+/// `a · b` over the shorter of the two.
+#[inline]
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
 /// How a pseudo-inverse is regularised.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum Pinv {
     /// Moore-Penrose pseudo-inverse: singular values below `threshold` are
     /// dropped (truncated SVD).
@@ -30,6 +171,27 @@ pub enum Pinv {
         /// μ.
         damping: f64,
     },
+}
+
+impl Pinv {
+    /// Checks the parameters: finite and ≥ 0.
+    ///
+    /// # Errors
+    /// [`crate::ModelError::InvalidSetting`] naming the parameter.
+    pub fn validate(&self) -> Result<(), crate::ModelError> {
+        use super::settings::non_negative;
+        match *self {
+            Pinv::Svd { threshold } => non_negative("pinv.threshold", threshold),
+            Pinv::Dls {
+                max_damping,
+                threshold,
+            } => {
+                non_negative("pinv.max_damping", max_damping)?;
+                non_negative("pinv.threshold", threshold)
+            }
+            Pinv::Fixed { damping } => non_negative("pinv.damping", damping),
+        }
+    }
 }
 
 impl Default for Pinv {
@@ -55,6 +217,9 @@ pub struct GramPinv {
     tmp2: Vec<f64>,
     sigma_min: f64,
     damping: f64,
+    /// The last factorisation is a Cholesky factor of AAᵀ + μ²I in `gram`
+    /// (fixed damping), not an eigen-decomposition.
+    cholesky: bool,
 }
 
 impl GramPinv {
@@ -72,10 +237,12 @@ impl GramPinv {
             tmp2: vec![0.0; cap],
             sigma_min: 0.0,
             damping: 0.0,
+            cholesky: false,
         }
     }
 
-    /// Smallest singular value of the last factored matrix.
+    /// Smallest singular value of the last factored matrix (NaN after a
+    /// fixed-damping factorisation, which does not compute it).
     pub fn sigma_min(&self) -> f64 {
         self.sigma_min
     }
@@ -85,23 +252,33 @@ impl GramPinv {
         self.damping
     }
 
-    /// Factors A (row-major, `rows` × `n`). `rows` must not exceed the
-    /// capacity given to [`GramPinv::new`].
-    pub fn factor(&mut self, a: &[f64], rows: usize, n: usize, mode: Pinv) {
-        let r = rows.min(self.cap);
+    /// Factors A. Rows beyond the capacity given to [`GramPinv::new`] are
+    /// ignored. `Pinv::Fixed` is a Cholesky factorisation of AAᵀ + μ²I
+    /// (with a relative 1e-12 ridge), falling back to the eigen-decomposition
+    /// when that is not positive definite; the other modes decompose AAᵀ.
+    pub fn factor(&mut self, a: Rows<'_>, mode: Pinv) {
+        let n = a.cols();
+        let r = a.rows().min(self.cap);
         self.r = r;
         self.n = n;
+        self.cholesky = false;
         if r == 0 {
             return;
         }
-        for i in 0..r {
-            for j in i..r {
-                let ri = &a[i * n..(i + 1) * n];
-                let rj = &a[j * n..(j + 1) * n];
-                let d: f64 = ri.iter().zip(rj).map(|(x, y)| x * y).sum();
-                self.gram[i * r + j] = d;
-                self.gram[j * r + i] = d;
+        self.fill_gram(a, r);
+        if let Pinv::Fixed { damping } = mode {
+            let trace: f64 = (0..r).map(|i| self.gram[i * r + i]).sum();
+            let ridge = damping * damping + 1e-12 * trace / r as f64;
+            for i in 0..r {
+                self.gram[i * r + i] += ridge;
             }
+            if cholesky_factor(&mut self.gram[..r * r], r) {
+                self.cholesky = true;
+                self.damping = damping;
+                self.sigma_min = f64::NAN;
+                return;
+            }
+            self.fill_gram(a, r);
         }
         jacobi_eigen(&mut self.gram[..r * r], &mut self.vecs[..r * r], r);
         let mut lmin = f64::INFINITY;
@@ -148,11 +325,34 @@ impl GramPinv {
         }
     }
 
+    fn fill_gram(&mut self, a: Rows<'_>, r: usize) {
+        for i in 0..r {
+            for j in i..r {
+                let d = dot(a.row(i), a.row(j));
+                self.gram[i * r + j] = d;
+                self.gram[j * r + i] = d;
+            }
+        }
+    }
+
     /// `out = A⁺ y` (A as factored; `y` has `rows` entries, `out` has n).
-    pub fn apply(&mut self, a: &[f64], y: &[f64], out: &mut [f64]) {
+    pub fn apply(&mut self, a: Rows<'_>, y: &[f64], out: &mut [f64]) {
         let (r, n) = (self.r, self.n);
         out[..n].fill(0.0);
         if r == 0 {
+            return;
+        }
+        if self.cholesky {
+            self.tmp2[..r].copy_from_slice(&y[..r]);
+            cholesky_apply(&self.gram[..r * r], &mut self.tmp2[..r], r);
+            for i in 0..r {
+                let w = self.tmp2[i];
+                if w != 0.0 {
+                    for (o, x) in out[..n].iter_mut().zip(a.row(i)) {
+                        *o += x * w;
+                    }
+                }
+            }
             return;
         }
         // tmp = W Vᵀ y
@@ -175,7 +375,7 @@ impl GramPinv {
         for i in 0..r {
             let w = self.tmp2[i];
             if w != 0.0 {
-                for (o, x) in out[..n].iter_mut().zip(&a[i * n..(i + 1) * n]) {
+                for (o, x) in out[..n].iter_mut().zip(a.row(i)) {
                     *o += x * w;
                 }
             }
@@ -241,8 +441,101 @@ pub fn jacobi_eigen(a: &mut [f64], v: &mut [f64], r: usize) {
     }
 }
 
+/// Gaussian elimination with partial pivoting on the row-major p × p `a`;
+/// the solution replaces `b`. False when singular.
+pub fn solve_dense(a: &mut [f64], b: &mut [f64], p: usize) -> bool {
+    for k in 0..p {
+        let mut piv = k;
+        for i in k + 1..p {
+            if a[i * p + k].abs() > a[piv * p + k].abs() {
+                piv = i;
+            }
+        }
+        if a[piv * p + k].abs() < 1e-14 {
+            return false;
+        }
+        if piv != k {
+            for j in 0..p {
+                a.swap(k * p + j, piv * p + j);
+            }
+            b.swap(k, piv);
+        }
+        let d = a[k * p + k];
+        for i in k + 1..p {
+            let f = a[i * p + k] / d;
+            if f != 0.0 {
+                for j in k..p {
+                    a[i * p + j] -= f * a[k * p + j];
+                }
+                b[i] -= f * b[k];
+            }
+        }
+    }
+    for k in (0..p).rev() {
+        let mut s = b[k];
+        for j in k + 1..p {
+            s -= a[k * p + j] * b[j];
+        }
+        b[k] = s / a[k * p + k];
+    }
+    true
+}
+
+/// In-place Cholesky of the row-major r × r SPD `a`, then `b ← a⁻¹ b`.
+/// False when not positive definite.
+pub fn cholesky_solve(a: &mut [f64], b: &mut [f64], r: usize) -> bool {
+    if !cholesky_factor(a, r) {
+        return false;
+    }
+    cholesky_apply(a, b, r);
+    true
+}
+
+/// In-place Cholesky factor `L` (lower triangle) of the row-major r × r SPD
+/// `a`. False when not positive definite.
+pub fn cholesky_factor(a: &mut [f64], r: usize) -> bool {
+    for j in 0..r {
+        let mut d = a[j * r + j];
+        for k in 0..j {
+            d -= a[j * r + k] * a[j * r + k];
+        }
+        if d <= 0.0 || !d.is_finite() {
+            return false;
+        }
+        let d = d.sqrt();
+        a[j * r + j] = d;
+        for i in j + 1..r {
+            let mut s = a[i * r + j];
+            for k in 0..j {
+                s -= a[i * r + k] * a[j * r + k];
+            }
+            a[i * r + j] = s / d;
+        }
+    }
+    true
+}
+
+/// `b ← (LLᵀ)⁻¹ b` with the factor from [`cholesky_factor`].
+pub fn cholesky_apply(l: &[f64], b: &mut [f64], r: usize) {
+    for i in 0..r {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= l[i * r + k] * b[k];
+        }
+        b[i] = s / l[i * r + i];
+    }
+    for i in (0..r).rev() {
+        let mut s = b[i];
+        for k in i + 1..r {
+            s -= l[k * r + i] * b[k];
+        }
+        b[i] = s / l[i * r + i];
+    }
+}
+
 #[cfg(test)]
 mod tests {
+    #![allow(clippy::unwrap_used)]
     use super::*;
     use nalgebra::DMatrix;
 
@@ -281,10 +574,11 @@ mod tests {
             .map(|(i, j)| a[(i, j)])
             .collect();
         let mut p = GramPinv::new(3);
-        p.factor(&rows, 3, 5, Pinv::Svd { threshold: 1e-12 });
+        let view = Rows::new(&rows, 3, 5).unwrap();
+        p.factor(view, Pinv::Svd { threshold: 1e-12 });
         let y = [0.3, -1.0, 2.0];
         let mut out = [0.0; 5];
-        p.apply(&rows, &y, &mut out);
+        p.apply(view, &y, &mut out);
         let expected = a
             .pseudo_inverse(1e-12)
             .unwrap_or_else(|_| DMatrix::zeros(5, 3))
@@ -298,9 +592,10 @@ mod tests {
     fn singular_matrix_gives_finite_output() {
         let rows = [1.0, 0.0, 2.0, 0.0, 0.0, 0.0];
         let mut p = GramPinv::new(2);
-        p.factor(&rows, 2, 3, Pinv::default());
+        let view = Rows::new(&rows, 2, 3).unwrap();
+        p.factor(view, Pinv::default());
         let mut out = [0.0; 3];
-        p.apply(&rows, &[1.0, 1.0], &mut out);
+        p.apply(view, &[1.0, 1.0], &mut out);
         assert!(out.iter().all(|v| v.is_finite()));
         assert!(p.damping() > 0.0);
     }

@@ -1,36 +1,78 @@
-//! The per-iteration evaluation every solver needs: FK, the task rows of the
-//! Jacobian, the task error, the constraint residuals and their Jacobian.
-//! Built once per solver; `evaluate` allocates nothing.
+//! The per-iteration evaluation every solver needs: FK, the rows and errors
+//! of every task stacked level by level, the constraint residuals and their
+//! Jacobian, and the box the next step must stay in. Built once per solver;
+//! evaluating allocates nothing.
+//!
+//! Row layout: the tasks of level 1 first (in the model's order), then
+//! level 2, …; a link task gives its active rows (position rows vx vy vz
+//! first, then the rotation-vector rows wx wy wz), a joint-space task one
+//! row per joint. Every row and its error are scaled by √weight, so a least
+//! squares fit of one level weighs its tasks as asked.
 
-use nalgebra::Vector3;
+use std::ops::Range;
 
-use super::target::Target;
-use crate::chain::KinematicState;
-use crate::error::{Error, Result, check_vector};
+use nalgebra::{Matrix6xX, Vector3};
+
+use super::linalg::{RowMatrix, Rows};
+use super::target::{Goal, Target};
+use crate::chain::{KinematicState, LinkId};
+use crate::error::{SolveError, check_input};
 use crate::frame::rotation_log;
 use crate::model::Model;
+use crate::task::TaskKind;
+
+/// Fraction of a joint's range, at each end, where the `joint_limits` task
+/// pushes back.
+pub const LIMIT_MARGIN: f64 = 0.1;
+
+/// One evaluated link task.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct LinkTaskError {
+    /// ‖position error‖ over the active position rows (m).
+    pub position: f64,
+    /// Orientation error angle over the active rotation rows (rad).
+    pub orientation: f64,
+}
+
+#[derive(Debug, Clone)]
+struct TaskSlot {
+    task: usize,
+    level: usize,
+    link: Option<LinkId>,
+    /// The goal index of a link task.
+    goal: usize,
+    is_tip: bool,
+    sqrt_w: f64,
+}
 
 /// Buffers filled by [`Workspace::evaluate`].
 #[derive(Debug, Clone)]
 pub struct Workspace {
     /// Kinematic state at the last evaluated q.
     pub state: KinematicState,
-    jac: Vec<f64>,
-    /// Active task rows of the Jacobian, row-major `rows × n`.
-    pub task: Vec<f64>,
-    /// Task error (target − current) for the active rows: position rows
-    /// first, then the rotation vector log(R_target·Rᵀ) rows.
-    pub task_error: [f64; 6],
-    /// Number of active task rows.
-    pub rows: usize,
-    /// Constraint Jacobian C, row-major `p × n`.
-    pub constraint_rows: Vec<f64>,
+    jac: Matrix6xX<f64>,
+    rows: RowMatrix,
+    error: Vec<f64>,
+    /// Row range of each level (index 0 = priority 1).
+    levels: Vec<Range<usize>>,
+    /// Row range of each task, in the model's task order.
+    task_rows: Vec<Range<usize>>,
+    slots: Vec<TaskSlot>,
+    /// The errors of each link task, in goal order.
+    pub link_errors: Vec<LinkTaskError>,
+    constraint_rows: RowMatrix,
     /// Constraint residuals c.
     pub residuals: Vec<f64>,
-    /// ‖position error‖ (m).
+    /// Largest position error over the link tasks (m).
     pub position_error: f64,
-    /// Orientation error angle (rad), 0 without orientation target.
+    /// Largest orientation error over the link tasks (rad).
     pub orientation_error: f64,
+    /// Lower bound of the next step, per variable (set by the solver loop
+    /// from the joint limits and, with a time step, the velocity limits;
+    /// −∞ where unbounded).
+    pub lower: Vec<f64>,
+    /// Upper bound of the next step, per variable.
+    pub upper: Vec<f64>,
     n: usize,
 }
 
@@ -38,17 +80,47 @@ impl Workspace {
     /// Buffers for `model`.
     pub fn new(model: &Model) -> Self {
         let n = model.dof();
-        let p = model.constraints.len();
+        let p = model.constraints().len();
+        let chain = model.chain();
+        let tip = chain.link_id(chain.tip());
+        let mut slots: Vec<TaskSlot> = Vec::new();
+        let mut capacity = 0;
+        for level in 1..=model.levels() {
+            for (ti, t) in model.tasks().iter().enumerate() {
+                if t.priority() != level {
+                    continue;
+                }
+                let goal = model
+                    .link_task_indices()
+                    .iter()
+                    .position(|&i| i == ti)
+                    .unwrap_or(usize::MAX);
+                slots.push(TaskSlot {
+                    task: ti,
+                    level: level - 1,
+                    link: t.link_id(),
+                    goal,
+                    is_tip: t.link_id().is_some() && t.link_id() == tip,
+                    sqrt_w: t.weight().sqrt(),
+                });
+                capacity += t.max_rows(chain);
+            }
+        }
         Self {
-            state: model.chain.state(),
-            jac: vec![0.0; 6 * n],
-            task: vec![0.0; 6 * n],
-            task_error: [0.0; 6],
-            rows: 0,
-            constraint_rows: vec![0.0; p * n],
+            state: chain.state(),
+            jac: Matrix6xX::zeros(n),
+            rows: RowMatrix::with_capacity(capacity, n),
+            error: vec![0.0; capacity],
+            levels: vec![0..0; model.levels()],
+            task_rows: vec![0..0; model.tasks().len()],
+            slots,
+            link_errors: vec![LinkTaskError::default(); model.link_task_indices().len()],
+            constraint_rows: RowMatrix::zeros(p, n),
             residuals: vec![0.0; p],
             position_error: 0.0,
             orientation_error: 0.0,
+            lower: vec![f64::NEG_INFINITY; n],
+            upper: vec![f64::INFINITY; n],
             n,
         }
     }
@@ -58,79 +130,87 @@ impl Workspace {
         self.residuals.iter().fold(0.0, |m, v| m.max(v.abs()))
     }
 
-    /// Checks q and the target.
-    pub fn check(&self, q: &[f64], target: &Target) -> Result<()> {
-        check_vector("q", q, self.n)?;
-        if !target.is_finite() {
-            return Err(Error::NonFiniteInput {
-                what: "target",
-                index: 0,
-            });
-        }
-        Ok(())
+    /// Every task row, stacked level by level (√weight applied).
+    #[inline]
+    pub fn task_rows(&self) -> Rows<'_> {
+        self.rows.view()
+    }
+
+    /// The error of every task row (same order and scaling).
+    #[inline]
+    pub fn task_error(&self) -> &[f64] {
+        &self.error[..self.rows.rows()]
+    }
+
+    /// Number of levels (priority 1 = level 0).
+    pub fn levels(&self) -> usize {
+        self.levels.len()
+    }
+
+    /// The rows and errors of level `k` (0 = priority 1).
+    ///
+    /// # Panics
+    /// If `k >= self.levels()`.
+    pub fn level(&self, k: usize) -> (Rows<'_>, &[f64]) {
+        let r = self.levels[k].clone();
+        (self.rows.view().range(r.clone()), &self.error[r])
+    }
+
+    /// The row range of level `k` within [`Workspace::task_rows`].
+    pub fn level_range(&self, k: usize) -> Range<usize> {
+        self.levels[k].clone()
+    }
+
+    /// The row range of task `t` (model task order).
+    pub fn task_range(&self, t: usize) -> Range<usize> {
+        self.task_rows[t].clone()
+    }
+
+    /// The constraint Jacobian C, one row per constraint.
+    #[inline]
+    pub fn constraint_rows(&self) -> Rows<'_> {
+        self.constraint_rows.view()
+    }
+
+    /// Number of variables.
+    pub fn dof(&self) -> usize {
+        self.n
+    }
+
+    /// Checks q and the target against the model.
+    ///
+    /// # Errors
+    /// A q of the wrong length or non-finite, a non-finite target, or a
+    /// target that does not fit the model's link tasks.
+    pub fn check(&self, model: &Model, q: &[f64], target: &Target) -> Result<(), SolveError> {
+        check_input("q", q, self.n)?;
+        target.check(model)
     }
 
     /// FK and errors only (no Jacobians): for the final report.
-    pub fn evaluate_errors(&mut self, model: &Model, q: &[f64], target: &Target) -> Result<()> {
-        model.chain.update(&mut self.state, q)?;
-        self.errors(target);
-        model
-            .constraints
-            .residuals_into(&model.chain, &self.state, &mut self.residuals);
-        Ok(())
-    }
-
-    fn errors(&mut self, target: &Target) {
-        let tip = self.state.tip();
-        let ep: Vector3<f64> = target.position - tip.translation;
-        let mut k = 0;
-        for i in 0..3 {
-            if target.mask[i] {
-                self.task_error[k] = ep[i];
-                k += 1;
-            }
-        }
-        let mut pe2 = 0.0;
-        for i in 0..3 {
-            if target.mask[i] {
-                pe2 += ep[i] * ep[i];
-            }
-        }
-        self.position_error = if pe2.is_finite() {
-            pe2.sqrt()
-        } else {
-            // Huge targets (|e| > 1e154): the overflow-free norm.
-            (0..3)
-                .filter(|&i| target.mask[i])
-                .fold(0.0_f64, |n, i| n.hypot(ep[i]))
-        };
-        self.orientation_error = 0.0;
-        if let Some(rt) = &target.orientation {
-            let eo = rotation_log(&(rt * tip.rotation.transpose()));
-            let mut oe2 = 0.0;
-            for i in 0..3 {
-                if target.mask[3 + i] {
-                    self.task_error[k] = eo[i];
-                    k += 1;
-                    oe2 += eo[i] * eo[i];
-                }
-            }
-            self.orientation_error = oe2.sqrt();
-        }
-        self.rows = k;
-    }
-
-    /// FK, task rows, task error, constraint residuals and Jacobian at q.
     ///
     /// # Errors
     /// q of the wrong length or non-finite.
-    pub fn evaluate(&mut self, model: &Model, q: &[f64], target: &Target) -> Result<()> {
-        self.evaluate_with(model, q, target, true)
+    pub fn evaluate_errors(
+        &mut self,
+        model: &Model,
+        q: &[f64],
+        target: &Target,
+    ) -> Result<(), SolveError> {
+        self.evaluate_with(model, q, target, false, false)
     }
 
-    /// As [`Workspace::evaluate`]; with `constraint_jacobian = false` only the
-    /// residuals are computed and `constraint_rows` is left as it was (for
-    /// step rules that never read it: J-IK, the paper's PG/CPG).
+    /// FK, task rows and errors, constraint residuals and Jacobian at q.
+    ///
+    /// # Errors
+    /// q of the wrong length or non-finite.
+    pub fn evaluate(&mut self, model: &Model, q: &[f64], target: &Target) -> Result<(), SolveError> {
+        self.evaluate_with(model, q, target, true, true)
+    }
+
+    /// As [`Workspace::evaluate`]; `jacobians = false` computes errors and
+    /// residuals only; `constraint_jacobian = false` leaves the constraint
+    /// rows as they were (for step rules that never read them).
     ///
     /// # Errors
     /// q of the wrong length or non-finite.
@@ -139,34 +219,189 @@ impl Workspace {
         model: &Model,
         q: &[f64],
         target: &Target,
+        jacobians: bool,
         constraint_jacobian: bool,
-    ) -> Result<()> {
-        model.chain.update(&mut self.state, q)?;
-        self.errors(target);
-        model.chain.tip_jacobian_into(&self.state, &mut self.jac);
-        let n = self.n;
-        let has_rot = target.orientation.is_some();
-        let mut k = 0;
-        for row in 0..6 {
-            if target.mask[row] && (row < 3 || has_rot) {
-                for col in 0..n {
-                    self.task[k * n + col] = self.jac[6 * col + row];
-                }
-                k += 1;
+    ) -> Result<(), SolveError> {
+        let chain = model.chain();
+        chain.update(&mut self.state, q)?;
+        let mut row = 0;
+        let mut level = 0;
+        let mut level_start = 0;
+        self.position_error = 0.0;
+        self.orientation_error = 0.0;
+        for si in 0..self.slots.len() {
+            let slot = &self.slots[si];
+            if slot.level != level {
+                self.levels[level] = level_start..row;
+                level = slot.level;
+                level_start = row;
             }
+            let start = row;
+            let task = &model.tasks()[slot.task];
+            let w = slot.sqrt_w;
+            match task.kind() {
+                TaskKind::Position | TaskKind::Orientation | TaskKind::Pose => {
+                    let Some(goal) = target.goal(slot.goal) else {
+                        continue;
+                    };
+                    let (Some(link), true) = (slot.link, slot.goal < self.link_errors.len())
+                    else {
+                        continue;
+                    };
+                    let frame = if slot.is_tip {
+                        *self.state.tip()
+                    } else {
+                        chain.link_frame(&self.state, link)
+                    };
+                    let kind = task.kind();
+                    let (err, e) = link_error(kind, goal, &frame);
+                    self.link_errors[slot.goal] = e;
+                    self.position_error = self.position_error.max(e.position);
+                    self.orientation_error = self.orientation_error.max(e.orientation);
+                    if jacobians {
+                        if slot.is_tip {
+                            chain.tip_jacobian_into(&self.state, self.jac.as_mut_slice());
+                        } else {
+                            chain.link_jacobian_into(
+                                &self.state,
+                                link,
+                                &Vector3::zeros(),
+                                self.jac.as_mut_slice(),
+                            );
+                        }
+                    }
+                    for (k, active) in active_rows(kind, goal).into_iter().enumerate() {
+                        if !active {
+                            continue;
+                        }
+                        self.error[row] = w * err[k];
+                        if jacobians {
+                            let out = self.rows.row_mut(row);
+                            for (o, col) in out.iter_mut().zip(self.jac.column_iter()) {
+                                *o = w * col[k];
+                            }
+                        }
+                        row += 1;
+                    }
+                }
+                TaskKind::Posture => {
+                    let reference = task.reference().unwrap_or(&[]);
+                    let gain = task.gain();
+                    for &j in task.joints() {
+                        let target_j = reference.get(j).copied().unwrap_or(q[j]);
+                        self.error[row] = w * gain * (target_j - q[j]);
+                        if jacobians {
+                            unit_row(self.rows.row_mut(row), j, w);
+                        }
+                        row += 1;
+                    }
+                }
+                TaskKind::JointLimits => {
+                    let limits = chain.limits();
+                    let gain = task.gain();
+                    for &j in task.joints() {
+                        let l = &limits[j];
+                        let m = LIMIT_MARGIN * (l.upper - l.lower);
+                        let push = if q[j] < l.lower + m {
+                            l.lower + m - q[j]
+                        } else if q[j] > l.upper - m {
+                            l.upper - m - q[j]
+                        } else {
+                            0.0
+                        };
+                        self.error[row] = w * gain * push;
+                        if jacobians {
+                            unit_row(self.rows.row_mut(row), j, w);
+                        }
+                        row += 1;
+                    }
+                }
+            }
+            self.task_rows[slot.task] = start..row;
         }
-        if constraint_jacobian {
-            model.constraints.jacobian_into(
-                &model.chain,
+        if let Some(last) = self.levels.get_mut(level) {
+            *last = level_start..row;
+        }
+        self.rows.set_rows(row);
+        let constraints = model.constraints();
+        if jacobians && constraint_jacobian {
+            constraints.jacobian_into(
+                chain,
                 &self.state,
                 &mut self.residuals,
-                &mut self.constraint_rows,
+                self.constraint_rows.data_mut(),
             );
         } else {
-            model
-                .constraints
-                .residuals_into(&model.chain, &self.state, &mut self.residuals);
+            constraints.residuals_into(chain, &self.state, &mut self.residuals);
         }
         Ok(())
     }
+}
+
+fn unit_row(row: &mut [f64], j: usize, w: f64) {
+    row.fill(0.0);
+    if let Some(x) = row.get_mut(j) {
+        *x = w;
+    }
+}
+
+/// Which of the 6 rows (vx vy vz wx wy wz) a link task uses for `goal`.
+fn active_rows(kind: TaskKind, goal: &Goal) -> [bool; 6] {
+    let rot = goal.orientation.is_some();
+    let mut a = goal.mask;
+    match kind {
+        TaskKind::Position => a[3..].fill(false),
+        TaskKind::Orientation => a[..3].fill(false),
+        _ => {}
+    }
+    if !rot {
+        a[3..].fill(false);
+    }
+    a
+}
+
+/// The 6-row error (target − current; rotation vector log(R_t·Rᵀ)) and the
+/// norms over the active rows.
+fn link_error(kind: TaskKind, goal: &Goal, frame: &crate::Frame) -> ([f64; 6], LinkTaskError) {
+    let active = active_rows(kind, goal);
+    let ep: Vector3<f64> = goal.position - frame.translation;
+    let mut err = [ep.x, ep.y, ep.z, 0.0, 0.0, 0.0];
+    let mut pe2 = 0.0;
+    for i in 0..3 {
+        if active[i] {
+            pe2 += ep[i] * ep[i];
+        }
+    }
+    let position = if pe2.is_finite() {
+        pe2.sqrt()
+    } else {
+        // Huge targets (|e| > 1e154): the overflow-free norm.
+        (0..3)
+            .filter(|&i| active[i])
+            .fold(0.0_f64, |n, i| n.hypot(ep[i]))
+    };
+    let mut orientation = 0.0;
+    if let Some(rt) = &goal.orientation {
+        let eo = rotation_log(&(rt * frame.rotation.transpose()));
+        let mut oe2 = 0.0;
+        for i in 0..3 {
+            err[3 + i] = eo[i];
+            if active[3 + i] {
+                oe2 += eo[i] * eo[i];
+            }
+        }
+        orientation = oe2.sqrt();
+    }
+    let position = if active[..3].iter().any(|a| *a) {
+        position
+    } else {
+        0.0
+    };
+    (
+        err,
+        LinkTaskError {
+            position,
+            orientation,
+        },
+    )
 }

@@ -1,0 +1,362 @@
+//! Prioritised least squares with Saturation in the Null Space (Flacco, De
+//! Luca, Khatib 2012), shared by the priority solver and the limit-aware
+//! CPG.
+//!
+//! Each level `A dθ = e` is solved in the null space of the levels before
+//! it, `P` kept as an orthonormal basis of their row space (no n × n
+//! matrix). When the step leaves the box `lo ≤ dθ ≤ hi`, the most critical
+//! joint is saturated at its bound — its motion fixed and reached through
+//! the null space of the levels before, so they are kept — and the level is
+//! solved again with the other joints. The largest task scaling s ∈ [0, 1]
+//! that keeps the step in the box is remembered; when no joint is left to
+//! saturate, the best scaled step is used.
+
+use super::linalg::{GramPinv, Pinv, RowMatrix, Rows, dot};
+use crate::model::Model;
+
+/// A stack of prioritised least-squares levels solved one after the other,
+/// each in the null space of the levels before it, with Saturation in the
+/// Null Space for the step's box (module docs). Buffers built once.
+#[derive(Debug, Clone)]
+pub(crate) struct Stack {
+    n: usize,
+    /// Orthonormal rows, row-major: `[0, rank)` span the levels solved so
+    /// far, `[rank, rank + sat)` the saturated joints of the current level
+    /// (projected on the null space of the levels above).
+    basis: Vec<f64>,
+    rank: usize,
+    sat: usize,
+    /// The level's rows projected on the null space of the levels above
+    /// (`A P`), and further without the saturated joints (`A P̄`).
+    proj: RowMatrix,
+    proj_sat: RowMatrix,
+    norms: Vec<f64>,
+    pinv: GramPinv,
+    /// Joints out of the current level's scaling (saturated, or fixed by a
+    /// saturated partner).
+    saturated: Vec<usize>,
+    /// The saturated joints that own a basis row, in row order.
+    sat_rows: Vec<usize>,
+    is_saturated: Vec<bool>,
+    sat_motion: Vec<f64>,
+    sat_matrix: Vec<f64>,
+    base: Vec<f64>,
+    step: Vec<f64>,
+    a: Vec<f64>,
+    b: Vec<f64>,
+    best_a: Vec<f64>,
+    best_b: Vec<f64>,
+    rhs: Vec<f64>,
+    v: Vec<f64>,
+    /// The saturated joints of the last level solved, with `true` for an
+    /// upper bound (for an infeasibility report).
+    last_saturated: Vec<(usize, bool)>,
+}
+
+/// A row that keeps less than this fraction of its norm after projection is
+/// taken as dependent on the basis.
+const RANK_TOL: f64 = 1e-10;
+
+/// `v ← v − Σ (v·b) b` over the rows `b` of `basis` (twice, for
+/// orthogonality to rounding).
+fn deflate(v: &mut [f64], basis: &[f64]) {
+    let n = v.len();
+    if n == 0 {
+        return;
+    }
+    for _ in 0..2 {
+        for b in basis.chunks_exact(n) {
+            let c = dot(v, b);
+            if c != 0.0 {
+                for (x, y) in v.iter_mut().zip(b) {
+                    *x -= c * y;
+                }
+            }
+        }
+    }
+}
+
+/// The largest s ∈ [0, 1] with `lo ≤ b + s·a ≤ hi` on the free joints, and
+/// the joint that limits it. `(s ≥ 1, None)` when nothing limits;
+/// `(−1, Some(j))` when joint j is out of its box for every s. Components
+/// of `a` below 1e-12·max|a| are rounding (a joint the level cannot move)
+/// and count as zero.
+fn scaling(a: &[f64], b: &[f64], lo: &[f64], hi: &[f64], fixed: &[bool]) -> (f64, Option<usize>) {
+    const SLACK: f64 = 1e-12;
+    let amax = a
+        .iter()
+        .zip(fixed)
+        .filter(|(_, f)| !**f)
+        .fold(0.0_f64, |m, (x, _)| m.max(x.abs()));
+    let tiny = 1e-12 * amax;
+    let mut smax = f64::INFINITY;
+    let mut smin = f64::NEG_INFINITY;
+    let mut critical = None;
+    for i in 0..a.len() {
+        if fixed[i] {
+            continue;
+        }
+        let (ai, bi) = (a[i], b[i]);
+        if ai.abs() <= tiny {
+            if bi < lo[i] - SLACK || bi > hi[i] + SLACK {
+                return (-1.0, Some(i));
+            }
+            continue;
+        }
+        let (mut s1, mut s2) = ((lo[i] - bi) / ai, (hi[i] - bi) / ai);
+        if s1 > s2 {
+            std::mem::swap(&mut s1, &mut s2);
+        }
+        if s2 < smax {
+            smax = s2;
+            critical = Some(i);
+        }
+        smin = smin.max(s1);
+    }
+    if smax >= 1.0 {
+        return (smax, None);
+    }
+    if smin > smax + SLACK || smax < -SLACK || smin > 1.0 {
+        return (-1.0, critical);
+    }
+    (smax.max(0.0), critical)
+}
+
+impl Stack {
+    /// Buffers for `model`.
+    pub(crate) fn new(model: &Model) -> Self {
+        let n = model.dof();
+        let max_rows = model
+            .tasks()
+            .iter()
+            .map(|t| t.max_rows(model.chain()))
+            .max()
+            .unwrap_or(0)
+            .max(model.constraints().len())
+            .max(1);
+        Self {
+            n,
+            basis: vec![0.0; n * n],
+            rank: 0,
+            sat: 0,
+            proj: RowMatrix::with_capacity(max_rows * model.tasks().len().max(1), n),
+            proj_sat: RowMatrix::with_capacity(max_rows * model.tasks().len().max(1), n),
+            norms: vec![0.0; max_rows * model.tasks().len().max(1)],
+            pinv: GramPinv::new(max_rows * model.tasks().len().max(1)),
+            saturated: Vec::with_capacity(n),
+            sat_rows: Vec::with_capacity(n),
+            is_saturated: vec![false; n],
+            sat_motion: vec![0.0; n],
+            sat_matrix: vec![0.0; n * n],
+            base: vec![0.0; n],
+            step: vec![0.0; n],
+            a: vec![0.0; n],
+            b: vec![0.0; n],
+            best_a: vec![0.0; n],
+            best_b: vec![0.0; n],
+            rhs: vec![0.0; max_rows * model.tasks().len().max(1)],
+            v: vec![0.0; n],
+            last_saturated: Vec::with_capacity(n),
+        }
+    }
+
+    /// Starts a new step: no level solved yet.
+    pub(crate) fn reset(&mut self) {
+        self.rank = 0;
+    }
+
+    /// The saturated joints of the last level solved (`true`: upper bound).
+    pub(crate) fn last_saturated(&self) -> &[(usize, bool)] {
+        &self.last_saturated
+    }
+
+    /// Adds `v` (already deflated against the first `len` basis rows) as
+    /// basis row `len` when it is independent; returns whether it was.
+    fn push(&mut self, len: usize, reference: f64) -> bool {
+        let n = self.n;
+        if len >= n {
+            return false;
+        }
+        let norm = dot(&self.v, &self.v).sqrt();
+        if !(norm > RANK_TOL * reference.max(1e-300) && norm > 1e-300) {
+            return false;
+        }
+        for (d, s) in self.basis[len * n..(len + 1) * n]
+            .iter_mut()
+            .zip(&self.v)
+        {
+            *d = s / norm;
+        }
+        true
+    }
+
+    /// The motion x in the null space of the levels above with
+    /// `x_j = sat_motion_j` on every saturated joint, added to `step`.
+    fn add_saturated_motion(&mut self) -> bool {
+        let (n, s) = (self.n, self.sat);
+        if s == 0 {
+            return true;
+        }
+        // x = Uᵀ y with U the saturated basis rows: (U E_S)ᵀ y = m.
+        let rows = &self.basis[self.rank * n..(self.rank + s) * n];
+        let m = &mut self.sat_matrix[..s * s];
+        for (i, &j) in self.sat_rows.iter().enumerate() {
+            for k in 0..s {
+                m[i * s + k] = rows[k * n + j];
+            }
+        }
+        let y = &mut self.a[..s];
+        for (yi, &j) in y.iter_mut().zip(&self.sat_rows) {
+            *yi = self.sat_motion[j];
+        }
+        if !super::linalg::solve_dense(m, y, s) {
+            return false;
+        }
+        for (k, yk) in y.iter().enumerate() {
+            for (st, u) in self.step.iter_mut().zip(&rows[k * n..(k + 1) * n]) {
+                *st += u * yk;
+            }
+        }
+        true
+    }
+
+    /// Solves one level into `dq` (module docs). Returns the task scaling
+    /// achieved (1 = fully, < 1 partly, 0 = not at all).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn level(
+        &mut self,
+        rows: Rows<'_>,
+        e: &[f64],
+        lo: &[f64],
+        hi: &[f64],
+        mode: Pinv,
+        sns: bool,
+        dq: &mut [f64],
+    ) -> f64 {
+        let n = self.n;
+        let r = rows.rows();
+        if r == 0 {
+            return 1.0;
+        }
+        self.proj.set_rows(r);
+        self.proj_sat.set_rows(r);
+        for i in 0..r {
+            let out = self.proj.row_mut(i);
+            out.copy_from_slice(rows.row(i));
+            deflate(out, &self.basis[..self.rank * n]);
+            self.norms[i] = dot(rows.row(i), rows.row(i)).sqrt();
+        }
+        self.base.copy_from_slice(dq);
+        self.saturated.clear();
+        self.sat_rows.clear();
+        self.last_saturated.clear();
+        self.sat = 0;
+        let mut best = -1.0_f64;
+        let scale;
+        loop {
+            self.step.copy_from_slice(&self.base);
+            let solved = self.add_saturated_motion();
+            let sat_rows = &self.basis[self.rank * n..(self.rank + self.sat) * n];
+            for i in 0..r {
+                let src = self.proj.view().row(i);
+                let out = self.proj_sat.row_mut(i);
+                out.copy_from_slice(src);
+                deflate(out, sat_rows);
+            }
+            let a_mat = self.proj_sat.view();
+            self.pinv.factor(a_mat, mode);
+            for (i, rh) in self.rhs[..r].iter_mut().enumerate() {
+                *rh = e[i] - rows.dot_row(i, &self.step);
+            }
+            self.pinv.apply(a_mat, &self.rhs[..r], &mut self.b);
+            for (bi, st) in self.b.iter_mut().zip(&self.step) {
+                *bi += st;
+            }
+            if !sns || !solved {
+                if solved {
+                    dq.copy_from_slice(&self.b);
+                    scale = 1.0;
+                } else {
+                    scale = best.max(0.0);
+                    self.use_best(best, dq);
+                }
+                break;
+            }
+            // b now holds the full step; split it into b + s·a.
+            self.pinv.apply(a_mat, &e[..r], &mut self.a);
+            for (bi, ai) in self.b.iter_mut().zip(&self.a) {
+                *bi -= ai;
+            }
+            let (s, critical) = scaling(&self.a, &self.b, lo, hi, &self.is_saturated);
+            if s >= 1.0 {
+                for ((d, bi), ai) in dq.iter_mut().zip(&self.b).zip(&self.a) {
+                    *d = bi + ai;
+                }
+                scale = 1.0;
+                break;
+            }
+            if s > best {
+                best = s;
+                self.best_a.copy_from_slice(&self.a);
+                self.best_b.copy_from_slice(&self.b);
+            }
+            let Some(j) = critical else {
+                scale = best.max(0.0);
+                self.use_best(best, dq);
+                break;
+            };
+            // Saturate joint j at the bound it would cross.
+            let full = self.b[j] + self.a[j];
+            let bound = if full > hi[j] || self.b[j] > hi[j] {
+                hi[j]
+            } else {
+                lo[j]
+            };
+            if !bound.is_finite() || self.saturated.len() >= n {
+                scale = best.max(0.0);
+                self.use_best(best, dq);
+                break;
+            }
+            self.v.fill(0.0);
+            self.v[j] = 1.0;
+            let len = self.rank + self.sat;
+            deflate(&mut self.v, &self.basis[..len * n]);
+            self.is_saturated[j] = true;
+            self.saturated.push(j);
+            self.last_saturated.push((j, bound == hi[j]));
+            if self.push(len, 1.0) {
+                self.sat_motion[j] = bound - self.base[j];
+                self.sat_rows.push(j);
+                self.sat += 1;
+            }
+            // else: the joint's motion is already fixed by the levels above
+            // and the joints saturated before (a coupled partner of one):
+            // it only leaves the scaling.
+        }
+        for &j in &self.saturated {
+            self.is_saturated[j] = false;
+        }
+        // The levels below work in the null space of this level's rows
+        // (without saturation: each level saturates afresh).
+        for i in 0..r {
+            self.v.copy_from_slice(self.proj.view().row(i));
+            deflate(&mut self.v, &self.basis[..self.rank * n]);
+            if self.push(self.rank, self.norms[i]) {
+                self.rank += 1;
+            }
+        }
+        scale
+    }
+
+    /// The best scaled step found, or no motion of this level (s < 0).
+    fn use_best(&self, best: f64, dq: &mut [f64]) {
+        if best >= 0.0 {
+            for ((d, bi), ai) in dq.iter_mut().zip(&self.best_b).zip(&self.best_a) {
+                *d = bi + best * ai;
+            }
+        } else {
+            dq.copy_from_slice(&self.base);
+        }
+    }
+}
+
