@@ -85,7 +85,11 @@ impl SolverKind {
     /// # Errors
     /// Invalid settings, or a model this solver cannot solve (several task
     /// levels for J-IK/PG/CPG/QP).
-    pub fn build(self, model: Arc<Model>, settings: Settings) -> Result<Box<dyn Solver>, ModelError> {
+    pub fn build(
+        self,
+        model: Arc<Model>,
+        settings: Settings,
+    ) -> Result<Box<dyn Solver>, ModelError> {
         self.build_with(model, &SolverConfig::with_settings(settings))
     }
 
@@ -157,7 +161,11 @@ impl FromStr for SolverKind {
             .find(|k| k.as_str().eq_ignore_ascii_case(s))
             .ok_or_else(|| UnknownSolver {
                 name: s.to_string(),
-                known: all.iter().map(|k| k.as_str()).collect::<Vec<_>>().join(", "),
+                known: all
+                    .iter()
+                    .map(|k| k.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
             })
     }
 }

@@ -624,7 +624,9 @@ mod tests {
         let bless = std::env::var("JOINTLY_BLESS").is_ok_and(|v| v == "1");
         for (name, generated, shipped) in files {
             if bless {
-                let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("harmony").join(name);
+                let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                    .join("harmony")
+                    .join(name);
                 std::fs::write(path, &generated).unwrap();
             } else {
                 assert_eq!(

@@ -2,12 +2,12 @@
 //! subcommand that works on a model and is flattened into each.
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use jointly::core::{MimicMode, TaskKind};
 use jointly::core::solver::Settings;
-use jointly::{SolverConfig, SolverKind};
+use jointly::core::{MimicMode, TaskKind};
 use jointly::eval::experiment::ExperimentSpec;
 use jointly::eval::trajectory::{Plane, Speed};
 use jointly::urdf::{LoadOptions, Loaded};
+use jointly::{SolverConfig, SolverKind};
 
 use crate::report::CliError;
 
@@ -116,8 +116,7 @@ pub struct FkArgs {
 }
 
 fn parse_solver(s: &str) -> Result<SolverKind, String> {
-    s.parse()
-        .map_err(|e: jointly::UnknownSolver| e.to_string())
+    s.parse().map_err(|e: jointly::UnknownSolver| e.to_string())
 }
 
 /// Solver settings that every IK subcommand accepts.

@@ -1,13 +1,15 @@
-//! A serial chain from a base link to a tip link, with runs of fixed joints
-//! merged away and every link on the path still addressable by name.
+//! The movable joints on the paths from a base link to one or more tip links
+//! of a robot tree: a serial chain (one tip) or a tree (several, sharing
+//! their trunk). Runs of fixed joints are merged away and every link on a
+//! path stays addressable by name.
 
 use nalgebra::{Matrix3, Vector3};
 
 use crate::error::{ModelError as Error, Result, SolveError};
-use crate::warning::Warning;
 use crate::frame::Frame;
 use crate::joint::{JointKind, Limits, Mimic};
 use crate::robot::{Robot, TreeIndex};
+use crate::warning::Warning;
 
 /// How URDF `<mimic>` joints on the chain are treated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -38,6 +40,8 @@ pub struct ChainJoint {
     pub limits: Limits,
     /// Mimic relation from the URDF, if any.
     pub mimic: Option<Mimic>,
+    /// The nearest movable joint above this one (`None`: the base).
+    pub parent: Option<usize>,
     /// The variable of q that drives this joint.
     pub variable: usize,
     /// `joint value = multiplier · q[variable] + offset`.
@@ -60,6 +64,12 @@ pub struct ChainJoint {
     /// Angle added to the joint value for the rotation about z (rad).
     delta: f64,
     angular: bool,
+    /// The running frame must be reloaded from the parent's (the previous
+    /// joint is not the parent: a branch of a tree).
+    reload: bool,
+    /// (cos, sin) of a rotation about z applied before the translation, for
+    /// a second branch whose parent's frame was turned for the first one.
+    pre: Option<(f64, f64)>,
 }
 
 impl ChainJoint {
@@ -95,6 +105,12 @@ pub struct LinkId(pub usize);
 pub struct Chain {
     base: String,
     tip: String,
+    /// Every tip the chain was cut to (the first is `tip`).
+    tips: Vec<String>,
+    /// The joint above the first tip (`None`: fixed to the base).
+    tip_after: Option<usize>,
+    /// Every joint's parent is the joint before it.
+    serial: bool,
     joints: Vec<ChainJoint>,
     variables: Vec<usize>,
     variable_limits: Vec<Limits>,
@@ -164,55 +180,79 @@ impl KinematicState {
 }
 
 impl Chain {
-    pub(crate) fn from_path(
+    pub(crate) fn from_paths(
         robot: &Robot,
         idx: &TreeIndex<'_>,
         base: &str,
-        path: &[usize],
+        tips: &[&str],
+        paths: &[Vec<usize>],
         mimic_mode: MimicMode,
     ) -> Result<Chain> {
-        // Pass 1: the movable joints (origin in the previous movable joint's
+        // Pass 1: the movable joints (origin in the parent movable joint's
         // URDF frame, fixed runs merged in) and, for every link, the last
-        // movable joint above it and its offset from that joint's URDF frame.
+        // movable joint above it and its offset from that joint's URDF
+        // frame. Paths share their common prefix (the trunk); a link seen
+        // on an earlier path keeps its state.
         let mut joints: Vec<ChainJoint> = Vec::new();
         let mut link_offsets: Vec<(String, Option<usize>, Frame)> =
             vec![(base.to_string(), None, Frame::identity())];
-        let mut pending = Frame::identity();
-        for &ji in path {
-            let j = &robot.joints[ji];
-            if j.kind.is_movable() {
-                let origin = pending.compose(&j.origin);
-                pending = Frame::identity();
-                let limits = if j.kind == JointKind::Continuous {
-                    Limits {
-                        velocity: j.limits.velocity,
-                        ..Limits::UNLIMITED
-                    }
+        let mut seen: std::collections::HashMap<&str, usize> = std::collections::HashMap::new();
+        seen.insert(base, 0);
+        for path in paths {
+            let (mut after, mut pending): (Option<usize>, Frame) = (None, Frame::identity());
+            for &ji in path {
+                let j = &robot.joints[ji];
+                if let Some(&li) = seen.get(j.child.as_str()) {
+                    (after, pending) = (link_offsets[li].1, link_offsets[li].2);
+                    continue;
+                }
+                if j.kind.is_movable() {
+                    let origin = pending.compose(&j.origin);
+                    let limits = if j.kind == JointKind::Continuous {
+                        Limits {
+                            velocity: j.limits.velocity,
+                            ..Limits::UNLIMITED
+                        }
+                    } else {
+                        j.limits
+                    };
+                    let axis = crate::frame::normalize_scaled(&[j.axis.x, j.axis.y, j.axis.z])
+                        .ok_or_else(|| Error::ZeroAxis(j.name.clone()))?;
+                    joints.push(ChainJoint {
+                        name: j.name.clone(),
+                        kind: j.kind.clone(),
+                        axis: Vector3::new(axis[0], axis[1], axis[2]),
+                        origin,
+                        limits,
+                        mimic: j.mimic.clone(),
+                        parent: after,
+                        variable: joints.len(),
+                        multiplier: 1.0,
+                        offset: 0.0,
+                        translation: Vector3::zeros(),
+                        has_translation: false,
+                        tilt: (1.0, 0.0),
+                        tilted: false,
+                        delta: 0.0,
+                        angular: j.kind.is_angular(),
+                        reload: false,
+                        pre: None,
+                    });
+                    after = Some(joints.len() - 1);
+                    pending = Frame::identity();
                 } else {
-                    j.limits
-                };
-                joints.push(ChainJoint {
-                    name: j.name.clone(),
-                    kind: j.kind.clone(),
-                    axis: j.axis / j.axis.norm(),
-                    origin,
-                    limits,
-                    mimic: j.mimic.clone(),
-                    variable: joints.len(),
-                    multiplier: 1.0,
-                    offset: 0.0,
-                    translation: Vector3::zeros(),
-                    has_translation: false,
-                    tilt: (1.0, 0.0),
-                    tilted: false,
-                    delta: 0.0,
-                    angular: j.kind.is_angular(),
-                });
-                link_offsets.push((j.child.clone(), Some(joints.len() - 1), Frame::identity()));
-            } else {
-                pending = pending.compose(&j.origin);
-                link_offsets.push((j.child.clone(), joints.len().checked_sub(1), pending));
+                    pending = pending.compose(&j.origin);
+                }
+                seen.insert(j.child.as_str(), link_offsets.len());
+                link_offsets.push((j.child.clone(), after, pending));
             }
+        }
+        let serial = joints
+            .iter()
+            .enumerate()
+            .all(|(i, j)| j.parent == i.checked_sub(1));
+        for (i, j) in joints.iter_mut().enumerate() {
+            j.reload = j.parent != i.checked_sub(1);
         }
         // Pass 2: the aligned frames. `aligns[i]` rotates joint i's URDF
         // frame to its stored frame (z = axis); see `ChainJoint::tilt`.
@@ -227,8 +267,10 @@ impl Chain {
                 offset: Frame::new(align_of(after).transpose(), Vector3::zeros()).compose(&offset),
             })
             .collect();
-        let tip_offset = links.last().map_or(Frame::identity(), |l| l.offset);
-        let tip = links.last().map(|l| l.name.clone()).unwrap_or_default();
+        let tip = tips.first().map_or_else(String::new, |t| t.to_string());
+        let tip_link = links.iter().find(|l| l.name == tip);
+        let tip_offset = tip_link.map_or(Frame::identity(), |l| l.offset);
+        let tip_after = tip_link.and_then(|l| l.after);
         let mut warnings = Vec::new();
         // Variables: identity in constraint mode; mimic joints folded into
         // their (root) source in eliminate mode.
@@ -294,6 +336,9 @@ impl Chain {
         Ok(Chain {
             base: base.to_string(),
             tip,
+            tips: tips.iter().map(|t| t.to_string()).collect(),
+            tip_after,
+            serial,
             joints,
             variables,
             variable_limits,
@@ -413,6 +458,10 @@ impl Chain {
     }
 
     fn update_unchecked(&self, s: &mut KinematicState) {
+        if !self.serial {
+            self.update_tree(s);
+            return;
+        }
         // The running frame stays in registers; each joint's frame is
         // written once (no read-back, no bounds checks in the loop).
         let mut c0 = self.start.column(0).into_owned();
@@ -454,7 +503,78 @@ impl Chain {
                 translation: pos,
             };
         }
-        s.tip = Frame::new(Matrix3::from_columns(&[c0, c1, c2]), pos).compose(&self.tip_offset);
+        s.tip = if self.tip_after == self.joints.len().checked_sub(1) {
+            Frame::new(Matrix3::from_columns(&[c0, c1, c2]), pos).compose(&self.tip_offset)
+        } else {
+            // the first tip hangs from an earlier joint (another tip, on
+            // the same path or fixed to it, is further out)
+            match self.tip_after {
+                Some(k) => s.frames[k + 1].compose(&self.tip_offset),
+                None => Frame::new(Matrix3::identity(), s.frames[0].translation)
+                    .compose(&self.tip_offset),
+            }
+        };
+    }
+
+    /// FK of a tree: as the serial loop, but a joint whose parent is not
+    /// the joint before it starts from its parent's frame (read back), and
+    /// a second branch may turn about z first (`pre`).
+    fn update_tree(&self, s: &mut KinematicState) {
+        let base = s.frames[0].translation;
+        let (mut c0, mut c1, mut c2, mut pos) = (
+            self.start.column(0).into_owned(),
+            self.start.column(1).into_owned(),
+            self.start.column(2).into_owned(),
+            base,
+        );
+        for (i, j) in self.joints.iter().enumerate() {
+            if j.reload {
+                let r = match j.parent {
+                    Some(k) => &s.frames[k + 1],
+                    None => &s.frames[0],
+                };
+                let rot = match j.parent {
+                    Some(_) => r.rotation,
+                    None => self.start,
+                };
+                c0 = rot.column(0).into_owned();
+                c1 = rot.column(1).into_owned();
+                c2 = rot.column(2).into_owned();
+                pos = r.translation;
+            }
+            if let Some((cs, sn)) = j.pre {
+                (c0, c1) = (c0 * cs + c1 * sn, c1 * cs - c0 * sn);
+            }
+            let v = j.multiplier * s.q[j.variable] + j.offset;
+            s.joint_values[i] = v;
+            if j.has_translation {
+                let t = &j.translation;
+                pos += c0 * t.x + c1 * t.y + c2 * t.z;
+            }
+            if j.tilted {
+                let (cs, sn) = j.tilt;
+                (c1, c2) = (c1 * cs + c2 * sn, c2 * cs - c1 * sn);
+            }
+            let angle = if j.angular {
+                v + j.delta
+            } else {
+                pos += c2 * v;
+                j.delta
+            };
+            if j.angular || j.delta != 0.0 {
+                let (sn, cs) = crate::fastmath::sin_cos(angle);
+                (c0, c1) = (c0 * cs + c1 * sn, c1 * cs - c0 * sn);
+            }
+            s.axes[i] = c2;
+            s.frames[i + 1] = Frame {
+                rotation: Matrix3::from_columns(&[c0, c1, c2]),
+                translation: pos,
+            };
+        }
+        s.tip = match self.tip_after {
+            Some(k) => s.frames[k + 1].compose(&self.tip_offset),
+            None => Frame::new(Matrix3::identity(), base).compose(&self.tip_offset),
+        };
     }
 
     /// The frame of a link on the chain, in base coordinates, `None` when
@@ -501,10 +621,39 @@ impl Chain {
         }
     }
 
-    /// Number of movable joints that move a link (those at or above it).
+    /// For a serial chain: the number of movable joints that move a link
+    /// (joints `0..n` are those at or above it). On a tree the joints that
+    /// move a link are not a prefix: use [`Chain::ancestors`].
     #[inline]
     pub fn joints_above(&self, link: LinkId) -> usize {
         self.links[link.0].after.map_or(0, |i| i + 1)
+    }
+
+    /// The movable joints that move `link`, nearest first (each joint's
+    /// index in [`Chain::joints`]).
+    pub fn ancestors(&self, link: LinkId) -> impl Iterator<Item = usize> + '_ {
+        let mut cur = self.links.get(link.0).and_then(|l| l.after);
+        std::iter::from_fn(move || {
+            let i = cur?;
+            cur = self.joints[i].parent;
+            Some(i)
+        })
+    }
+
+    /// The movable joint a link hangs from (`None`: fixed to the base).
+    pub fn link_after(&self, link: LinkId) -> Option<usize> {
+        self.links.get(link.0).and_then(|l| l.after)
+    }
+
+    /// True when every joint's parent is the joint before it (one tip, or
+    /// tips on one path).
+    pub fn is_serial(&self) -> bool {
+        self.serial
+    }
+
+    /// Every tip the chain was cut to (the first is [`Chain::tip`]).
+    pub fn tips(&self) -> &[String] {
+        &self.tips
     }
 
     /// Whether variable `i` is movable joint `i` with multiplier 1 and offset
@@ -518,7 +667,7 @@ impl Chain {
     /// tip origin, written into `out` (column-major, length 6·dof).
     pub fn tip_jacobian_into(&self, state: &KinematicState, out: &mut [f64]) {
         let p = state.tip.translation;
-        self.point_jacobian_into(state, self.joints.len(), &p, out);
+        self.point_jacobian_into(state, self.tip_after, &p, out);
     }
 
     /// Geometric Jacobian of a point fixed in `link` (`point` in link
@@ -531,17 +680,41 @@ impl Chain {
         out: &mut [f64],
     ) {
         let w = self.link_frame(state, link).transform_point(point);
-        self.point_jacobian_into(state, self.joints_above(link), &w, out);
+        self.point_jacobian_into(state, self.links[link.0].after, &w, out);
     }
 
-    /// Jacobian of the world point `w` moved by the first `upto` joints.
+    /// Jacobian of the world point `w` moved by joint `after` and the
+    /// joints above it.
     fn point_jacobian_into(
         &self,
         state: &KinematicState,
-        upto: usize,
+        after: Option<usize>,
         w: &Vector3<f64>,
         out: &mut [f64],
     ) {
+        if !self.serial {
+            out.fill(0.0);
+            let mut cur = after;
+            while let Some(i) = cur {
+                let j = &self.joints[i];
+                let z = &state.axes[i];
+                let col = &mut out[6 * j.variable..6 * j.variable + 6];
+                let m = j.multiplier;
+                if j.angular {
+                    let l = z.cross(&(w - state.frames[i + 1].translation));
+                    for (c, v) in col.iter_mut().zip([l.x, l.y, l.z, z.x, z.y, z.z]) {
+                        *c += m * v;
+                    }
+                } else {
+                    for (c, v) in col.iter_mut().zip([z.x, z.y, z.z]) {
+                        *c += m * v;
+                    }
+                }
+                cur = j.parent;
+            }
+            return;
+        }
+        let upto = after.map_or(0, |i| i + 1);
         if self.has_identity_map() {
             // identity map (no eliminated mimics): write each column once
             let (moving, still) = out.split_at_mut((6 * upto).min(out.len()));
@@ -646,8 +819,14 @@ fn align_frames(joints: &mut [ChainJoint]) -> (Matrix3<f64>, Vec<Matrix3<f64>>) 
     const EPS: f64 = 1e-15;
     let mut start = Matrix3::identity();
     let mut aligns: Vec<Matrix3<f64>> = Vec::with_capacity(joints.len());
+    // Whether the frame of joint k (None: the base) was already turned about
+    // its z axis for a child: a second child (another branch) then turns
+    // itself instead (`pre`).
+    let mut turned = vec![false; joints.len()];
+    let mut start_turned = false;
     for i in 0..joints.len() {
-        let prev = aligns.last().copied().unwrap_or(start);
+        let parent = joints[i].parent;
+        let prev = parent.map_or(start, |k| aligns[k]);
         let mut m = prev.transpose() * joints[i].origin.rotation;
         let mut w = m * joints[i].axis;
         let s = w.x.hypot(w.y);
@@ -656,18 +835,45 @@ fn align_frames(joints: &mut [ChainJoint]) -> (Matrix3<f64>, Vec<Matrix3<f64>>) 
             let (ca, sa) = (-w.y / s, w.x / s);
             let rz = Matrix3::new(ca, -sa, 0.0, sa, ca, 0.0, 0.0, 0.0, 1.0);
             if sa.abs() > EPS || ca < 0.0 {
-                match i.checked_sub(1) {
-                    Some(k) => {
+                let free = match parent {
+                    Some(k) => !turned[k],
+                    None => !start_turned,
+                };
+                match (parent, free) {
+                    (Some(k), true) => {
                         joints[k].delta += sa.atan2(ca);
                         aligns[k] *= rz;
+                        turned[k] = true;
                     }
-                    None => start = rz,
+                    (None, true) => {
+                        start = rz;
+                        start_turned = true;
+                    }
+                    (_, false) => joints[i].pre = Some((ca, sa)),
                 }
                 m = rz.transpose() * m;
                 w = rz.transpose() * w;
+            } else if let Some(k) = parent {
+                // This child needs no turn: later children must not turn
+                // the parent either.
+                turned[k] = true;
+            } else {
+                start_turned = true;
             }
+        } else if let Some(k) = parent {
+            turned[k] = true;
+        } else {
+            start_turned = true;
         }
-        let prev = aligns.last().copied().unwrap_or(start);
+        // The frame this joint's translation and tilt start from: the
+        // parent's stored frame, turned by `pre` when present.
+        let prev = {
+            let p = parent.map_or(start, |k| aligns[k]);
+            match joints[i].pre {
+                Some((ca, sa)) => p * Matrix3::new(ca, -sa, 0.0, sa, ca, 0.0, 0.0, 0.0, 1.0),
+                None => p,
+            }
+        };
         // w = (0, −sin b, cos b) with b ∈ [0, π]
         let (mut cb, mut sb) = (w.z, -w.y);
         if sb.abs() <= EPS {
@@ -721,6 +927,160 @@ mod tests {
         for (i, (x, y)) in a.iter().zip(b).enumerate() {
             assert!((x - y).abs() <= tol, "index {i}: {x} vs {y}\n{a:?}\n{b:?}");
         }
+    }
+
+    /// The plain URDF product of every link below the root (`values` by
+    /// joint name), independent of the chain's aligned frames.
+    fn urdf_frames(robot: &Robot, values: &[(String, f64)]) -> Vec<(String, Frame)> {
+        let root = robot.root().unwrap().to_string();
+        let mut out = vec![(root, Frame::identity())];
+        loop {
+            let mut added = false;
+            for j in &robot.joints {
+                if out.iter().any(|(n, _)| *n == j.child) {
+                    continue;
+                }
+                let Some(parent) = out.iter().find(|(n, _)| *n == j.parent).map(|x| x.1) else {
+                    continue;
+                };
+                let v = values
+                    .iter()
+                    .find(|(n, _)| *n == j.name)
+                    .map_or(0.0, |x| x.1);
+                let axis = nalgebra::Unit::new_normalize(j.axis);
+                let motion = match j.kind {
+                    JointKind::Revolute | JointKind::Continuous => Frame::new(
+                        *nalgebra::Rotation3::from_axis_angle(&axis, v).matrix(),
+                        Vector3::zeros(),
+                    ),
+                    JointKind::Prismatic => Frame::new(Matrix3::identity(), axis.into_inner() * v),
+                    _ => Frame::identity(),
+                };
+                out.push((j.child.clone(), parent.compose(&j.origin).compose(&motion)));
+                added = true;
+            }
+            if !added {
+                return out;
+            }
+        }
+    }
+
+    /// Random trees (branches at joints and at the base, random axes and
+    /// origins, prismatic joints, fixed links): every link frame equals the
+    /// URDF product, so the second branch's `pre` turn and the reloads are
+    /// right. A serial chain never needs them; this test would fail with
+    /// `pre` ignored (checked by hand when written).
+    #[test]
+    fn random_trees_equal_the_urdf_product() {
+        let mut rng = crate::rng::SplitMix64::new(11);
+        let mut pre_used = 0;
+        for case in 0..200 {
+            let mut robot = Robot::new("tree").with_link("l0");
+            let n = 3 + (rng.next_u64() % 6) as usize;
+            for k in 1..=n {
+                // parent: any earlier link (a random tree)
+                let parent = (rng.next_u64() % k as u64) as usize;
+                let kind = match rng.next_u64() % 5 {
+                    0 => JointKind::Prismatic,
+                    1 => JointKind::Fixed,
+                    _ => JointKind::Revolute,
+                };
+                let axis = [
+                    rng.range(-1.0, 1.0),
+                    rng.range(-1.0, 1.0),
+                    rng.range(-1.0, 1.0),
+                ];
+                let origin = Frame::from_xyz_rpy(
+                    [
+                        rng.range(-0.5, 0.5),
+                        rng.range(-0.5, 0.5),
+                        rng.range(-0.5, 0.5),
+                    ],
+                    [
+                        rng.range(-3.0, 3.0),
+                        rng.range(-1.5, 1.5),
+                        rng.range(-3.0, 3.0),
+                    ],
+                );
+                robot = robot.with_link(&format!("l{k}")).with_joint(
+                    Joint::new(
+                        &format!("j{k}"),
+                        kind,
+                        &format!("l{parent}"),
+                        &format!("l{k}"),
+                    )
+                    .with_axis(axis)
+                    .with_origin(origin),
+                );
+            }
+            // tips: the leaves
+            let leaves: Vec<String> = robot
+                .links
+                .iter()
+                .filter(|l| !robot.joints.iter().any(|j| &j.parent == *l))
+                .cloned()
+                .collect();
+            let tips: Vec<&str> = leaves.iter().map(String::as_str).collect();
+            let chain = robot.tree(None, &tips, MimicMode::Constraint).unwrap();
+            pre_used += chain.joints().iter().filter(|j| j.pre.is_some()).count();
+            let q: Vec<f64> = (0..chain.dof()).map(|_| rng.range(-2.0, 2.0)).collect();
+            let mut s = chain.state();
+            chain.update(&mut s, &q).unwrap();
+            let values: Vec<(String, f64)> = chain
+                .variable_names()
+                .map(str::to_string)
+                .zip(q.iter().copied())
+                .collect();
+            for (name, expected) in urdf_frames(&robot, &values) {
+                let Some(id) = chain.link_id(&name) else {
+                    continue;
+                };
+                let f = chain.link_frame(&s, id);
+                assert!(
+                    (f.translation - expected.translation).norm() < 1e-12
+                        && (f.rotation - expected.rotation).norm() < 1e-12,
+                    "case {case}, link {name}"
+                );
+            }
+            let first = chain.link_id(tips[0]).unwrap();
+            assert!((s.tip().translation - chain.link_frame(&s, first).translation).norm() < 1e-12);
+            // An elevation across two branches: its gradient (the walk over
+            // both links' ancestors) against central differences.
+            if tips.len() >= 2 && chain.dof() > 0 {
+                let e = crate::constraint::Elevation::new(
+                    &chain,
+                    tips[0],
+                    tips[tips.len() - 1],
+                    [0.3, -0.2, -1.0],
+                )
+                .unwrap();
+                let mut g = vec![0.0; chain.dof()];
+                let beta = e.value_gradient(&chain, &s, &mut g);
+                if (0.05..std::f64::consts::PI - 0.05).contains(&beta) {
+                    let mut s2 = chain.state();
+                    for k in 0..chain.dof() {
+                        let h = 1e-6;
+                        let mut qp = q.clone();
+                        qp[k] += h;
+                        chain.update(&mut s2, &qp).unwrap();
+                        let up = e.value(&chain, &s2);
+                        qp[k] -= 2.0 * h;
+                        chain.update(&mut s2, &qp).unwrap();
+                        let down = e.value(&chain, &s2);
+                        let fd = (up - down) / (2.0 * h);
+                        assert!(
+                            (fd - g[k]).abs() < 1e-6,
+                            "case {case}, joint {k}: {fd} vs {}",
+                            g[k]
+                        );
+                    }
+                }
+            }
+        }
+        assert!(
+            pre_used > 20,
+            "the random trees exercised `pre` {pre_used} times"
+        );
     }
 
     #[test]
@@ -883,13 +1243,10 @@ mod tests {
             let chain = robot.chain(None, "b", mode).unwrap();
             assert_eq!(chain.dof(), 1);
             assert!(
-                chain
-                    .warnings()
-                    .iter()
-                    .any(|w| {
-                        let w = w.to_string();
-                        w.contains("'on'") && w.contains("'off'")
-                    }),
+                chain.warnings().iter().any(|w| {
+                    let w = w.to_string();
+                    w.contains("'on'") && w.contains("'off'")
+                }),
                 "{:?}",
                 chain.warnings()
             );

@@ -272,7 +272,11 @@ pub type Result<T, E = ModelError> = std::result::Result<T, E>;
 
 /// Checks that a run-time slice has the expected length and only finite
 /// values.
-pub(crate) fn check_input(what: &'static str, v: &[f64], expected: usize) -> Result<(), SolveError> {
+pub(crate) fn check_input(
+    what: &'static str,
+    v: &[f64],
+    expected: usize,
+) -> Result<(), SolveError> {
     if v.len() != expected {
         return Err(SolveError::Dimension {
             what,

@@ -170,6 +170,34 @@ impl Robot {
     /// # Ok::<(), jointly_core::Error>(())
     /// ```
     pub fn chain(&self, base: Option<&str>, tip: &str, mimic: MimicMode) -> Result<Chain> {
+        self.tree(base, &[tip], mimic)
+    }
+
+    /// Cuts the tree of the paths from `base` (default: the root link) to
+    /// every link of `tips`: the joints they share appear once, and the
+    /// first tip is the chain's [`Chain::tip`]. With one tip this is
+    /// [`Robot::chain`].
+    ///
+    /// # Errors
+    /// Unknown links, a tip not below the base, no tip, or an unsupported
+    /// joint type on a path.
+    ///
+    /// # Examples
+    /// ```
+    /// use jointly_core::{Frame, Joint, JointKind, MimicMode, Robot};
+    /// let robot = Robot::new("two arms")
+    ///     .with_link("trunk").with_link("torso").with_link("l").with_link("r")
+    ///     .with_joint(Joint::new("waist", JointKind::Revolute, "trunk", "torso"))
+    ///     .with_joint(Joint::new("left", JointKind::Revolute, "torso", "l")
+    ///         .with_origin(Frame::from_xyz_rpy([0.0, 0.3, 0.0], [0.0; 3])))
+    ///     .with_joint(Joint::new("right", JointKind::Revolute, "torso", "r")
+    ///         .with_origin(Frame::from_xyz_rpy([0.0, -0.3, 0.0], [0.0; 3])));
+    /// let tree = robot.tree(None, &["l", "r"], MimicMode::Constraint)?;
+    /// assert_eq!(tree.dof(), 3); // the waist appears once
+    /// assert!(!tree.is_serial());
+    /// # Ok::<(), jointly_core::ModelError>(())
+    /// ```
+    pub fn tree(&self, base: Option<&str>, tips: &[&str], mimic: MimicMode) -> Result<Chain> {
         let idx = self.index()?;
         let base = match base {
             Some(b) => b,
@@ -181,36 +209,46 @@ impl Robot {
                 link: base.to_string(),
             });
         };
-        let Some(&tip_i) = idx.link_index.get(tip) else {
+        if tips.is_empty() {
             return Err(Error::UnknownChainLink {
                 role: "tip",
-                link: tip.to_string(),
+                link: String::new(),
             });
-        };
-        // Walk up from the tip to the base.
-        let mut path = Vec::new();
-        let mut link = tip_i;
-        while link != base_i {
-            let Some(ji) = idx.parent_joint[link] else {
-                return Err(Error::TipNotBelowBase {
-                    base: base.to_string(),
-                    tip: tip.to_string(),
+        }
+        let mut paths = Vec::with_capacity(tips.len());
+        for &tip in tips {
+            let Some(&tip_i) = idx.link_index.get(tip) else {
+                return Err(Error::UnknownChainLink {
+                    role: "tip",
+                    link: tip.to_string(),
                 });
             };
-            path.push(ji);
-            link = idx.link_index[self.joints[ji].parent.as_str()];
-        }
-        path.reverse();
-        for &ji in &path {
-            let j = &self.joints[ji];
-            if let JointKind::Unsupported(kind) = &j.kind {
-                return Err(Error::UnsupportedJoint {
-                    joint: j.name.clone(),
-                    kind: kind.clone(),
-                });
+            // Walk up from the tip to the base.
+            let mut path = Vec::new();
+            let mut link = tip_i;
+            while link != base_i {
+                let Some(ji) = idx.parent_joint[link] else {
+                    return Err(Error::TipNotBelowBase {
+                        base: base.to_string(),
+                        tip: tip.to_string(),
+                    });
+                };
+                path.push(ji);
+                link = idx.link_index[self.joints[ji].parent.as_str()];
             }
+            path.reverse();
+            for &ji in &path {
+                let j = &self.joints[ji];
+                if let JointKind::Unsupported(kind) = &j.kind {
+                    return Err(Error::UnsupportedJoint {
+                        joint: j.name.clone(),
+                        kind: kind.clone(),
+                    });
+                }
+            }
+            paths.push(path);
         }
-        Chain::from_path(self, &idx, base, &path, mimic)
+        Chain::from_paths(self, &idx, base, tips, &paths, mimic)
     }
 }
 

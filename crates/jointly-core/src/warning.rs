@@ -155,10 +155,9 @@ impl Warning {
 impl fmt::Display for Warning {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Self::NoLimits { joint } => write!(
-                f,
-                "joint '{joint}' has no <limit>: treated as unlimited"
-            ),
+            Self::NoLimits { joint } => {
+                write!(f, "joint '{joint}' has no <limit>: treated as unlimited")
+            }
             Self::MimicLimitsContradict {
                 joint,
                 source,
@@ -238,7 +237,10 @@ mod tests {
             },
         };
         let m = w.to_string();
-        assert!(m.contains("'shoulder'") && m.contains("1718.87°") && m.contains("rad"), "{m}");
+        assert!(
+            m.contains("'shoulder'") && m.contains("1718.87°") && m.contains("rad"),
+            "{m}"
+        );
         assert_eq!(w.joint(), Some("shoulder"));
         let w = Warning::SeedClamped {
             joint: "slide".into(),

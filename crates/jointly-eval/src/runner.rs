@@ -144,7 +144,13 @@ pub fn track(
 ) -> Result<Run, Error> {
     let settings = settings.with_dt(time_step(trajectory));
     let mut solver = (spec.build)(Arc::clone(model), settings)?;
-    track_with(model, solver.as_mut(), spec.name.clone(), trajectory, progress)
+    track_with(
+        model,
+        solver.as_mut(),
+        spec.name.clone(),
+        trajectory,
+        progress,
+    )
 }
 
 /// Tracks `trajectory` with an already built `solver` from the model's home

@@ -7,9 +7,7 @@
 use std::sync::Arc;
 
 use jointly_core::solver::linalg::GramPinv;
-use jointly_core::solver::{
-    IkSolver, Infeasibility, Pinv, Settings, Status, StepRule, Workspace,
-};
+use jointly_core::solver::{IkSolver, Infeasibility, Pinv, Settings, Status, StepRule, Workspace};
 use jointly_core::{Model, ModelError};
 
 use crate::{QpError, QpOptions, QpProblem, QpStep};

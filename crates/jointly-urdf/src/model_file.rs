@@ -42,7 +42,9 @@ use std::collections::{BTreeMap, HashMap};
 use jointly_core::constraint::{
     Elevation, Input, JointEquality, Linear, Mirror, Polynomial, Units,
 };
-use jointly_core::{Chain, ConstraintSet, JointKind, MimicMode, Model, Robot, Task, TaskKind, Warning};
+use jointly_core::{
+    Chain, ConstraintSet, JointKind, MimicMode, Model, Robot, Task, TaskKind, Warning,
+};
 use serde::Deserialize;
 use toml::Spanned;
 

@@ -53,8 +53,9 @@ impl Elevation {
         }
         let (from_id, to_id) = (chain.require_link(from)?, chain.require_link(to)?);
         let upto = chain.joints_above(from_id).max(chain.joints_above(to_id));
-        let simple =
-            chain.has_identity_map() && chain.joints()[..upto].iter().all(|j| j.is_angular());
+        let simple = chain.is_serial()
+            && chain.has_identity_map()
+            && chain.joints()[..upto].iter().all(|j| j.is_angular());
         Ok(Self {
             from: from_id,
             to: to_id,
@@ -120,14 +121,24 @@ impl Elevation {
             }
             return beta;
         }
+        // General path (prismatic joints, eliminated mimics, trees): walk
+        // the joints above `to` and above `from` together, nearest first
+        // (a parent's index is below its children's).
         g.fill(0.0);
-        let rows = chain.joints()[..upto]
-            .iter()
-            .zip(state.axes())
-            .zip(state.joint_frames());
-        for (i, ((j, z), frame)) in rows.enumerate() {
-            let on_to = i < n_to;
-            let on_from = i < n_from;
+        let joints = chain.joints();
+        let frames = state.joint_frames();
+        let axes = state.axes();
+        let mut a = chain.link_after(self.to);
+        let mut b = chain.link_after(self.from);
+        loop {
+            let i = match (a, b) {
+                (None, None) => break,
+                (Some(x), None) | (None, Some(x)) => x,
+                (Some(x), Some(y)) => x.max(y),
+            };
+            let (on_to, on_from) = (a == Some(i), b == Some(i));
+            let j = &joints[i];
+            let z = &axes[i];
             let d = if on_to && on_from {
                 if j.is_angular() {
                     z.dot(&both_x_g)
@@ -135,7 +146,7 @@ impl Elevation {
                     0.0
                 }
             } else if j.is_angular() {
-                let pj_x_g = frame.translation.cross(&g_v);
+                let pj_x_g = frames[i].translation.cross(&g_v);
                 if on_to {
                     z.dot(&(to_x_g - pj_x_g))
                 } else {
@@ -148,6 +159,12 @@ impl Elevation {
             };
             if let Some(gv) = g.get_mut(j.variable) {
                 *gv += j.multiplier * d;
+            }
+            if on_to {
+                a = j.parent;
+            }
+            if on_from {
+                b = j.parent;
             }
         }
         beta

@@ -84,7 +84,10 @@ impl Projector {
             // Δ = Cᵀ (CCᵀ + 1e-12 I)⁻¹ c.
             for i in 0..p {
                 for j in 0..=i {
-                    let d = dot(&self.rows[i * n..(i + 1) * n], &self.rows[j * n..(j + 1) * n]);
+                    let d = dot(
+                        &self.rows[i * n..(i + 1) * n],
+                        &self.rows[j * n..(j + 1) * n],
+                    );
                     self.block[i * p + j] = d;
                     self.block[j * p + i] = d;
                 }

@@ -159,7 +159,11 @@ impl Differential {
     /// # Errors
     /// Invalid settings, or a model with several priority levels (the
     /// paper's methods solve one task level; use `priority`).
-    pub fn new(model: &Model, method: DiffMethod, settings: DiffSettings) -> Result<Self, ModelError> {
+    pub fn new(
+        model: &Model,
+        method: DiffMethod,
+        settings: DiffSettings,
+    ) -> Result<Self, ModelError> {
         settings.validate()?;
         if model.levels() > 1 {
             return Err(ModelError::Unsupported {
@@ -171,7 +175,11 @@ impl Differential {
             });
         }
         let n = model.dof();
-        let rows: usize = model.tasks().iter().map(|t| t.max_rows(model.chain())).sum();
+        let rows: usize = model
+            .tasks()
+            .iter()
+            .map(|t| t.max_rows(model.chain()))
+            .sum();
         let rows = rows.max(1);
         let stack = (settings.limit_aware && method != DiffMethod::Jik).then(|| Stack::new(model));
         Ok(Self {

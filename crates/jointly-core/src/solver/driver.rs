@@ -148,7 +148,11 @@ impl<R: StepRule> IkSolver<R> {
     ///
     /// # Errors
     /// q of the wrong length or non-finite, or a target that does not fit.
-    pub fn evaluate_errors(&mut self, q: &[f64], target: &Target) -> Result<&Workspace, SolveError> {
+    pub fn evaluate_errors(
+        &mut self,
+        q: &[f64],
+        target: &Target,
+    ) -> Result<&Workspace, SolveError> {
         self.ws.check(&self.model, q, target)?;
         self.ws.evaluate_errors(&self.model, q, target)?;
         Ok(&self.ws)

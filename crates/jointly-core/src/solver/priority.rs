@@ -31,9 +31,9 @@
 
 use super::driver::StepRule;
 use super::linalg::Pinv;
-use super::sns::Stack;
 use super::report::{Infeasibility, Status};
 use super::settings::{non_negative, positive};
+use super::sns::Stack;
 use super::workspace::Workspace;
 use crate::error::ModelError;
 use crate::model::Model;

@@ -176,7 +176,10 @@ impl TaskErrors {
     }
     /// (name, errors) pairs.
     pub fn iter(&self) -> impl Iterator<Item = (&str, &TaskError)> {
-        self.names.iter().map(String::as_str).zip(self.values.iter())
+        self.names
+            .iter()
+            .map(String::as_str)
+            .zip(self.values.iter())
     }
     /// The errors of the task named `name`.
     pub fn get(&self, name: &str) -> Option<&TaskError> {

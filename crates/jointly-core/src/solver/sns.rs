@@ -181,10 +181,7 @@ impl Stack {
         if !(norm > RANK_TOL * reference.max(1e-300) && norm > 1e-300) {
             return false;
         }
-        for (d, s) in self.basis[len * n..(len + 1) * n]
-            .iter_mut()
-            .zip(&self.v)
-        {
+        for (d, s) in self.basis[len * n..(len + 1) * n].iter_mut().zip(&self.v) {
             *d = s / norm;
         }
         true
@@ -359,4 +356,3 @@ impl Stack {
         }
     }
 }
-

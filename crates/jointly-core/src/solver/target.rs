@@ -257,7 +257,11 @@ impl Target {
                 TaskKind::Pose | TaskKind::Orientation if goal.orientation.is_none() => {
                     return Err(mismatch(format!(
                         "it is {} task but the goal has no orientation: give a quaternion (x,y,z,qw,qx,qy,qz), or solve for position only (model file `task = \"position\"`, CLI `--task position`)",
-                        if task.kind() == TaskKind::Pose { "a pose" } else { "an orientation" }
+                        if task.kind() == TaskKind::Pose {
+                            "a pose"
+                        } else {
+                            "an orientation"
+                        }
                     )));
                 }
                 TaskKind::Position | TaskKind::Pose if !goal.has_position_rows() => {

@@ -204,7 +204,12 @@ impl Workspace {
     ///
     /// # Errors
     /// q of the wrong length or non-finite.
-    pub fn evaluate(&mut self, model: &Model, q: &[f64], target: &Target) -> Result<(), SolveError> {
+    pub fn evaluate(
+        &mut self,
+        model: &Model,
+        q: &[f64],
+        target: &Target,
+    ) -> Result<(), SolveError> {
         self.evaluate_with(model, q, target, true, true)
     }
 
@@ -244,8 +249,7 @@ impl Workspace {
                     let Some(goal) = target.goal(slot.goal) else {
                         continue;
                     };
-                    let (Some(link), true) = (slot.link, slot.goal < self.link_errors.len())
-                    else {
+                    let (Some(link), true) = (slot.link, slot.goal < self.link_errors.len()) else {
                         continue;
                     };
                     let frame = if slot.is_tip {

@@ -27,9 +27,9 @@ mod sampling;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-pub use batch::{Seeds, solve_sequential};
 #[cfg(feature = "parallel")]
 pub use batch::solve_batch;
+pub use batch::{Seeds, solve_sequential};
 pub use levenberg::{Levenberg, LevenbergSettings};
 pub use sampling::{mid_range, random_reachable_targets, sample_within_limits};
 

@@ -58,7 +58,11 @@ pub fn mid_range(model: &Model) -> Vec<f64> {
 
 /// Projects `q` onto the constraints and clamps it into the limits; true
 /// when both hold (|c| < 1e-12 and q within the limits).
-pub(crate) fn project_within_limits(model: &Model, projector: &mut Projector, q: &mut [f64]) -> bool {
+pub(crate) fn project_within_limits(
+    model: &Model,
+    projector: &mut Projector,
+    q: &mut [f64],
+) -> bool {
     let chain = model.chain();
     if !projector.project(chain, model.constraints(), q, 1e-12, 30) {
         return false;
