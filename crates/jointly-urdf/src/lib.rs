@@ -10,6 +10,8 @@
 //! one line naming the file, the line when known, and the item at fault.
 //!
 //! Files: `urdf.rs` (URDF → Robot), `model_file.rs` (TOML → Model),
+//! `kinds.rs` (the `[[constraint]]` kinds, extensible), `entry.rs` (a
+//! constraint table with the line of every key),
 //! `shipped.rs` (embedded models), `load.rs` (the entry point),
 //! `error.rs` (the error type).
 //!
@@ -57,13 +59,20 @@
 //! chain removes mimic joints from q.
 #![forbid(unsafe_code)]
 
+pub mod entry;
 pub mod error;
+pub mod kinds;
 pub mod load;
 mod model_file;
 pub mod shipped;
 pub mod urdf;
 
 pub use error::{LoadError, LoadErrorKind};
-pub use load::{LoadOptions, Loaded, leaf_links, load, load_model_str, load_urdf_str};
+pub use kinds::{ConstraintContext, ConstraintKinds, RegisterError};
+pub use load::{
+    LoadOptions, Loaded, leaf_links, load, load_model_str, load_model_str_with, load_urdf_str,
+    load_with,
+};
+pub use model_file::ExperimentDefaults;
 pub use shipped::shipped_names;
 pub use urdf::{UrdfRobot, read_urdf_file, read_urdf_str};

@@ -6,7 +6,8 @@ use std::path::{Path, PathBuf};
 use jointly_core::{MimicMode, Model, Robot, TaskKind};
 
 use crate::error::{LoadError, LoadErrorKind};
-use crate::model_file::{self, Builder, RawModel};
+use crate::kinds::ConstraintKinds;
+use crate::model_file::{self, Builder, ExperimentDefaults, RawModel};
 use crate::shipped;
 use crate::urdf::{UrdfRobot, read_urdf_file, read_urdf_str};
 
@@ -40,6 +41,8 @@ pub struct Loaded {
     pub source: String,
     /// Every warning (the same list as `model.warnings()`).
     pub warnings: Vec<jointly_core::Warning>,
+    /// The model file's `[experiment]` defaults (empty for a bare URDF).
+    pub experiment: ExperimentDefaults,
 }
 
 /// Loads a model from `spec`: a model TOML path (`*.toml`), a bare URDF path
@@ -71,6 +74,19 @@ pub struct Loaded {
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn load(spec: &str, options: &LoadOptions) -> Result<Loaded, LoadError> {
+    load_with(spec, options, &ConstraintKinds::builtin())
+}
+
+/// [`load`] with the constraint kinds of `kinds` (the built-ins plus the
+/// user's, see [`ConstraintKinds::register`]).
+///
+/// # Errors
+/// As [`load`].
+pub fn load_with(
+    spec: &str,
+    options: &LoadOptions,
+    kinds: &ConstraintKinds,
+) -> Result<Loaded, LoadError> {
     let path = Path::new(spec);
     if path.is_file() {
         let is_toml = path
@@ -80,13 +96,13 @@ pub fn load(spec: &str, options: &LoadOptions) -> Result<Loaded, LoadError> {
             .map_err(|e| LoadError::new(spec, LoadErrorKind::Io(e.to_string())))?;
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         return if is_toml {
-            load_model_str(&text, spec, &dir, options)
+            load_model_str_with(&text, spec, &dir, options, kinds)
         } else {
             load_urdf_str(&text, spec, options)
         };
     }
     if let Some(m) = shipped::find(spec) {
-        return load_shipped(m, options);
+        return load_shipped(m, options, kinds);
     }
     if path.exists() {
         return Err(LoadError::new(
@@ -129,7 +145,15 @@ pub fn load_urdf_str(text: &str, file: &str, options: &LoadOptions) -> Result<Lo
         ));
     }
     let raw = RawModel::default();
-    finish(&raw, text, file, &urdf, options, file)
+    finish(
+        &raw,
+        text,
+        file,
+        &urdf,
+        options,
+        file,
+        &ConstraintKinds::builtin(),
+    )
 }
 
 /// Loads a model TOML given as text; `file` names it in errors, and its
@@ -143,6 +167,20 @@ pub fn load_model_str(
     dir: &Path,
     options: &LoadOptions,
 ) -> Result<Loaded, LoadError> {
+    load_model_str_with(text, file, dir, options, &ConstraintKinds::builtin())
+}
+
+/// [`load_model_str`] with the constraint kinds of `kinds`.
+///
+/// # Errors
+/// See [`load`].
+pub fn load_model_str_with(
+    text: &str,
+    file: &str,
+    dir: &Path,
+    options: &LoadOptions,
+    kinds: &ConstraintKinds,
+) -> Result<Loaded, LoadError> {
     let raw = model_file::parse(text, file)?;
     let urdf = urdf_of(&raw, text, file, |name| {
         let p: PathBuf = dir.join(name);
@@ -151,7 +189,7 @@ pub fn load_model_str(
         }
         Ok(UrdfSource::File(p))
     })?;
-    finish(&raw, text, file, &urdf, options, file)
+    finish(&raw, text, file, &urdf, options, file, kinds)
 }
 
 enum UrdfSource {
@@ -184,6 +222,7 @@ fn urdf_of(
 fn load_shipped(
     m: &'static shipped::ShippedModel,
     options: &LoadOptions,
+    kinds: &ConstraintKinds,
 ) -> Result<Loaded, LoadError> {
     let file = format!("{} (shipped)", m.toml_file);
     let raw = model_file::parse(m.toml, &file)?;
@@ -206,6 +245,7 @@ fn load_shipped(
         &urdf,
         options,
         &format!("{} (shipped)", m.name),
+        kinds,
     )
 }
 
@@ -216,12 +256,14 @@ fn finish(
     urdf: &UrdfRobot,
     options: &LoadOptions,
     source: &str,
+    kinds: &ConstraintKinds,
 ) -> Result<Loaded, LoadError> {
     let model = Builder {
         text,
         file,
         urdf,
         options,
+        kinds,
     }
     .build(raw)?;
     let warnings = model.warnings().to_vec();
@@ -230,6 +272,7 @@ fn finish(
         robot: urdf.robot.clone(),
         source: source.to_string(),
         warnings,
+        experiment: raw.experiment(),
     })
 }
 

@@ -1,60 +1,66 @@
-//! The model file (TOML): a URDF, a chain, a task, a home posture and the
-//! joint equality constraints. Every table denies unknown keys; every error
-//! names the file, the line and the item.
+//! The model file (TOML): a URDF, the chain (base, one or several task
+//! links), the tasks, a home posture, the joint equality constraints and
+//! experiment defaults. Every table denies unknown keys; every error names
+//! the file, the line and the item.
 //!
 //! ```toml
 //! name = "arm"
 //! urdf = "arm.urdf"        # relative to this file
 //! base = "base_link"       # optional, default: the URDF root
-//! tip = "tool"
-//! task = "position"        # position | pose (default position)
+//! tip = "tool"             # shorthand for one task on `tip` …
+//! task = "position"        # … of this kind: position | orientation | pose
 //! mimic = "constraint"     # constraint | eliminate (default constraint)
 //!
-//! [home]                   # joint = rad; unlisted joints 0
+//! # … or a stack of tasks (instead of tip/task):
+//! # [[task]]
+//! # link = "tool"          # link tasks: position | orientation | pose
+//! # kind = "pose"
+//! # priority = 1           # 1 = highest after the couplings; levels contiguous
+//! # weight = 1.0           # within the level
+//! # [[task]]
+//! # kind = "posture"       # or joint_limits; no link; optional joints = [..],
+//! # priority = 2           # gain = 1.0, reference = { j1 = 0.2 } (posture)
+//!
+//! [home]                   # joint = rad; unlisted joints: 0 within limits, else mid-range
 //! j1 = 0.3
 //!
+//! [experiment]             # defaults of `track`/`compare` for this model
+//! size = 0.15              # circle diameter / square side (m)
+//!
 //! [[constraint]]
-//! kind = "mirror"          # j2v = -j2
+//! kind = "mirror"          # j2v = -j2 ; also linear, polynomial, and user kinds
 //! joint = "j2v"
 //! of = "j2"
-//!
-//! [[constraint]]
-//! kind = "linear"          # j4 = Σ multiplier·source + offset
-//! joint = "j4"
-//! sources = [{ joint = "j2", multiplier = -1.0 }, { joint = "j3", multiplier = -1.0 }]
-//! offset = 0.0
-//!
-//! [[constraint]]
-//! kind = "polynomial"      # joint = Σ coefficients[k]·u^k, in `units`
-//! joint = "j1"
-//! units = "deg"            # deg | rad, required
-//! coefficients = [0.0, 0.085, 0.0036]
-//! input = { kind = "elevation", from = "gh", to = "elbow", reference = [0, 0, -1] }
-//! # or input = { kind = "joint", joint = "j3" }
 //! ```
 //!
 //! In `mimic = "constraint"` mode every URDF `<mimic>` joint on the chain
 //! whose source is on the chain becomes a `Linear` constraint (named after
-//! the mimic joint), placed before the file's constraints.
+//! the mimic joint), placed before the file's constraints. The
+//! `[[constraint]]` kinds are a table of parse functions
+//! ([`crate::ConstraintKinds`]).
 
 use std::collections::{BTreeMap, HashMap};
+use std::sync::Arc;
 
-use jointly_core::constraint::{
-    Elevation, Input, JointEquality, Linear, Mirror, Polynomial, Units,
-};
 use jointly_core::{
-    Chain, ConstraintSet, JointKind, MimicMode, Model, Robot, Task, TaskKind, Warning,
+    Chain, ConstraintSet, JointEquality, MimicMode, Model, ModelError, Robot, Task, TaskKind,
+    Warning,
 };
 use serde::Deserialize;
 use toml::Spanned;
+use toml::de::{DeTable, DeValue};
 
+use crate::entry::Entry;
 use crate::error::{LoadError, LoadErrorKind, line_of, one_line};
+use crate::kinds::{ConstraintKinds, check_joint};
 use crate::load::LoadOptions;
 use crate::urdf::UrdfRobot;
 
 type S<T> = Spanned<T>;
 
-/// The model file as written (spans kept for error lines).
+/// The model file as written (spans kept for error lines). The
+/// `[[constraint]]` tables are read separately, with every key's span
+/// ([`constraint_entries`]).
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawModel {
@@ -62,41 +68,102 @@ pub(crate) struct RawModel {
     urdf: Option<S<String>>,
     base: Option<S<String>>,
     tip: Option<S<String>>,
-    task: Option<S<String>>,
+    task: Option<S<RawTasks>>,
     mimic: Option<S<String>>,
     home: Option<BTreeMap<S<String>, S<f64>>>,
-    #[serde(default)]
-    constraint: Vec<S<RawConstraint>>,
+    experiment: Option<S<RawExperiment>>,
+    /// Present when the file has `[[constraint]]` tables (read with their
+    /// key spans by `constraint_entries`).
+    constraint: Option<toml::Value>,
 }
 
+/// `task = "pose"` (the shorthand) or `[[task]]` tables.
+#[derive(Debug)]
+enum RawTasks {
+    Kind(String),
+    List(Vec<S<RawTask>>),
+}
+
+impl<'de> Deserialize<'de> for RawTasks {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = RawTasks;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(
+                    "a task kind (\"position\", \"orientation\", \"pose\") or [[task]] tables",
+                )
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<RawTasks, E> {
+                Ok(RawTasks::Kind(v.to_string()))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> Result<RawTasks, A::Error> {
+                let mut v = Vec::new();
+                while let Some(t) = seq.next_element::<S<RawTask>>()? {
+                    v.push(t);
+                }
+                Ok(RawTasks::List(v))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// A number written as a TOML integer or float.
+#[derive(Debug, Clone, Copy)]
+struct Num(f64);
+
+impl<'de> Deserialize<'de> for Num {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = Num;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a number")
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<Num, E> {
+                Ok(Num(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Num, E> {
+                Ok(Num(v as f64))
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<Num, E> {
+                Ok(Num(v))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// One `[[task]]`.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawConstraint {
+struct RawTask {
     kind: Option<S<String>>,
-    joint: Option<S<String>>,
-    of: Option<S<String>>,
-    sources: Option<S<Vec<RawSource>>>,
-    offset: Option<S<f64>>,
-    units: Option<S<String>>,
-    coefficients: Option<S<Vec<S<f64>>>>,
-    input: Option<S<RawInput>>,
+    link: Option<S<String>>,
+    name: Option<S<String>>,
+    priority: Option<S<i64>>,
+    weight: Option<S<Num>>,
+    gain: Option<S<Num>>,
+    joints: Option<S<Vec<String>>>,
+    reference: Option<S<BTreeMap<String, S<Num>>>>,
 }
 
+/// `[experiment]`: defaults of the built-in trajectories for this model.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawSource {
-    joint: S<String>,
-    multiplier: Option<S<f64>>,
+struct RawExperiment {
+    size: Option<S<Num>>,
 }
 
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawInput {
-    kind: Option<S<String>>,
-    joint: Option<S<String>>,
-    from: Option<S<String>>,
-    to: Option<S<String>>,
-    reference: Option<S<Vec<S<f64>>>>,
+/// Defaults a model file gives the experiments (`track`, `compare`).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ExperimentDefaults {
+    /// Circle diameter / square side (m) that fits this robot's workspace.
+    pub size: Option<f64>,
 }
 
 /// Parses the TOML text; `file` names it in errors.
@@ -112,6 +179,47 @@ pub(crate) fn parse(text: &str, file: &str) -> Result<RawModel, LoadError> {
         }
         LoadError::at(file, line, LoadErrorKind::Toml(msg))
     })
+}
+
+/// The `[[constraint]]` tables with every key's span (the text parsed
+/// again: serde's spans stop at the table).
+fn constraint_tables<'a>(text: &'a str, file: &str) -> Result<Spanned<DeTable<'a>>, LoadError> {
+    DeTable::parse(text).map_err(|e| {
+        let line = e.span().map(|s| line_of(text, s.start));
+        LoadError::at(file, line, LoadErrorKind::Toml(toml_message(e.message())))
+    })
+}
+
+fn constraint_entries<'a>(
+    doc: &'a DeTable<'a>,
+    text: &'a str,
+    file: &'a str,
+) -> Result<Vec<Entry<'a>>, LoadError> {
+    let Some((_, v)) = doc
+        .iter()
+        .find(|(k, _)| k.get_ref().as_ref() == "constraint")
+    else {
+        return Ok(Vec::new());
+    };
+    let DeValue::Array(a) = v.get_ref() else {
+        return Err(LoadError::at(
+            file,
+            Some(line_of(text, v.span().start)),
+            LoadErrorKind::Toml("'constraint' must be [[constraint]] tables".into()),
+        ));
+    };
+    let mut out = Vec::with_capacity(a.len());
+    for x in a.iter() {
+        let DeValue::Table(t) = x.get_ref() else {
+            return Err(LoadError::at(
+                file,
+                Some(line_of(text, x.span().start)),
+                LoadErrorKind::Toml("'constraint' must be [[constraint]] tables".into()),
+            ));
+        };
+        out.push(Entry::new(t, x.span().start, text, file));
+    }
+    Ok(out)
 }
 
 /// Adds the key (duplicate keys) or the offending line (wrong types, syntax)
@@ -164,6 +272,17 @@ impl RawModel {
     pub(crate) fn urdf(&self) -> Option<&S<String>> {
         self.urdf.as_ref()
     }
+
+    /// The `[experiment]` defaults.
+    pub(crate) fn experiment(&self) -> ExperimentDefaults {
+        ExperimentDefaults {
+            size: self
+                .experiment
+                .as_ref()
+                .and_then(|e| e.get_ref().size.as_ref())
+                .map(|s| s.get_ref().0),
+        }
+    }
 }
 
 /// Builds the model from the parsed file and its URDF.
@@ -172,11 +291,18 @@ pub(crate) struct Builder<'a> {
     pub file: &'a str,
     pub urdf: &'a UrdfRobot,
     pub options: &'a LoadOptions,
+    pub kinds: &'a ConstraintKinds,
 }
 
 /// Where a dependent joint was made dependent (for "dependent twice").
 struct Origin {
     what: String,
+    line: Option<usize>,
+}
+
+/// A link task of the file (or of the shorthand), with where it was given.
+struct LinkGoal {
+    link: String,
     line: Option<usize>,
 }
 
@@ -197,63 +323,6 @@ impl Builder<'_> {
         &self.urdf.robot
     }
 
-    /// Checks a joint name used by a constraint: it exists, is movable and on
-    /// the chain.
-    fn check_joint(&self, chain: &Chain, name: &S<String>) -> Result<(), LoadError> {
-        let n = name.get_ref();
-        let Some(j) = self.robot().joint(n) else {
-            return Err(self.err(Some(name), LoadErrorKind::UnknownJoint(n.clone())));
-        };
-        match &j.kind {
-            JointKind::Fixed => {
-                return Err(self.err(
-                    Some(name),
-                    LoadErrorKind::Invalid(format!(
-                        "joint '{n}' is a fixed joint: it cannot take part in a constraint"
-                    )),
-                ));
-            }
-            JointKind::Unsupported(k) => {
-                return Err(self.err(
-                    Some(name),
-                    LoadErrorKind::Invalid(format!(
-                        "joint '{n}' is a {k} joint: it cannot take part in a constraint"
-                    )),
-                ));
-            }
-            _ => {}
-        }
-        if !chain.joints().iter().any(|cj| &cj.name == n) {
-            return Err(self.err(
-                Some(name),
-                LoadErrorKind::Invalid(format!(
-                    "joint '{n}' is not on the chain '{}' -> '{}'",
-                    chain.base(),
-                    chain.tip()
-                )),
-            ));
-        }
-        Ok(())
-    }
-
-    fn check_link(&self, chain: &Chain, name: &S<String>) -> Result<(), LoadError> {
-        let n = name.get_ref();
-        if !self.robot().links.iter().any(|l| l == n) {
-            return Err(self.err(Some(name), LoadErrorKind::UnknownLink(n.clone())));
-        }
-        if chain.link_id(n).is_none() {
-            return Err(self.err(
-                Some(name),
-                LoadErrorKind::Invalid(format!(
-                    "link '{n}' is not on the chain '{}' -> '{}'",
-                    chain.base(),
-                    chain.tip()
-                )),
-            ));
-        }
-        Ok(())
-    }
-
     fn finite(&self, v: &S<f64>, item: &str, key: &str) -> Result<f64, LoadError> {
         let x = *v.get_ref();
         if x.is_finite() {
@@ -269,42 +338,41 @@ impl Builder<'_> {
         }
     }
 
+    fn number(&self, v: &S<Num>, item: &str, key: &str) -> Result<f64, LoadError> {
+        let x = v.get_ref().0;
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(self.err(
+                Some(v),
+                LoadErrorKind::NonFinite {
+                    item: item.to_string(),
+                    field: format!("value for key '{key}'"),
+                },
+            ))
+        }
+    }
+
+    fn task_kind(&self, t: &S<String>) -> Result<TaskKind, LoadError> {
+        t.get_ref().parse::<TaskKind>().map_err(|_| {
+            self.err(
+                Some(t),
+                unknown(
+                    "task",
+                    t.get_ref(),
+                    "'position', 'orientation', 'pose', 'posture' or 'joint_limits'",
+                ),
+            )
+        })
+    }
+
     /// Builds the model; returns it with the load warnings included.
     pub(crate) fn build(&self, raw: &RawModel) -> Result<Model, LoadError> {
         let opt = self.options;
-        // Chain.
-        let (tip, tip_line) = match (&opt.tip, &raw.tip) {
-            (Some(t), _) => (t.as_str(), None),
-            (None, Some(t)) => (t.get_ref().as_str(), self.line(t)),
-            (None, None) => {
-                return Err(self.err_line(
-                    None,
-                    LoadErrorKind::MissingKey {
-                        key: "tip".into(),
-                        context: String::new(),
-                    },
-                ));
-            }
-        };
         let (base, base_line) = match (&opt.base, &raw.base) {
             (Some(b), _) => (Some(b.as_str()), None),
             (None, Some(b)) => (Some(b.get_ref().as_str()), self.line(b)),
             (None, None) => (None, None),
-        };
-        let task = match (&opt.task, &raw.task) {
-            (Some(t), _) => *t,
-            (None, Some(t)) => match t.get_ref().as_str() {
-                "position" => TaskKind::Position,
-                "pose" => TaskKind::Pose,
-                "orientation" => TaskKind::Orientation,
-                other => {
-                    return Err(self.err(
-                        Some(t),
-                        unknown("task", other, "'position', 'orientation' or 'pose'"),
-                    ));
-                }
-            },
-            (None, None) => TaskKind::Position,
         };
         let mode = match (&opt.mimic, &raw.mimic) {
             (Some(m), _) => *m,
@@ -320,10 +388,126 @@ impl Builder<'_> {
             },
             (None, None) => MimicMode::Constraint,
         };
-        let chain = self.robot().chain(base, tip, mode).map_err(|e| {
+
+        // Tasks: the [[task]] stack, or the tip/task shorthand.
+        let stack: Option<&Vec<S<RawTask>>> = match raw.task.as_ref().map(|t| t.get_ref()) {
+            Some(RawTasks::List(v)) => Some(v),
+            _ => None,
+        };
+        let mut goals: Vec<LinkGoal> = Vec::new();
+        let mut shorthand_kind = TaskKind::Position;
+        if let Some(list) = stack {
+            if let Some(t) = &raw.tip {
+                return Err(self.err(
+                    Some(t),
+                    LoadErrorKind::Invalid(
+                        "give either `tip` (with `task = \"...\"`) or [[task]] tables, not both"
+                            .into(),
+                    ),
+                ));
+            }
+            if opt.tip.is_some() || opt.task.is_some() {
+                return Err(self.err_line(
+                    raw.task.as_ref().and_then(|t| self.line(t)),
+                    LoadErrorKind::Invalid(
+                        "--tip/--task cannot override a model with [[task]] tables".into(),
+                    ),
+                ));
+            }
+            for t in list {
+                let rt = t.get_ref();
+                let Some(kind) = &rt.kind else {
+                    return Err(self.err(
+                        Some(t),
+                        LoadErrorKind::MissingKey {
+                            key: "kind".into(),
+                            context: " in [[task]]".into(),
+                        },
+                    ));
+                };
+                let kind = self.task_kind(kind)?;
+                match (&rt.link, kind.is_link_task()) {
+                    (Some(l), true) => goals.push(LinkGoal {
+                        link: l.get_ref().clone(),
+                        line: self.line(l),
+                    }),
+                    (None, true) => {
+                        return Err(self.err(
+                            Some(t),
+                            LoadErrorKind::MissingKey {
+                                key: "link".into(),
+                                context: format!(" in [[task]] of kind '{kind}'"),
+                            },
+                        ));
+                    }
+                    (Some(l), false) => {
+                        return Err(self.err(
+                            Some(l),
+                            LoadErrorKind::KeyNotAllowed {
+                                key: "link".into(),
+                                context: format!(" for task kind '{kind}' (it acts on joints)"),
+                            },
+                        ));
+                    }
+                    (None, false) => {}
+                }
+            }
+            if goals.is_empty() {
+                return Err(self.err_line(
+                    raw.task.as_ref().and_then(|t| self.line(t)),
+                    LoadErrorKind::Invalid(
+                        "[[task]] needs at least one position, orientation or pose task".into(),
+                    ),
+                ));
+            }
+        } else {
+            let (tip, tip_line) = match (&opt.tip, &raw.tip) {
+                (Some(t), _) => (t.as_str(), None),
+                (None, Some(t)) => (t.get_ref().as_str(), self.line(t)),
+                (None, None) => {
+                    return Err(self.err_line(
+                        None,
+                        LoadErrorKind::MissingKey {
+                            key: "tip".into(),
+                            context: String::new(),
+                        },
+                    ));
+                }
+            };
+            shorthand_kind = match (&opt.task, &raw.task) {
+                (Some(t), _) => *t,
+                (None, Some(t)) => match t.get_ref() {
+                    RawTasks::Kind(k) => match k.as_str() {
+                        "position" => TaskKind::Position,
+                        "pose" => TaskKind::Pose,
+                        "orientation" => TaskKind::Orientation,
+                        other => {
+                            return Err(self.err(
+                                Some(t),
+                                unknown("task", other, "'position', 'orientation' or 'pose'"),
+                            ));
+                        }
+                    },
+                    RawTasks::List(_) => TaskKind::Position,
+                },
+                (None, None) => TaskKind::Position,
+            };
+            goals.push(LinkGoal {
+                link: tip.to_string(),
+                line: tip_line,
+            });
+        }
+
+        // Chain: the tree of the paths to every link task.
+        let tips: Vec<&str> = goals.iter().map(|g| g.link.as_str()).collect();
+        let chain = self.robot().tree(base, &tips, mode).map_err(|e| {
             let line = match &e {
-                jointly_core::ModelError::UnknownChainLink { role: "base", .. } => base_line,
-                _ => tip_line,
+                ModelError::UnknownChainLink { role: "base", .. } => base_line,
+                ModelError::UnknownChainLink { link, .. }
+                | ModelError::TipNotBelowBase { tip: link, .. } => {
+                    goals.iter().find(|g| &g.link == link).and_then(|g| g.line)
+                }
+                _ => goals.first().and_then(|g| g.line),
             };
             self.err_line(line, LoadErrorKind::from(e))
         })?;
@@ -331,31 +515,43 @@ impl Builder<'_> {
         let mut warnings = chain_warnings(self.urdf, &chain);
 
         // Constraints: URDF mimics first, then the file's.
-        let mut items: Vec<Box<dyn JointEquality>> = Vec::new();
+        let mut items: Vec<Arc<dyn JointEquality>> = Vec::new();
         let mut lines: Vec<Option<usize>> = Vec::new();
         let mut owners: HashMap<String, Origin> = HashMap::new();
-        if mode == MimicMode::Constraint {
-            for cj in chain.joints() {
-                let Some(m) = &cj.mimic else { continue };
-                if !chain.joints().iter().any(|o| o.name == m.joint) {
-                    continue;
-                }
-                let c = Linear::new(&chain, &cj.name, &[(&m.joint, m.multiplier)], m.offset)
-                    .map_err(|e| self.err_line(None, LoadErrorKind::from(e)))?;
-                owners.insert(
-                    cj.name.clone(),
-                    Origin {
-                        what: format!("its URDF <mimic> of '{}'", m.joint),
-                        line: None,
-                    },
-                );
-                items.push(Box::new(c));
-                lines.push(None);
-            }
+        for c in ConstraintSet::from_mimics(&chain)
+            .map_err(|e| self.err_line(None, LoadErrorKind::from(e)))?
+            .arcs()
+        {
+            let name = chain.variable_joint(c.dependent()).name.clone();
+            let source = chain
+                .joints()
+                .iter()
+                .find(|j| j.name == name)
+                .and_then(|j| j.mimic.as_ref())
+                .map_or_else(String::new, |m| m.joint.clone());
+            owners.insert(
+                name,
+                Origin {
+                    what: format!("its URDF <mimic> of '{source}'"),
+                    line: None,
+                },
+            );
+            items.push(Arc::clone(c));
+            lines.push(None);
         }
-        for rc in &raw.constraint {
-            let line = self.line(rc);
-            let (c, dep) = self.constraint(&chain, rc.get_ref(), line)?;
+        // (a bare URDF has no model file and no [[constraint]]: `text` is
+        // then the URDF)
+        let doc = match raw.constraint {
+            Some(_) => Some(constraint_tables(self.text, self.file)?),
+            None => None,
+        };
+        let entries = match &doc {
+            Some(d) => constraint_entries(d.get_ref(), self.text, self.file)?,
+            None => Vec::new(),
+        };
+        for entry in entries {
+            let line = Some(entry.line());
+            let (c, dep) = self.kinds.parse(&chain, self.robot(), &entry)?;
             let what = match line {
                 Some(l) => format!("the [[constraint]] at line {l}"),
                 None => "a [[constraint]]".to_string(),
@@ -375,13 +571,16 @@ impl Builder<'_> {
                 ));
             }
             owners.insert(dep, Origin { what, line });
-            items.push(c);
+            items.push(Arc::from(c));
             lines.push(line);
         }
-        let dependents: Vec<String> = items.iter().map(|c| c.name().to_string()).collect();
-        let constraints = ConstraintSet::new(&chain, items).map_err(|e| {
+        let dependents: Vec<String> = items
+            .iter()
+            .map(|c| chain.variable_joint(c.dependent()).name.clone())
+            .collect();
+        let constraints = ConstraintSet::from_arcs(&chain, items).map_err(|e| {
             let line = match &e {
-                jointly_core::ModelError::ConstraintCycle(names) => names
+                ModelError::ConstraintCycle(names) => names
                     .first()
                     .and_then(|first| dependents.iter().position(|d| d == first))
                     .and_then(|k| lines[k]),
@@ -401,7 +600,7 @@ impl Builder<'_> {
             for (name, value) in h {
                 let n = name.get_ref();
                 let v = self.finite(value, "[home]", n)?;
-                self.check_joint(&chain, name)?;
+                check_joint(self.robot(), &chain, n).map_err(|k| self.err(Some(name), k))?;
                 match chain.variable_index(n) {
                     Some(i) => home[i] = v,
                     None => warnings.push(Warning::HomeValueIgnored {
@@ -416,253 +615,136 @@ impl Builder<'_> {
             .as_ref()
             .map(|n| n.get_ref().clone())
             .unwrap_or_else(|| self.robot().name.clone());
-        let tip_name = chain.tip().to_string();
-        let task = Task::link_task(task, &tip_name)
-            .map_err(|e| self.err_line(None, LoadErrorKind::from(e)))?;
+
+        // Tasks.
+        let mut tasks: Vec<(Task, Option<usize>)> = Vec::new();
+        match stack {
+            Some(list) => {
+                for t in list {
+                    tasks.push((self.task(&chain, t, &home)?, self.line(t)));
+                }
+            }
+            None => {
+                let tip = chain.tip().to_string();
+                let task = Task::link_task(shorthand_kind, &tip)
+                    .map_err(|e| self.err_line(None, LoadErrorKind::from(e)))?;
+                tasks.push((task, goals.first().and_then(|g| g.line)));
+            }
+        }
+        let task_lines: Vec<(String, Option<usize>)> = tasks
+            .iter()
+            .map(|(t, l)| (t.name().to_string(), *l))
+            .collect();
         let mut builder = Model::builder(chain)
             .name(&name)
             .without_mimic_constraints()
             .constraint_set(constraints)
-            .task(task)
             .home(home);
+        for (t, _) in tasks {
+            builder = builder.task(t);
+        }
         for w in warnings {
             builder = builder.warning(w);
         }
-        builder
-            .build()
-            .map_err(|e| self.err_line(None, LoadErrorKind::from(e)))
+        builder.build().map_err(|e| {
+            let line = match &e {
+                ModelError::BadTask { task, .. } => task_lines
+                    .iter()
+                    .find(|(n, _)| n == task)
+                    .and_then(|(_, l)| *l),
+                _ => None,
+            };
+            self.err_line(line, LoadErrorKind::from(e))
+        })
     }
 
-    /// One `[[constraint]]`: returns it and its dependent joint name.
-    fn constraint(
-        &self,
-        chain: &Chain,
-        rc: &RawConstraint,
-        line: Option<usize>,
-    ) -> Result<(Box<dyn JointEquality>, String), LoadError> {
-        let missing = |key: &str, context: String| {
-            self.err_line(
-                line,
+    /// One `[[task]]` (its kind and link were checked already).
+    fn task(&self, chain: &Chain, t: &S<RawTask>, home: &[f64]) -> Result<Task, LoadError> {
+        let rt = t.get_ref();
+        let Some(kind) = &rt.kind else {
+            return Err(self.err(
+                Some(t),
                 LoadErrorKind::MissingKey {
-                    key: key.into(),
-                    context,
+                    key: "kind".into(),
+                    context: " in [[task]]".into(),
                 },
-            )
-        };
-        let Some(kind) = &rc.kind else {
-            return Err(missing("kind", " in [[constraint]]".into()));
-        };
-        let Some(joint) = &rc.joint else {
-            return Err(missing(
-                "joint",
-                format!(" in [[constraint]] of kind '{}'", kind.get_ref()),
             ));
         };
-        let dep = joint.get_ref().clone();
-        let item = format!("constraint on joint '{dep}'");
-        let allowed: &[&str] = match kind.get_ref().as_str() {
-            "mirror" => &["of"],
-            "linear" => &["sources", "offset"],
-            "polynomial" => &["units", "coefficients", "input"],
-            other => {
+        let kind = self.task_kind(kind)?;
+        let mut task = match (kind, &rt.link) {
+            (TaskKind::Posture, _) => Task::posture(),
+            (TaskKind::JointLimits, _) => Task::joint_limits(),
+            (k, Some(l)) => Task::link_task(k, l.get_ref())
+                .map_err(|e| self.err(Some(l), LoadErrorKind::from(e)))?,
+            (_, None) => {
                 return Err(self.err(
-                    Some(kind),
-                    unknown(
-                        "constraint kind",
-                        other,
-                        "'mirror', 'linear' or 'polynomial'",
-                    ),
+                    Some(t),
+                    LoadErrorKind::MissingKey {
+                        key: "link".into(),
+                        context: " in [[task]]".into(),
+                    },
                 ));
             }
         };
-        let present: [(&str, Option<usize>); 6] = [
-            ("of", rc.of.as_ref().and_then(|s| self.line(s))),
-            ("sources", rc.sources.as_ref().and_then(|s| self.line(s))),
-            ("offset", rc.offset.as_ref().and_then(|s| self.line(s))),
-            ("units", rc.units.as_ref().and_then(|s| self.line(s))),
-            (
-                "coefficients",
-                rc.coefficients.as_ref().and_then(|s| self.line(s)),
-            ),
-            ("input", rc.input.as_ref().and_then(|s| self.line(s))),
-        ];
-        for (key, at) in present {
-            if at.is_some() && !allowed.contains(&key) {
-                return Err(self.err_line(
-                    at,
+        let item = format!("[[task]] '{}'", task.name());
+        if let Some(n) = &rt.name {
+            task = task.with_name(n.get_ref());
+        }
+        if let Some(p) = &rt.priority {
+            let v = *p.get_ref();
+            let p_u = usize::try_from(v).ok().filter(|&x| x >= 1).ok_or_else(|| {
+                self.err(
+                    Some(p),
+                    LoadErrorKind::Invalid(format!(
+                        "priority of {item} is {v}: priority levels are integers from 1"
+                    )),
+                )
+            })?;
+            task = task.with_priority(p_u);
+        }
+        if let Some(w) = &rt.weight {
+            task = task.with_weight(self.number(w, &item, "weight")?);
+        }
+        if let Some(g) = &rt.gain {
+            task = task.with_gain(self.number(g, &item, "gain")?);
+        }
+        if let Some(j) = &rt.joints {
+            if kind.is_link_task() {
+                return Err(self.err(
+                    Some(j),
                     LoadErrorKind::KeyNotAllowed {
-                        key: key.into(),
-                        context: format!(" for kind '{}' ({item})", kind.get_ref()),
+                        key: "joints".into(),
+                        context: format!(" for task kind '{kind}'"),
                     },
                 ));
             }
+            for n in j.get_ref() {
+                check_joint(self.robot(), chain, n).map_err(|k| self.err(Some(j), k))?;
+            }
+            let names: Vec<&str> = j.get_ref().iter().map(String::as_str).collect();
+            task = task.with_joints(&names);
         }
-        self.check_joint(chain, joint)?;
-        let core = |e: jointly_core::ModelError| self.err(Some(joint), LoadErrorKind::from(e));
-        let c: Box<dyn JointEquality> = match kind.get_ref().as_str() {
-            "mirror" => {
-                let Some(of) = &rc.of else {
-                    return Err(missing("of", format!(" in {item} (kind 'mirror')")));
-                };
-                self.check_joint(chain, of)?;
-                Box::new(Mirror::new(chain, &dep, of.get_ref()).map_err(core)?)
-            }
-            "linear" => {
-                let Some(sources) = &rc.sources else {
-                    return Err(missing("sources", format!(" in {item} (kind 'linear')")));
-                };
-                let mut terms = Vec::new();
-                for s in sources.get_ref() {
-                    self.check_joint(chain, &s.joint)?;
-                    let m = match &s.multiplier {
-                        Some(m) => self.finite(m, &item, "multiplier")?,
-                        None => 1.0,
-                    };
-                    terms.push((s.joint.get_ref().as_str(), m));
-                }
-                let offset = match &rc.offset {
-                    Some(o) => self.finite(o, &item, "offset")?,
-                    None => 0.0,
-                };
-                Box::new(Linear::new(chain, &dep, &terms, offset).map_err(core)?)
-            }
-            _ => {
-                let units = match &rc.units {
-                    None => {
-                        return Err(self.err_line(
-                            line,
-                            LoadErrorKind::Invalid(format!(
-                                "units missing in {item}: write units = \"deg\" or units = \"rad\""
-                            )),
-                        ));
-                    }
-                    Some(u) => match u.get_ref().as_str() {
-                        "deg" => Units::Degrees,
-                        "rad" => Units::Radians,
-                        other => {
-                            return Err(
-                                self.err(Some(u), unknown("units", other, "'deg' or 'rad'"))
-                            );
-                        }
+        if let Some(r) = &rt.reference {
+            if kind != TaskKind::Posture {
+                return Err(self.err(
+                    Some(r),
+                    LoadErrorKind::KeyNotAllowed {
+                        key: "reference".into(),
+                        context: format!(" for task kind '{kind}' (only posture has one)"),
                     },
-                };
-                let coefficients = match &rc.coefficients {
-                    Some(c) if !c.get_ref().is_empty() => c
-                        .get_ref()
-                        .iter()
-                        .map(|v| self.finite(v, &item, "coefficients"))
-                        .collect::<Result<Vec<f64>, _>>()?,
-                    Some(c) => {
-                        return Err(self.err(
-                            Some(c),
-                            LoadErrorKind::Invalid(format!(
-                                "missing coefficients in {item}: the list is empty"
-                            )),
-                        ));
-                    }
-                    None => {
-                        return Err(self.err_line(
-                            line,
-                            LoadErrorKind::Invalid(format!("missing coefficients in {item}")),
-                        ));
-                    }
-                };
-                let Some(input) = &rc.input else {
-                    return Err(missing("input", format!(" in {item} (kind 'polynomial')")));
-                };
-                let input = self.input(chain, input, &item)?;
-                Box::new(Polynomial::new(chain, &dep, &coefficients, units, input).map_err(core)?)
+                ));
             }
-        };
-        Ok((c, dep))
-    }
-
-    fn input(&self, chain: &Chain, input: &S<RawInput>, item: &str) -> Result<Input, LoadError> {
-        let ri = input.get_ref();
-        let line = self.line(input);
-        let missing = |key: &str| {
-            self.err_line(
-                line,
-                LoadErrorKind::MissingKey {
-                    key: key.into(),
-                    context: format!(" in the input of the {item}"),
-                },
-            )
-        };
-        let not_allowed = |key: &str, k: &str| {
-            self.err_line(
-                line,
-                LoadErrorKind::KeyNotAllowed {
-                    key: key.into(),
-                    context: format!(" for input kind '{k}' ({item})"),
-                },
-            )
-        };
-        let Some(kind) = &ri.kind else {
-            return Err(missing("kind"));
-        };
-        match kind.get_ref().as_str() {
-            "joint" => {
-                for (key, present) in [
-                    ("from", ri.from.is_some()),
-                    ("to", ri.to.is_some()),
-                    ("reference", ri.reference.is_some()),
-                ] {
-                    if present {
-                        return Err(not_allowed(key, "joint"));
-                    }
+            let mut reference = home.to_vec();
+            for (n, v) in r.get_ref() {
+                check_joint(self.robot(), chain, n).map_err(|k| self.err(Some(r), k))?;
+                let x = self.number(v, &item, n)?;
+                if let Some(i) = chain.variable_index(n) {
+                    reference[i] = x;
                 }
-                let Some(j) = &ri.joint else {
-                    return Err(missing("joint"));
-                };
-                self.check_joint(chain, j)?;
-                Input::joint(chain, j.get_ref())
-                    .map_err(|e| self.err(Some(j), LoadErrorKind::from(e)))
             }
-            "elevation" => {
-                if ri.joint.is_some() {
-                    return Err(not_allowed("joint", "elevation"));
-                }
-                let (Some(from), Some(to)) = (&ri.from, &ri.to) else {
-                    return Err(missing(if ri.from.is_none() { "from" } else { "to" }));
-                };
-                let Some(reference) = &ri.reference else {
-                    return Err(missing("reference"));
-                };
-                self.check_link(chain, from)?;
-                self.check_link(chain, to)?;
-                let r = reference.get_ref();
-                if r.len() != 3 {
-                    return Err(self.err(
-                        Some(reference),
-                        LoadErrorKind::Invalid(format!(
-                            "reference direction of the {item} has {} values, expected 3",
-                            r.len()
-                        )),
-                    ));
-                }
-                let mut v = [0.0; 3];
-                for (k, x) in r.iter().enumerate() {
-                    v[k] = self.finite(x, item, "reference")?;
-                }
-                if v.iter().map(|x| x * x).sum::<f64>().sqrt() < 1e-12 {
-                    return Err(self.err(
-                        Some(reference),
-                        LoadErrorKind::Invalid(format!(
-                            "zero reference direction [{}, {}, {}] in the input of the {item}",
-                            v[0], v[1], v[2]
-                        )),
-                    ));
-                }
-                let e = Elevation::new(chain, from.get_ref(), to.get_ref(), v)
-                    .map_err(|e| self.err(Some(from), LoadErrorKind::from(e)))?;
-                Ok(Input::Elevation(e))
-            }
-            other => Err(self.err(
-                Some(kind),
-                unknown("input kind", other, "'joint' or 'elevation'"),
-            )),
+            task = task.with_reference(reference);
         }
+        Ok(task)
     }
 }
 

@@ -218,29 +218,34 @@ impl<R: StepRule> IkSolver<R> {
     /// within the box within it.
     fn set_bounds(&mut self, q: &[f64]) {
         let s = &self.settings;
-        for i in 0..q.len() {
+        let rows = q
+            .iter()
+            .zip(self.q_min.iter().zip(&self.q_max))
+            .zip(self.v_max.iter())
+            .zip(self.ws.lower.iter_mut().zip(self.ws.upper.iter_mut()));
+        for (((qi, (q_min, q_max)), v_max), (lower, upper)) in rows {
             let mut lo = f64::NEG_INFINITY;
             let mut hi = f64::INFINITY;
             if let Some(dt) = s.dt {
-                let v = self.v_max[i] * dt;
+                let v = v_max * dt;
                 lo = lo.max(-v);
                 hi = hi.min(v);
             }
             if s.respect_limits {
-                lo = lo.max(self.q_min[i] - q[i]);
-                hi = hi.min(self.q_max[i] - q[i]);
+                lo = lo.max(q_min - qi);
+                hi = hi.min(q_max - qi);
             }
-            // A q outside its limits (a clamped seed cannot be, but a
-            // disabled-then-enabled limit can): allow moving back in only.
+            // A q outside its limits (a seed given outside them): allow
+            // moving back in only.
             if lo > hi {
-                if q[i] < self.q_min[i] {
+                if qi < q_min {
                     hi = lo;
                 } else {
                     lo = hi;
                 }
             }
-            self.ws.lower[i] = lo;
-            self.ws.upper[i] = hi;
+            *lower = lo;
+            *upper = hi;
         }
     }
 
