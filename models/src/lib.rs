@@ -77,6 +77,18 @@ static MODELS: &[ShippedModel] = &[
         "harmony-left.toml",
         ["harmony-left.urdf"]
     ),
+    shipped!(
+        "harmony-bimanual",
+        "harmony",
+        "harmony-bimanual.toml",
+        ["harmony-bimanual.urdf"]
+    ),
+    shipped!(
+        "harmony-bimanual-symmetric",
+        "harmony",
+        "harmony-bimanual-symmetric.toml",
+        ["harmony-bimanual.urdf"]
+    ),
     shipped!("panda", "panda", "panda.toml", ["panda.urdf"]),
     shipped!("iiwa14", "iiwa14", "iiwa14.toml", ["iiwa14.urdf"]),
     shipped!(

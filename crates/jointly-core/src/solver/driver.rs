@@ -45,10 +45,18 @@ pub trait StepRule: Send {
         true
     }
 
+    /// True when `compute` keeps its step within the box `ws.lower ≤ dθ ≤
+    /// ws.upper`, which then also holds `|dθ_i| ≤ max_step` (a saturation
+    /// in the null space gives the step cap to the lowest levels first).
+    /// False (default): the loop scales the whole step down to `max_step`
+    /// and clamps q into the limits.
+    fn plans_within_bounds(&self) -> bool {
+        false
+    }
+
     /// Writes the step dθ for the evaluated `ws` at `q` into `dtheta`. The
-    /// loop scales it to `max_step` and clamps q into the limits afterwards;
-    /// rules that plan within the bounds (`ws.lower ≤ dθ ≤ ws.upper`) leave
-    /// nothing to clamp.
+    /// loop scales it to `max_step` and clamps q into the limits afterwards
+    /// (see [`StepRule::plans_within_bounds`]).
     ///
     /// # Errors
     /// A status that ends the solve (e.g. [`Status::Infeasible`]).
@@ -212,20 +220,25 @@ impl<R: StepRule> IkSolver<R> {
         None
     }
 
-    /// The box of the next step: joint limits (when respected) and velocity
-    /// limits × dt (when dt is given). `max_step` is not part of it: the
-    /// loop scales the whole step down to it, which keeps a step that is
-    /// within the box within it.
+    /// The box of the next step: joint limits (when respected), velocity
+    /// limits × dt (when dt is given), and ±`max_step` for rules that plan
+    /// within the box. For the others the loop scales the whole step down
+    /// to `max_step`, which keeps a step that is within the box within it.
     fn set_bounds(&mut self, q: &[f64]) {
         let s = &self.settings;
+        let cap = if self.rule.plans_within_bounds() {
+            s.max_step
+        } else {
+            f64::INFINITY
+        };
         let rows = q
             .iter()
             .zip(self.q_min.iter().zip(&self.q_max))
             .zip(self.v_max.iter())
             .zip(self.ws.lower.iter_mut().zip(self.ws.upper.iter_mut()));
         for (((qi, (q_min, q_max)), v_max), (lower, upper)) in rows {
-            let mut lo = f64::NEG_INFINITY;
-            let mut hi = f64::INFINITY;
+            let mut lo = -cap;
+            let mut hi = cap;
             if let Some(dt) = s.dt {
                 let v = v_max * dt;
                 lo = lo.max(-v);
@@ -268,14 +281,14 @@ impl<R: StepRule> IkSolver<R> {
             return 0.0;
         }
         let mut norm = self.dtheta.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-        if norm > self.settings.max_step {
+        if norm > self.settings.max_step && !self.rule.plans_within_bounds() {
             let s = self.settings.max_step / norm;
             for d in &mut self.dtheta {
                 *d *= s;
             }
         }
         let respect = self.settings.respect_limits;
-        let velocity = self.settings.dt.is_some();
+        let velocity = self.settings.dt.is_some() || self.rule.plans_within_bounds();
         norm = 0.0;
         for (i, (qi, d)) in q.iter_mut().zip(&self.dtheta).enumerate() {
             let mut d = *d;

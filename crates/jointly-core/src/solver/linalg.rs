@@ -257,6 +257,14 @@ impl GramPinv {
     /// (with a relative 1e-12 ridge), falling back to the eigen-decomposition
     /// when that is not positive definite; the other modes decompose AAᵀ.
     pub fn factor(&mut self, a: Rows<'_>, mode: Pinv) {
+        self.factor_capped(a, mode, f64::INFINITY);
+    }
+
+    /// As [`GramPinv::factor`], with the damping μ² of the DLS modes capped
+    /// at `cap²` (error-scaled damping: `cap` = ‖e‖ damps a step far from
+    /// its target and leaves the last steps near it undamped, so that
+    /// convergence near a singular posture stays quadratic).
+    pub fn factor_capped(&mut self, a: Rows<'_>, mode: Pinv, cap: f64) {
         let n = a.cols();
         let r = a.rows().min(self.cap);
         self.r = r;
@@ -304,6 +312,7 @@ impl GramPinv {
                 }
             }
         };
+        let mu2 = mu2.min(cap * cap);
         self.damping = mu2.sqrt();
         // Relative floor so that exactly singular directions never divide by zero.
         let floor = (lmax * 1e-24).max(1e-300);

@@ -63,6 +63,11 @@ pub struct PrioritySettings {
     pub regularization: f64,
     /// Joint limits in the step (SNS) or clamped after it.
     pub limits: LimitHandling,
+    /// Cap the task levels' DLS damping μ² at ‖e‖² of the level
+    /// (error-scaled damping, as Levenberg-Marquardt): damped far from the
+    /// target, undamped in the last steps, so that convergence near a
+    /// singular posture stays quadratic. Default true.
+    pub error_scaled_damping: bool,
 }
 
 impl Default for PrioritySettings {
@@ -72,6 +77,7 @@ impl Default for PrioritySettings {
             constraint_tolerance: 1e-10,
             regularization: 1e-9,
             limits: LimitHandling::Sns,
+            error_scaled_damping: true,
         }
     }
 }
@@ -144,6 +150,10 @@ impl StepRule for Priority {
         Some(self.settings.constraint_tolerance)
     }
 
+    fn plans_within_bounds(&self) -> bool {
+        self.settings.limits == LimitHandling::Sns
+    }
+
     fn compute(
         &mut self,
         model: &Model,
@@ -205,12 +215,18 @@ impl StepRule for Priority {
         }
         for k in 0..ws.levels() {
             let (rows, e) = ws.level(k);
-            self.stack.level(
+            let cap = if self.settings.error_scaled_damping {
+                e.iter().map(|x| x * x).sum::<f64>().sqrt()
+            } else {
+                f64::INFINITY
+            };
+            self.stack.level_capped(
                 rows,
                 e,
                 &ws.lower,
                 &ws.upper,
                 self.settings.pinv,
+                cap,
                 sns,
                 dtheta,
             );

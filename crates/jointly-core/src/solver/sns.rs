@@ -230,6 +230,23 @@ impl Stack {
         sns: bool,
         dq: &mut [f64],
     ) -> f64 {
+        self.level_capped(rows, e, lo, hi, mode, f64::INFINITY, sns, dq)
+    }
+
+    /// As [`Stack::level`] with the DLS damping capped at `cap²` (see
+    /// [`GramPinv::factor_capped`]).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn level_capped(
+        &mut self,
+        rows: Rows<'_>,
+        e: &[f64],
+        lo: &[f64],
+        hi: &[f64],
+        mode: Pinv,
+        cap: f64,
+        sns: bool,
+        dq: &mut [f64],
+    ) -> f64 {
         let n = self.n;
         let r = rows.rows();
         if r == 0 {
@@ -261,7 +278,7 @@ impl Stack {
                 deflate(out, sat_rows);
             }
             let a_mat = self.proj_sat.view();
-            self.pinv.factor(a_mat, mode);
+            self.pinv.factor_capped(a_mat, mode, cap);
             for (i, rh) in self.rhs[..r].iter_mut().enumerate() {
                 *rh = e[i] - rows.dot_row(i, &self.step);
             }
