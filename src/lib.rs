@@ -46,6 +46,7 @@ pub use jointly_urdf as urdf;
 
 pub use jointly_core::constraint::{self, JointEquality};
 pub use jointly_core::solver;
+pub use jointly_core::nalgebra;
 pub use jointly_core::{
     Chain, ConstraintSet, Error, Frame, Joint, JointKind, KinematicState, Limits, MimicMode, Model,
     ModelError, Robot, SolveError, Task, TaskKind, Warning,

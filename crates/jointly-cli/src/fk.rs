@@ -63,11 +63,10 @@ pub fn run(args: &FkArgs) -> Result<(), CliError> {
     chain.update(&mut state, &q)?;
     let tip = *state.tip();
     let n = chain.dof();
-    let mut jac = vec![0.0; 6 * n];
+    let mut jac = jointly::nalgebra::Matrix6xX::zeros(n);
     chain.tip_jacobian_into(&state, &mut jac);
-    // Column-major 6 × n -> rows.
     let rows: Vec<Vec<f64>> = (0..6)
-        .map(|r| (0..n).map(|c| jac[6 * c + r]).collect())
+        .map(|r| (0..n).map(|c| jac[(r, c)]).collect())
         .collect();
     let quat = tip.quaternion();
     // Sign convention: w >= 0.

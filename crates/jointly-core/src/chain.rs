@@ -3,7 +3,7 @@
 //! their trunk). Runs of fixed joints are merged away and every link on a
 //! path stays addressable by name.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, Matrix6xX, Vector3};
 
 use crate::error::{ModelError as Error, Result, SolveError};
 use crate::frame::Frame;
@@ -664,23 +664,35 @@ impl Chain {
     }
 
     /// Geometric Jacobian (6 × dof, rows vx vy vz wx wy wz, base axes) of the
-    /// tip origin, written into `out` (column-major, length 6·dof).
-    pub fn tip_jacobian_into(&self, state: &KinematicState, out: &mut [f64]) {
+    /// tip origin, written into `out` (a 6 × dof matrix; its other sizes
+    /// are resized, which allocates).
+    pub fn tip_jacobian_into(&self, state: &KinematicState, out: &mut Matrix6xX<f64>) {
         let p = state.tip.translation;
-        self.point_jacobian_into(state, self.tip_after, &p, out);
+        self.fit(out);
+        self.point_jacobian_into(state, self.tip_after, &p, out.as_mut_slice());
+    }
+
+    fn fit(&self, out: &mut Matrix6xX<f64>) {
+        if out.ncols() != self.dof() {
+            *out = Matrix6xX::zeros(self.dof());
+        }
     }
 
     /// Geometric Jacobian of a point fixed in `link` (`point` in link
-    /// coordinates), written into `out` (column-major 6 × dof).
+    /// coordinates), written into `out` (a 6 × dof matrix).
+    ///
+    /// # Panics
+    /// If the link id belongs to another chain.
     pub fn link_jacobian_into(
         &self,
         state: &KinematicState,
         link: LinkId,
         point: &Vector3<f64>,
-        out: &mut [f64],
+        out: &mut Matrix6xX<f64>,
     ) {
         let w = self.link_frame(state, link).transform_point(point);
-        self.point_jacobian_into(state, self.links[link.0].after, &w, out);
+        self.fit(out);
+        self.point_jacobian_into(state, self.links[link.0].after, &w, out.as_mut_slice());
     }
 
     /// Jacobian of the world point `w` moved by joint `after` and the
@@ -773,7 +785,7 @@ impl Chain {
         let mut s = self.state();
         self.update(&mut s, q)?;
         let mut j = nalgebra::Matrix6xX::zeros(self.dof());
-        self.tip_jacobian_into(&s, j.as_mut_slice());
+        self.tip_jacobian_into(&s, &mut j);
         Ok(j)
     }
 

@@ -38,3 +38,6 @@ pub mod model;
 pub use model::{Model, ModelBuilder};
 
 pub mod solver;
+
+/// The linear-algebra crate of the public API (frames, Jacobians, targets).
+pub use nalgebra;

@@ -265,7 +265,7 @@ fn a_posture_objective_does_not_disturb_level_one() {
             &s,
             c.link_id(HANDS[1]).unwrap(),
             &nalgebra::Vector3::zeros(),
-            j.as_mut_slice(),
+            &mut j,
         );
         j
     };

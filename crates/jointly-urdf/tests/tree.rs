@@ -157,7 +157,7 @@ fn talos_tree_link_frames_and_jacobians_equal_the_urdf_product() {
         assert!((state.tip().translation - reference[TIPS[0]].translation).norm() < 1e-9);
         for tip in TIPS {
             let id = chain.link_id(tip).unwrap();
-            chain.link_jacobian_into(&state, id, &Vector3::zeros(), jac.as_mut_slice());
+            chain.link_jacobian_into(&state, id, &Vector3::zeros(), &mut jac);
             let expected = urdf_jacobian(&robot, &chain, "base_link", &values, tip);
             assert!(
                 (&jac - &expected).norm() < 1e-9,

@@ -6,14 +6,14 @@
 
 use super::ConstraintSet;
 use crate::chain::{Chain, KinematicState};
-use crate::solver::linalg::{cholesky_solve, dot, solve_dense};
+use crate::solver::linalg::{RowMatrix, cholesky_solve, dot, solve_dense};
 
 /// Buffers for projecting postures onto one constraint set.
 #[derive(Debug, Clone)]
 pub struct Projector {
     state: KinematicState,
     res: Vec<f64>,
-    rows: Vec<f64>,
+    rows: RowMatrix,
     block: Vec<f64>,
     rhs: Vec<f64>,
     deps: Vec<usize>,
@@ -26,7 +26,7 @@ impl Projector {
         Self {
             state: chain.state(),
             res: vec![0.0; p],
-            rows: vec![0.0; p * chain.dof()],
+            rows: RowMatrix::zeros(p, chain.dof()),
             block: vec![0.0; p * p],
             rhs: vec![0.0; p],
             deps: set.iter().map(|c| c.dependent()).collect(),
@@ -49,7 +49,6 @@ impl Projector {
         if p == 0 {
             return q.len() == chain.dof() && q.iter().all(|v| v.is_finite());
         }
-        let n = chain.dof();
         for _ in 0..=max_iterations {
             if chain.update(&mut self.state, q).is_err() {
                 return false;
@@ -61,7 +60,7 @@ impl Projector {
             // Newton over the dependent joints: C_dep Δ = c.
             for i in 0..p {
                 for (j, &d) in self.deps.iter().enumerate() {
-                    self.block[i * p + j] = self.rows[i * n + d];
+                    self.block[i * p + j] = self.rows.view().get(i, d);
                 }
                 self.rhs[i] = self.res[i];
             }
@@ -84,10 +83,8 @@ impl Projector {
             // Δ = Cᵀ (CCᵀ + 1e-12 I)⁻¹ c.
             for i in 0..p {
                 for j in 0..=i {
-                    let d = dot(
-                        &self.rows[i * n..(i + 1) * n],
-                        &self.rows[j * n..(j + 1) * n],
-                    );
+                    let rows = self.rows.view();
+                    let d = dot(rows.row(i), rows.row(j));
                     self.block[i * p + j] = d;
                     self.block[j * p + i] = d;
                 }
@@ -98,7 +95,8 @@ impl Projector {
                 return false;
             }
             for (j, v) in q.iter_mut().enumerate() {
-                let s: f64 = (0..p).map(|i| self.rows[i * n + j] * self.rhs[i]).sum();
+                let rows = self.rows.view();
+                let s: f64 = (0..p).map(|i| rows.get(i, j) * self.rhs[i]).sum();
                 if !(*v - s).is_finite() {
                     return false;
                 }

@@ -4,6 +4,7 @@ use std::sync::Arc;
 
 use super::JointEquality;
 use crate::chain::{Chain, KinematicState};
+use crate::solver::linalg::RowMatrix;
 use crate::error::{ModelError as Error, Result};
 
 /// The constraints of a model, validated together: no joint is dependent
@@ -184,17 +185,23 @@ impl ConstraintSet {
         }
     }
 
-    /// Residuals and the constraint Jacobian C (row-major, len() × dof).
+    /// Residuals and the constraint Jacobian C, one row per constraint
+    /// (`rows` is resized to len() × dof when it does not fit, which
+    /// allocates).
     pub fn jacobian_into(
         &self,
         chain: &Chain,
         state: &KinematicState,
         residuals: &mut [f64],
-        rows: &mut [f64],
+        rows: &mut RowMatrix,
     ) {
         let n = chain.dof();
+        if rows.cols() != n || rows.capacity() < self.len() {
+            *rows = RowMatrix::zeros(self.len(), n);
+        }
+        rows.set_rows(self.len());
         for (k, c) in self.items.iter().enumerate() {
-            residuals[k] = c.residual_gradient(chain, state, &mut rows[k * n..(k + 1) * n]);
+            residuals[k] = c.residual_gradient(chain, state, rows.row_mut(k));
         }
     }
 

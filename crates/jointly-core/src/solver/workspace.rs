@@ -264,13 +264,13 @@ impl Workspace {
                     self.orientation_error = self.orientation_error.max(e.orientation);
                     if jacobians {
                         if slot.is_tip {
-                            chain.tip_jacobian_into(&self.state, self.jac.as_mut_slice());
+                            chain.tip_jacobian_into(&self.state, &mut self.jac);
                         } else {
                             chain.link_jacobian_into(
                                 &self.state,
                                 link,
                                 &Vector3::zeros(),
-                                self.jac.as_mut_slice(),
+                                &mut self.jac,
                             );
                         }
                     }
@@ -333,7 +333,7 @@ impl Workspace {
                 chain,
                 &self.state,
                 &mut self.residuals,
-                self.constraint_rows.data_mut(),
+                &mut self.constraint_rows,
             );
         } else {
             constraints.residuals_into(chain, &self.state, &mut self.residuals);
