@@ -16,6 +16,7 @@
 pub mod chain;
 pub mod error;
 mod fastmath;
+pub mod format;
 pub mod frame;
 pub mod joint;
 pub mod rng;

@@ -78,12 +78,7 @@ pub trait JointEquality: Send + Sync + std::fmt::Debug {
     fn describe(&self, chain: &Chain) -> String;
 }
 
-/// Formats a number compactly for constraint descriptions.
-pub(crate) fn fmt_num(v: f64) -> String {
-    let s = format!("{v:.6}");
-    let s = s.trim_end_matches('0').trim_end_matches('.').to_string();
-    if s == "-0" { "0".into() } else { s }
-}
+pub(crate) use crate::format::compact as fmt_num;
 
 /// A serial chain of four revolute z joints `j1`..`j4` (links `l0`..`l4`)
 /// for the unit tests of the constraints.
