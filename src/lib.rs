@@ -45,8 +45,8 @@ pub use jointly_qp as qp;
 pub use jointly_urdf as urdf;
 
 pub use jointly_core::constraint::{self, JointEquality};
-pub use jointly_core::solver;
 pub use jointly_core::nalgebra;
+pub use jointly_core::solver;
 pub use jointly_core::{
     Chain, ConstraintSet, Error, Frame, Joint, JointKind, KinematicState, Limits, MimicMode, Model,
     ModelError, Robot, SolveError, Task, TaskKind, Warning,

@@ -767,6 +767,85 @@ impl Chain {
         }
     }
 
+    /// The manipulability of `link`, m = log √det(J Jᵀ) with J the position
+    /// rows of its Jacobian `jac` (as [`Chain::link_jacobian_into`] wrote it
+    /// at `state`), returned, and its exact gradient dm/dq written into
+    /// `grad` (length dof). A singular J gives m = −∞ and a zero gradient.
+    ///
+    /// dm/dq_k = Σ_j (G⁻¹J)_·j · ∂J_·j/∂q_k with G = JJᵀ and, for the
+    /// columns of a geometric Jacobian, ∂J_j/∂q_k = z_k × J_j when joint k
+    /// is revolute and moves joint j (or is j), z_j × J_k when joint j is
+    /// revolute and moves joint k, and 0 otherwise. Needs the identity
+    /// variable map (no eliminated mimics): `grad` is zero otherwise.
+    pub fn manipulability_gradient(
+        &self,
+        state: &KinematicState,
+        link: LinkId,
+        jac: &Matrix6xX<f64>,
+        grad: &mut [f64],
+    ) -> f64 {
+        grad.fill(0.0);
+        let n = self.dof();
+        if !self.has_identity_map() || jac.ncols() != n || grad.len() != n {
+            return f64::NEG_INFINITY;
+        }
+        let jv = jac.fixed_rows::<3>(0);
+        let g = jv * jv.transpose();
+        let det = g.determinant();
+        let Some(g_inv) = g.try_inverse().filter(|_| det > 0.0) else {
+            return f64::NEG_INFINITY;
+        };
+        let m = g_inv * jv; // 3 × n
+        // The joints that move the link, in a fixed-size walk (no allocation):
+        // joint a "moves" joint b when a is b or an ancestor of b.
+        let after = self.links.get(link.0).and_then(|l| l.after);
+        let moves = |a: usize, b: usize| -> bool {
+            let mut cur = Some(b);
+            while let Some(i) = cur {
+                if i == a {
+                    return true;
+                }
+                if i < a {
+                    return false;
+                }
+                cur = self.joints[i].parent;
+            }
+            false
+        };
+        let on_path = |i: usize| after.is_some_and(|a| moves(i, a));
+        for k in 0..n {
+            if !on_path(k) {
+                continue;
+            }
+            let zk = state.axes[k];
+            let mut s = 0.0;
+            for j in 0..n {
+                if !on_path(j) {
+                    continue;
+                }
+                let jj = jv.column(j).into_owned();
+                let d = if moves(k, j) {
+                    if self.joints[k].angular {
+                        zk.cross(&jj)
+                    } else {
+                        Vector3::zeros()
+                    }
+                } else if moves(j, k) {
+                    if self.joints[j].angular {
+                        state.axes[j].cross(&jv.column(k).into_owned())
+                    } else {
+                        Vector3::zeros()
+                    }
+                } else {
+                    Vector3::zeros()
+                };
+                s += m.column(j).dot(&d);
+            }
+            grad[k] = s;
+        }
+        0.5 * det.ln()
+    }
+
     /// Convenience: the tip frame at q (allocates a state).
     ///
     /// # Errors
@@ -986,6 +1065,7 @@ mod tests {
     fn random_trees_equal_the_urdf_product() {
         let mut rng = crate::rng::SplitMix64::new(11);
         let mut pre_used = 0;
+        let mut manipulability_checked = 0;
         for case in 0..200 {
             let mut robot = Robot::new("tree").with_link("l0");
             let n = 3 + (rng.next_u64() % 6) as usize;
@@ -1056,6 +1136,39 @@ mod tests {
             }
             let first = chain.link_id(tips[0]).unwrap();
             assert!((s.tip().translation - chain.link_frame(&s, first).translation).norm() < 1e-12);
+            // The manipulability gradient of the first tip against central
+            // differences of m = log √det(JJᵀ).
+            {
+                let id = chain.link_id(tips[0]).unwrap();
+                let mut jac = Matrix6xX::zeros(chain.dof());
+                chain.link_jacobian_into(&s, id, &Vector3::zeros(), &mut jac);
+                let mut g = vec![0.0; chain.dof()];
+                let m = chain.manipulability_gradient(&s, id, &jac, &mut g);
+                if m.is_finite() && m > -8.0 {
+                    let mut s2 = chain.state();
+                    let mut mg = vec![0.0; chain.dof()];
+                    let mut at = |qq: &[f64]| {
+                        chain.update(&mut s2, qq).unwrap();
+                        chain.link_jacobian_into(&s2, id, &Vector3::zeros(), &mut jac);
+                        chain.manipulability_gradient(&s2, id, &jac, &mut mg)
+                    };
+                    for k in 0..chain.dof() {
+                        let h = 1e-6;
+                        let mut qp = q.clone();
+                        qp[k] += h;
+                        let up = at(&qp);
+                        qp[k] -= 2.0 * h;
+                        let down = at(&qp);
+                        let fd = (up - down) / (2.0 * h);
+                        assert!(
+                            (fd - g[k]).abs() < 1e-5 * (1.0 + fd.abs()),
+                            "case {case}, manipulability joint {k}: {fd} vs {}",
+                            g[k]
+                        );
+                    }
+                    manipulability_checked += 1;
+                }
+            }
             // An elevation across two branches: its gradient (the walk over
             // both links' ancestors) against central differences.
             if tips.len() >= 2 && chain.dof() > 0 {
@@ -1092,6 +1205,10 @@ mod tests {
         assert!(
             pre_used > 20,
             "the random trees exercised `pre` {pre_used} times"
+        );
+        assert!(
+            manipulability_checked > 10,
+            "manipulability gradients checked: {manipulability_checked}"
         );
     }
 

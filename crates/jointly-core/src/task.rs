@@ -33,16 +33,21 @@ pub enum TaskKind {
     /// The joints move away from their limits (one row per limited joint):
     /// a smooth gradient, zero in the middle of the range.
     JointLimits,
+    /// The joints move up the gradient of the manipulability of a link,
+    /// log √det(J Jᵀ) of its position Jacobian (one row per joint): away
+    /// from singular postures.
+    Manipulability,
 }
 
 impl TaskKind {
     /// Every kind, in a fixed order.
-    pub const ALL: [TaskKind; 5] = [
+    pub const ALL: [TaskKind; 6] = [
         Self::Position,
         Self::Orientation,
         Self::Pose,
         Self::Posture,
         Self::JointLimits,
+        Self::Manipulability,
     ];
 
     /// `position`, `orientation`, `pose`, `posture`, `joint_limits`.
@@ -53,6 +58,7 @@ impl TaskKind {
             Self::Pose => "pose",
             Self::Posture => "posture",
             Self::JointLimits => "joint_limits",
+            Self::Manipulability => "manipulability",
         }
     }
 
@@ -68,7 +74,7 @@ impl TaskKind {
         match self {
             Self::Position | Self::Orientation => 3,
             Self::Pose => 6,
-            Self::Posture | Self::JointLimits => 0,
+            Self::Posture | Self::JointLimits | Self::Manipulability => 0,
         }
     }
 }
@@ -81,7 +87,9 @@ impl fmt::Display for TaskKind {
 
 /// An unknown task kind name.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("unknown task kind '{0}' (expected position, orientation, pose, posture or joint_limits)")]
+#[error(
+    "unknown task kind '{0}' (expected position, orientation, pose, posture, joint_limits or manipulability)"
+)]
 pub struct UnknownTaskKind(pub String);
 
 impl FromStr for TaskKind {
@@ -182,6 +190,16 @@ impl Task {
         Self::new(TaskKind::JointLimits, None).with_priority(2)
     }
 
+    /// The joints move up the gradient of the manipulability of `link`
+    /// (log √det(J Jᵀ), J its position Jacobian), at `gain` per iteration,
+    /// where the levels above leave room. Default priority 2. Needs every
+    /// joint as a variable (no eliminated mimics).
+    pub fn manipulability(link: &str) -> Self {
+        let mut t = Self::new(TaskKind::Manipulability, Some(link)).with_priority(2);
+        t.name = format!("manipulability({link})");
+        t
+    }
+
     /// Renames the task (default: the link name, or the kind).
     pub fn with_name(mut self, name: &str) -> Self {
         self.name = name.to_string();
@@ -261,7 +279,7 @@ impl Task {
     /// Rows this task contributes at most on `chain`.
     pub fn max_rows(&self, chain: &Chain) -> usize {
         match self.kind {
-            TaskKind::Posture | TaskKind::JointLimits => {
+            TaskKind::Posture | TaskKind::JointLimits | TaskKind::Manipulability => {
                 if self.joints.is_empty() && self.joint_names.is_none() {
                     chain.dof()
                 } else {
@@ -295,6 +313,12 @@ impl Task {
         }
         if let Some(link) = &self.link {
             self.link_id = Some(chain.require_link(link)?);
+        }
+        if self.kind == TaskKind::Manipulability && !chain.has_identity_map() {
+            return Err(bad(
+                "manipulability needs every joint as a variable (load with mimic = \"constraint\")"
+                    .into(),
+            ));
         }
         if !self.kind.is_link_task() {
             self.joints = match &self.joint_names {

@@ -360,7 +360,7 @@ impl Builder<'_> {
                 unknown(
                     "task",
                     t.get_ref(),
-                    "'position', 'orientation', 'pose', 'posture' or 'joint_limits'",
+                    "'position', 'orientation', 'pose', 'posture', 'joint_limits' or 'manipulability'",
                 ),
             )
         })
@@ -395,6 +395,8 @@ impl Builder<'_> {
             _ => None,
         };
         let mut goals: Vec<LinkGoal> = Vec::new();
+        // links of tasks without a goal (manipulability): on the tree too
+        let mut extra_links: Vec<LinkGoal> = Vec::new();
         let mut shorthand_kind = TaskKind::Position;
         if let Some(list) = stack {
             if let Some(t) = &raw.tip {
@@ -426,8 +428,13 @@ impl Builder<'_> {
                     ));
                 };
                 let kind = self.task_kind(kind)?;
-                match (&rt.link, kind.is_link_task()) {
-                    (Some(l), true) => goals.push(LinkGoal {
+                let needs_link = kind.is_link_task() || kind == TaskKind::Manipulability;
+                match (&rt.link, needs_link) {
+                    (Some(l), true) if kind.is_link_task() => goals.push(LinkGoal {
+                        link: l.get_ref().clone(),
+                        line: self.line(l),
+                    }),
+                    (Some(l), true) => extra_links.push(LinkGoal {
                         link: l.get_ref().clone(),
                         line: self.line(l),
                     }),
@@ -499,7 +506,11 @@ impl Builder<'_> {
         }
 
         // Chain: the tree of the paths to every link task.
-        let tips: Vec<&str> = goals.iter().map(|g| g.link.as_str()).collect();
+        let tips: Vec<&str> = goals
+            .iter()
+            .chain(&extra_links)
+            .map(|g| g.link.as_str())
+            .collect();
         let chain = self.robot().tree(base, &tips, mode).map_err(|e| {
             let line = match &e {
                 ModelError::UnknownChainLink { role: "base", .. } => base_line,
@@ -674,6 +685,7 @@ impl Builder<'_> {
         let mut task = match (kind, &rt.link) {
             (TaskKind::Posture, _) => Task::posture(),
             (TaskKind::JointLimits, _) => Task::joint_limits(),
+            (TaskKind::Manipulability, Some(l)) => Task::manipulability(l.get_ref()),
             (k, Some(l)) => Task::link_task(k, l.get_ref())
                 .map_err(|e| self.err(Some(l), LoadErrorKind::from(e)))?,
             (_, None) => {

@@ -357,3 +357,106 @@ fn with_levels_in_conflict_the_lower_level_is_sacrificed() {
     assert!(!l.converged && l.position > 1.0, "{l:?}");
     assert!(report.tasks.level_converged(1) && !report.tasks.level_converged(2));
 }
+
+/// A manipulability objective at level 2: the hand reaches the same goals
+/// and the arm ends further from singular postures than without it.
+#[test]
+fn a_manipulability_objective_moves_away_from_singularities() {
+    let robot = talos();
+    let chain = robot
+        .chain(Some("base_link"), HANDS[1], MimicMode::Constraint)
+        .unwrap();
+    // elbow bent (at q = 0 it is straight, at its limit: singular)
+    let mut home = vec![0.0; chain.dof()];
+    home[chain.variable_index("arm_right_4_joint").unwrap()] = -0.8;
+    home[chain.variable_index("arm_right_2_joint").unwrap()] = -0.3;
+    let plain = Arc::new(
+        Model::builder(chain.clone())
+            .task(Task::position(HANDS[1]))
+            .home(home.clone())
+            .build()
+            .unwrap(),
+    );
+    let with = Arc::new(
+        Model::builder(chain)
+            .task(Task::position(HANDS[1]))
+            .task(Task::manipulability(HANDS[1]))
+            .home(home)
+            .build()
+            .unwrap(),
+    );
+    let settings = Settings::default();
+    let mut a = PriorityIk::new(Arc::clone(&plain), PrioritySettings::default(), settings).unwrap();
+    let mut b = PriorityIk::new(Arc::clone(&with), PrioritySettings::default(), settings).unwrap();
+    let manip = |q: &[f64]| {
+        let c = plain.chain();
+        let mut s = c.state();
+        c.update(&mut s, q).unwrap();
+        let id = c.link_id(HANDS[1]).unwrap();
+        let mut j = nalgebra::Matrix6xX::zeros(c.dof());
+        c.link_jacobian_into(&s, id, &nalgebra::Vector3::zeros(), &mut j);
+        c.manipulability_gradient(&s, id, &j, &mut vec![0.0; c.dof()])
+    };
+    let mut rng = SplitMix64::new(8);
+    let mut better = 0;
+    for _ in 0..10 {
+        let q0 = near(&plain, plain.home(), &mut rng, 0.3);
+        let target = goals_at(&plain, &near(&plain, &q0, &mut rng, 0.02));
+        let (mut qa, mut qb) = (q0.clone(), q0.clone());
+        // a few control ticks toward the same goal
+        for _ in 0..20 {
+            a.step(&mut qa, &target).unwrap();
+            b.step(&mut qb, &target).unwrap();
+        }
+        let ra = a.solve(&mut qa, &target).unwrap();
+        let rb = b.solve(&mut qb, &target).unwrap();
+        assert!(ra.status.is_converged(), "{:?}", ra.status);
+        assert!(rb.status.is_converged(), "{:?}", rb.status);
+        if manip(&qb) > manip(&qa) + 1e-6 {
+            better += 1;
+        }
+    }
+    assert!(better >= 9, "{better} of 10");
+}
+
+/// A joint-limits objective at level 2: joints within 10% of a limit move
+/// inward while the hand holds its goal.
+#[test]
+fn a_joint_limits_objective_moves_joints_off_their_limits() {
+    let robot = talos();
+    let chain = robot
+        .chain(Some("base_link"), HANDS[1], MimicMode::Constraint)
+        .unwrap();
+    let mut home = vec![0.0; chain.dof()];
+    home[chain.variable_index("arm_right_4_joint").unwrap()] = -0.8;
+    home[chain.variable_index("arm_right_2_joint").unwrap()] = -0.3;
+    let model = Arc::new(
+        Model::builder(chain)
+            .task(Task::position(HANDS[1]))
+            .task(Task::joint_limits())
+            .home(home)
+            .build()
+            .unwrap(),
+    );
+    let mut solver = PriorityIk::new(
+        Arc::clone(&model),
+        PrioritySettings::default(),
+        Settings::default(),
+    )
+    .unwrap();
+    let limits = model.chain().limits().to_vec();
+    // the hand where it is at home, from a posture with a joint near a limit
+    let target = goals_at(&model, model.home());
+    let mut q = model.home().to_vec();
+    let j = model.chain().variable_index("arm_right_1_joint").unwrap();
+    let l = limits[j];
+    q[j] = l.lower + 0.02 * (l.upper - l.lower);
+    let margin = |q: &[f64]| (q[j] - l.lower) / (l.upper - l.lower);
+    let before = margin(&q);
+    for _ in 0..300 {
+        solver.step(&mut q, &target).unwrap();
+    }
+    let report = solver.solve(&mut q, &target).unwrap();
+    assert!(report.status.is_converged(), "{:?}", report.status);
+    assert!(margin(&q) > before + 0.01, "{before} -> {}", margin(&q));
+}

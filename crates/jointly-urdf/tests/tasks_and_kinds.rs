@@ -74,7 +74,10 @@ fn a_task_stack_cuts_the_tree_of_its_links() {
     assert_eq!(m.tasks()[1].weight(), 2.0);
     let posture = &m.tasks()[2];
     assert_eq!(posture.gain(), 0.5);
-    assert_eq!(posture.joints(), &[m.chain().variable_index("waist").unwrap()]);
+    assert_eq!(
+        posture.joints(),
+        &[m.chain().variable_index("waist").unwrap()]
+    );
     assert_eq!(posture.reference().unwrap()[0], 0.3);
 }
 
@@ -96,13 +99,21 @@ fn task_errors_name_the_task_and_its_line() {
     );
     // unknown kind, unknown key, missing link, link on a joint-space task
     let e = error("[[task]]\nlink = \"lhand\"\nkind = \"teleport\"\n");
-    assert!(e.contains("m.toml:4:") && e.contains("unknown task 'teleport'"), "{e}");
+    assert!(
+        e.contains("m.toml:4:") && e.contains("unknown task 'teleport'"),
+        "{e}"
+    );
     let e = error("[[task]]\nlink = \"lhand\"\nkind = \"position\"\ncolour = 1\n");
     assert!(e.contains("unknown key 'colour'"), "{e}");
     let e = error("[[task]]\nkind = \"pose\"\n");
     assert!(e.contains("missing key 'link'"), "{e}");
-    let e = error("[[task]]\nlink = \"lhand\"\nkind = \"position\"\n[[task]]\nlink = \"torso\"\nkind = \"posture\"\npriority = 2\n");
-    assert!(e.contains("m.toml:6:") && e.contains("'link' is not allowed"), "{e}");
+    let e = error(
+        "[[task]]\nlink = \"lhand\"\nkind = \"position\"\n[[task]]\nlink = \"torso\"\nkind = \"posture\"\npriority = 2\n",
+    );
+    assert!(
+        e.contains("m.toml:6:") && e.contains("'link' is not allowed"),
+        "{e}"
+    );
     // tip and [[task]] together
     let e = error("tip = \"lhand\"\n[[task]]\nlink = \"rhand\"\nkind = \"position\"\n");
     assert!(e.contains("m.toml:2:") && e.contains("not both"), "{e}");
@@ -160,14 +171,25 @@ fn a_user_kind_is_registered_and_loaded() {
     let e = load_model_str_with(bad, "m.toml", &dir(), &LoadOptions::default(), &kinds)
         .unwrap_err()
         .to_string();
-    assert!(e.contains("m.toml:7:") && e.contains("unknown key 'factor'"), "{e}");
+    assert!(
+        e.contains("m.toml:7:") && e.contains("unknown key 'factor'"),
+        "{e}"
+    );
     let e = load_model_str(text, "m.toml", &dir(), &LoadOptions::default())
         .unwrap_err()
         .to_string();
     assert!(e.contains("unknown constraint kind 'double'"), "{e}");
     // names cannot be taken twice or clash with the common keys
-    assert!(kinds.register("mirror", &[], |_, _| unreachable!()).is_err());
-    assert!(kinds.register("triple", &["joint"], |_, _| unreachable!()).is_err());
+    assert!(
+        kinds
+            .register("mirror", &[], |_, _| unreachable!())
+            .is_err()
+    );
+    assert!(
+        kinds
+            .register("triple", &["joint"], |_, _| unreachable!())
+            .is_err()
+    );
 }
 
 /// A user `JointEquality` (not built on a built-in) through a kind.

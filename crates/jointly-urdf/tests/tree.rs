@@ -206,3 +206,46 @@ fn tree_cut_errors_name_the_link() {
         .unwrap_err();
     assert!(err.to_string().contains("arm_right_7_link"), "{err}");
 }
+
+#[test]
+fn manipulability_gradient_equals_finite_differences_on_talos_arms() {
+    let robot = talos();
+    let chain = robot
+        .tree(Some("base_link"), &TIPS[..2], MimicMode::Constraint)
+        .unwrap();
+    let mut seed = 3;
+    let mut state = chain.state();
+    let mut jac = Matrix6xX::zeros(chain.dof());
+    let mut g = vec![0.0; chain.dof()];
+    let mut g2 = vec![0.0; chain.dof()];
+    for _ in 0..20 {
+        let q: Vec<f64> = chain
+            .limits()
+            .iter()
+            .map(|l| uniform(&mut seed, l.lower, l.upper))
+            .collect();
+        for tip in &TIPS[..2] {
+            let id = chain.link_id(tip).unwrap();
+            chain.update(&mut state, &q).unwrap();
+            chain.link_jacobian_into(&state, id, &Vector3::zeros(), &mut jac);
+            let m = chain.manipulability_gradient(&state, id, &jac, &mut g);
+            assert!(m.is_finite());
+            for k in 0..chain.dof() {
+                let h = 1e-6;
+                let mut at = |d: f64| {
+                    let mut qq = q.clone();
+                    qq[k] += d;
+                    chain.update(&mut state, &qq).unwrap();
+                    chain.link_jacobian_into(&state, id, &Vector3::zeros(), &mut jac);
+                    chain.manipulability_gradient(&state, id, &jac, &mut g2)
+                };
+                let fd = (at(h) - at(-h)) / (2.0 * h);
+                assert!(
+                    (fd - g[k]).abs() < 1e-5 * (1.0 + fd.abs()),
+                    "{tip} {k}: {fd} vs {}",
+                    g[k]
+                );
+            }
+        }
+    }
+}

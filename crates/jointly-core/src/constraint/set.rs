@@ -4,8 +4,8 @@ use std::sync::Arc;
 
 use super::JointEquality;
 use crate::chain::{Chain, KinematicState};
-use crate::solver::linalg::RowMatrix;
 use crate::error::{ModelError as Error, Result};
+use crate::solver::linalg::RowMatrix;
 
 /// The constraints of a model, validated together: no joint is dependent
 /// twice, none is coupled to itself, and explicit joint dependencies form no

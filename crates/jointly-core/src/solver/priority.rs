@@ -68,6 +68,12 @@ pub struct PrioritySettings {
     /// target, undamped in the last steps, so that convergence near a
     /// singular posture stays quadratic. Default true.
     pub error_scaled_damping: bool,
+    /// Largest motion (rad or m, ∞-norm) per iteration of a level that
+    /// holds only objectives (posture, joint limits, manipulability).
+    /// Default 1e-3: the second-order effect of that motion on the tasks
+    /// above stays far below their tolerance, so a `solve` converges
+    /// whatever the objectives' gains (1 rad/s in a 1 kHz loop).
+    pub objective_step: f64,
 }
 
 impl Default for PrioritySettings {
@@ -78,6 +84,7 @@ impl Default for PrioritySettings {
             regularization: 1e-9,
             limits: LimitHandling::Sns,
             error_scaled_damping: true,
+            objective_step: 1e-3,
         }
     }
 }
@@ -90,6 +97,7 @@ impl PrioritySettings {
     pub fn validate(&self) -> Result<(), ModelError> {
         positive("constraint_tolerance", self.constraint_tolerance)?;
         non_negative("regularization", self.regularization)?;
+        positive("objective_step", self.objective_step)?;
         self.pinv.validate()
     }
 
@@ -215,6 +223,9 @@ impl StepRule for Priority {
         }
         for k in 0..ws.levels() {
             let (rows, e) = ws.level(k);
+            if ws.level_is_objective(k) {
+                self.stack.cap_next_level(self.settings.objective_step);
+            }
             let cap = if self.settings.error_scaled_damping {
                 e.iter().map(|x| x * x).sum::<f64>().sqrt()
             } else {

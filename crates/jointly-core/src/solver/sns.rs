@@ -51,6 +51,8 @@ pub(crate) struct Stack {
     /// The saturated joints of the last level solved, with `true` for an
     /// upper bound (for an infeasibility report).
     last_saturated: Vec<(usize, bool)>,
+    /// Largest ∞-norm of the next level's increment (∞: none).
+    motion_cap: f64,
 }
 
 /// A row that keeps less than this fraction of its norm after projection is
@@ -157,12 +159,18 @@ impl Stack {
             rhs: vec![0.0; max_rows * model.tasks().len().max(1)],
             v: vec![0.0; n],
             last_saturated: Vec::with_capacity(n),
+            motion_cap: f64::INFINITY,
         }
     }
 
     /// Starts a new step: no level solved yet.
     pub(crate) fn reset(&mut self) {
         self.rank = 0;
+    }
+
+    /// Caps the ∞-norm of the next level's increment (then resets).
+    pub(crate) fn cap_next_level(&mut self, cap: f64) {
+        self.motion_cap = cap;
     }
 
     /// The saturated joints of the last level solved (`true`: upper bound).
@@ -349,6 +357,22 @@ impl Stack {
         }
         for &j in &self.saturated {
             self.is_saturated[j] = false;
+        }
+        // A motion cap for this level: its increment scaled down (a convex
+        // combination of two steps in the box stays in the box, and the
+        // increment stays in the null space of the levels above).
+        if self.motion_cap.is_finite() {
+            let largest = dq
+                .iter()
+                .zip(&self.base)
+                .fold(0.0_f64, |m, (d, b)| m.max((d - b).abs()));
+            if largest > self.motion_cap {
+                let f = self.motion_cap / largest;
+                for (d, b) in dq.iter_mut().zip(&self.base) {
+                    *d = b + f * (*d - b);
+                }
+            }
+            self.motion_cap = f64::INFINITY;
         }
         // The levels below work in the null space of this level's rows
         // (without saturation: each level saturates afresh).

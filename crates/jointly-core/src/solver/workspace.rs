@@ -51,10 +51,13 @@ pub struct Workspace {
     /// Kinematic state at the last evaluated q.
     pub state: KinematicState,
     jac: Matrix6xX<f64>,
+    grad: Vec<f64>,
     rows: RowMatrix,
     error: Vec<f64>,
     /// Row range of each level (index 0 = priority 1).
     levels: Vec<Range<usize>>,
+    /// Whether each level holds joint-space tasks only.
+    level_objective: Vec<bool>,
     /// Row range of each task, in the model's task order.
     task_rows: Vec<Range<usize>>,
     slots: Vec<TaskSlot>,
@@ -109,9 +112,19 @@ impl Workspace {
         Self {
             state: chain.state(),
             jac: Matrix6xX::zeros(n),
+            grad: vec![0.0; n],
             rows: RowMatrix::with_capacity(capacity, n),
             error: vec![0.0; capacity],
             levels: vec![0..0; model.levels()],
+            level_objective: (1..=model.levels())
+                .map(|l| {
+                    model
+                        .tasks()
+                        .iter()
+                        .filter(|t| t.priority() == l)
+                        .all(|t| !t.kind().is_link_task())
+                })
+                .collect(),
             task_rows: vec![0..0; model.tasks().len()],
             slots,
             link_errors: vec![LinkTaskError::default(); model.link_task_indices().len()],
@@ -154,6 +167,12 @@ impl Workspace {
     pub fn level(&self, k: usize) -> (Rows<'_>, &[f64]) {
         let r = self.levels[k].clone();
         (self.rows.view().range(r.clone()), &self.error[r])
+    }
+
+    /// True when every task of level `k` is a joint-space task (posture,
+    /// joint limits, manipulability): an objective without a goal.
+    pub fn level_is_objective(&self, k: usize) -> bool {
+        self.level_objective.get(k).copied().unwrap_or(false)
     }
 
     /// The row range of level `k` within [`Workspace::task_rows`].
@@ -294,6 +313,19 @@ impl Workspace {
                     for &j in task.joints() {
                         let target_j = reference.get(j).copied().unwrap_or(q[j]);
                         self.error[row] = w * gain * (target_j - q[j]);
+                        if jacobians {
+                            unit_row(self.rows.row_mut(row), j, w);
+                        }
+                        row += 1;
+                    }
+                }
+                TaskKind::Manipulability => {
+                    let Some(link) = slot.link else { continue };
+                    chain.link_jacobian_into(&self.state, link, &Vector3::zeros(), &mut self.jac);
+                    chain.manipulability_gradient(&self.state, link, &self.jac, &mut self.grad);
+                    let gain = task.gain();
+                    for &j in task.joints() {
+                        self.error[row] = w * gain * self.grad[j];
                         if jacobians {
                             unit_row(self.rows.row_mut(row), j, w);
                         }
