@@ -813,7 +813,7 @@ impl Chain {
             false
         };
         let on_path = |i: usize| after.is_some_and(|a| moves(i, a));
-        for k in 0..n {
+        for (k, gk) in grad.iter_mut().enumerate() {
             if !on_path(k) {
                 continue;
             }
@@ -841,7 +841,7 @@ impl Chain {
                 };
                 s += m.column(j).dot(&d);
             }
-            grad[k] = s;
+            *gk = s;
         }
         0.5 * det.ln()
     }
