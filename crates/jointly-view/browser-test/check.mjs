@@ -1,0 +1,111 @@
+// Opens jointly viewer pages from disk (file://) in headless Chromium and
+// prints, as one JSON object on stdout, what each page exposes on
+// window.jointlyViewer, its console errors, its load time, link frames at
+// chosen samples and screenshot statistics. It asserts nothing itself: the
+// Rust test (crates/jointly-cli/tests/view_browser.rs) compares the numbers
+// with jointly's own forward kinematics and the CSVs.
+//
+//   node check.mjs SPEC.json
+//
+// SPEC: {"chromium": "/usr/bin/chromium", "pages": [{"name", "file",
+//   "frames": [k…], "shots": [{"k", "path"}], "solver"?}]}
+import { mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { join } from 'node:path';
+import { pathToFileURL } from 'node:url';
+import { chromium } from 'playwright-core';
+
+const spec = JSON.parse(readFileSync(process.argv[2], 'utf8'));
+const profile = mkdtempSync(join(tmpdir(), 'jointly-view-chromium-'));
+const context = await chromium.launchPersistentContext(profile, {
+  executablePath: spec.chromium || '/usr/bin/chromium',
+  headless: true,
+  viewport: { width: 1280, height: 800 },
+  args: [
+    '--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+    '--disable-background-networking', '--disable-component-update', '--disable-sync',
+  ],
+});
+
+// Pixel statistics of a PNG, computed in a blank page with a 2-D canvas.
+async function pixelStats(png) {
+  const page = await context.newPage();
+  try {
+    return await page.evaluate(async (b64) => {
+      const img = new Image();
+      img.src = 'data:image/png;base64,' + b64;
+      await img.decode();
+      const c = document.createElement('canvas');
+      c.width = img.width; c.height = img.height;
+      const g = c.getContext('2d');
+      g.drawImage(img, 0, 0);
+      const d = g.getImageData(0, 0, c.width, c.height).data;
+      const n = d.length / 4;
+      let sum = 0, sum2 = 0;
+      const counts = new Map();
+      for (let i = 0; i < d.length; i += 4) {
+        const y = 0.299 * d[i] + 0.587 * d[i + 1] + 0.114 * d[i + 2];
+        sum += y; sum2 += y * y;
+        const key = (d[i] << 16) | (d[i + 1] << 8) | d[i + 2];
+        counts.set(key, (counts.get(key) || 0) + 1);
+      }
+      let mode = 0, best = -1;
+      for (const [k, v] of counts) if (v > best) { best = v; mode = k; }
+      const mr = mode >> 16, mg = (mode >> 8) & 255, mb = mode & 255;
+      let far = 0;
+      for (let i = 0; i < d.length; i += 4) {
+        if (Math.abs(d[i] - mr) + Math.abs(d[i + 1] - mg) + Math.abs(d[i + 2] - mb) > 60) far++;
+      }
+      const mean = sum / n;
+      return { width: c.width, height: c.height, variance: sum2 / n - mean * mean, farFromBackground: far / n };
+    }, png.toString('base64'));
+  } finally {
+    await page.close();
+  }
+}
+
+const results = [];
+for (const p of spec.pages) {
+  const page = await context.newPage();
+  const consoleErrors = [];
+  page.on('console', (m) => { if (m.type() === 'error') consoleErrors.push(m.text()); });
+  page.on('pageerror', (e) => consoleErrors.push('pageerror: ' + e.message));
+  page.on('requestfailed', (r) => consoleErrors.push('request failed: ' + r.url()));
+  const r = { name: p.name, consoleErrors, requests: [] };
+  page.on('request', (q) => r.requests.push(q.url()));
+  const t0 = Date.now();
+  try {
+    await page.goto(pathToFileURL(p.file).href);
+    await page.waitForFunction(() => window.jointlyViewer && (window.jointlyViewer.ready || window.jointlyViewer.error), null, { timeout: 30000 });
+    r.wallLoadMs = Date.now() - t0;
+    Object.assign(r, await page.evaluate(() => {
+      const v = window.jointlyViewer;
+      return { ready: v.ready, error: v.error, pageLoadMs: v.loadMs, links: v.links, linkNames: v.linkNames, samples: v.samples, solvers: v.solvers, jointsFirst: v.joints };
+    }));
+    if (r.ready) {
+      if (p.solver) await page.evaluate((s) => window.jointlyViewer.selectSolver(s), p.solver);
+      r.solver = await page.evaluate(() => window.jointlyViewer.solver);
+      r.jointsLast = await page.evaluate(() => { const v = window.jointlyViewer; v.seek(v.samples - 1); return { sample: v.sample, joints: v.joints }; });
+      r.frames = {};
+      for (const k of p.frames || []) {
+        r.frames[k] = await page.evaluate((k) => { const v = window.jointlyViewer; v.seek(k); return { sample: v.sample, links: v.linkFrames(), tip: v.tip(), joints: v.joints }; }, k);
+      }
+      r.shots = [];
+      for (const s of p.shots || []) {
+        await page.evaluate((k) => window.jointlyViewer.seek(k), s.k);
+        await page.evaluate(() => new Promise((res) => requestAnimationFrame(() => requestAnimationFrame(res))));
+        const full = await page.screenshot({ path: s.path });
+        const canvas = await page.locator('#view canvas').screenshot();
+        r.shots.push({ k: s.k, path: s.path, page: await pixelStats(full), canvas: await pixelStats(canvas) });
+      }
+    }
+  } catch (e) {
+    r.failure = String(e && e.message ? e.message : e);
+  }
+  results.push(r);
+  await page.close();
+}
+await context.close();
+rmSync(profile, { recursive: true, force: true });
+const out = JSON.stringify({ results });
+if (spec.output) writeFileSync(spec.output, out); else process.stdout.write(out + '\n');
