@@ -38,6 +38,9 @@ pub enum Command {
     /// Global IK on many targets (random reachable or from a CSV file):
     /// success rate, time percentiles, iterations, restarts.
     Bench(BenchArgs),
+    /// Write a self-contained 3-D web viewer (one HTML file) of a model
+    /// and, with --run, of a tracked trajectory.
+    View(crate::view::ViewArgs),
 }
 
 /// How URDF `<mimic>` joints are handled.

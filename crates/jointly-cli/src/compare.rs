@@ -37,8 +37,9 @@ pub fn run(args: &CompareArgs) -> Result<(), CliError> {
     );
     write_compare(Path::new(&args.out), &model, &results, &table)
         .map_err(|e| CliError(e.to_string()))?;
+    crate::view::write_viewers(&args.model, Path::new(&args.out))?;
     report::print(&format!(
-        "{table}\nresults, CSVs and plots in {}\n",
+        "{table}\nresults, CSVs, plots and 3-D viewers (index.html) in {}\n",
         args.out
     ))
 }

@@ -18,6 +18,7 @@ mod report;
 mod reproduce;
 mod solve;
 mod track;
+mod view;
 
 use std::process::ExitCode;
 
@@ -47,5 +48,6 @@ fn run(cli: &Cli) -> Result<(), CliError> {
         Command::Compare(a) => compare::run(a),
         Command::Reproduce(a) => reproduce::run(a),
         Command::Bench(a) => bench::run(a),
+        Command::View(a) => view::run(a),
     }
 }

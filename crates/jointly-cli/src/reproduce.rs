@@ -55,9 +55,10 @@ pub fn run(args: &ReproduceArgs) -> Result<(), CliError> {
         let table = table_markdown(&rows);
         write_compare(Path::new(out), &model, &results, &table)
             .map_err(|e| CliError(e.to_string()))?;
+        crate::view::write_viewers(&crate::view::named("harmony"), Path::new(out))?;
         if !args.json {
             report::print(&format!(
-                "CSVs and plots (Fig. 4: constraint-*.svg/png) in {out}\n"
+                "CSVs, plots (Fig. 4: constraint-*.svg/png) and 3-D viewers (index.html) in {out}\n"
             ))?;
         }
     }

@@ -1,0 +1,105 @@
+//! `jointly view <model> [--run DIR] [--package-path NAME=DIR]… --out FILE.html`:
+//! one self-contained HTML page (three.js inside, no network) showing the
+//! chain and, with `--run`, every solver's posture over time. Also the
+//! viewers and `index.html` that `compare` and `reproduce --out` write.
+
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+use jointly_view::SceneOptions;
+
+use crate::args::ModelArgs;
+use crate::report::{self, CliError};
+
+/// `jointly view`.
+#[derive(Debug, Args)]
+pub struct ViewArgs {
+    /// The model.
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// A run directory written by `jointly track` or `compare`
+    /// (`target.csv`, `<solver>.csv`, `metrics.json`).
+    #[arg(long, value_name = "DIR")]
+    pub run: Option<String>,
+    /// Resolve `package://NAME/…` mesh files to `DIR/…` (repeatable).
+    #[arg(long = "package-path", value_name = "NAME=DIR")]
+    pub package_path: Vec<String>,
+    /// The HTML file to write.
+    #[arg(long, value_name = "FILE.html")]
+    pub out: String,
+}
+
+fn package_paths(items: &[String]) -> Result<Vec<(String, PathBuf)>, CliError> {
+    items
+        .iter()
+        .map(|s| match s.split_once('=') {
+            Some((name, dir)) if !name.is_empty() && !dir.is_empty() => {
+                if Path::new(dir).is_dir() {
+                    Ok((name.to_string(), PathBuf::from(dir)))
+                } else {
+                    Err(CliError(format!(
+                        "--package-path {s}: '{dir}' is not a directory"
+                    )))
+                }
+            }
+            _ => Err(CliError(format!("--package-path '{s}': expected NAME=DIR"))),
+        })
+        .collect()
+}
+
+/// Runs `jointly view`. Nothing is written unless the whole page was built.
+pub fn run(args: &ViewArgs) -> Result<(), CliError> {
+    let options = SceneOptions {
+        package_paths: package_paths(&args.package_path)?,
+    };
+    let loaded = args.model.load()?;
+    let page = jointly_view::build_page(
+        &args.model.model,
+        &loaded.model,
+        &loaded.robot,
+        args.run.as_deref().map(Path::new),
+        &options,
+    )
+    .map_err(|e| CliError(e.to_string()))?;
+    for w in &page.warnings {
+        eprintln!("warning: {w}");
+    }
+    std::fs::write(&args.out, &page.html)
+        .map_err(|e| CliError(format!("cannot write {}: {e}", args.out)))?;
+    report::print(&format!(
+        "{}: {} links, {} sample{}, {:.0} KiB\n",
+        args.out,
+        page.links,
+        page.samples,
+        if page.samples == 1 { "" } else { "s" },
+        page.html.len() as f64 / 1024.0
+    ))
+}
+
+/// A model by name (shipped or a path) without overrides.
+pub fn named(model: &str) -> ModelArgs {
+    ModelArgs {
+        model: model.to_string(),
+        base: None,
+        tip: None,
+        mimic: None,
+    }
+}
+
+/// Writes `view.html` in every run directory under `out` and `out/index.html`
+/// (what `compare` and `reproduce --out` call after writing their CSVs).
+pub fn write_viewers(model: &ModelArgs, out: &Path) -> Result<(), CliError> {
+    let loaded = model.load()?;
+    let warnings = jointly_view::write_viewers(
+        out,
+        &model.model,
+        &loaded.model,
+        &loaded.robot,
+        &SceneOptions::default(),
+    )
+    .map_err(|e| CliError(e.to_string()))?;
+    for w in &warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(())
+}
