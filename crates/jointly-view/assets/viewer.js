@@ -9,7 +9,7 @@
 //
 // Test hook: window.jointlyViewer = {ready, error, links, samples, joints,
 // sample, solver, solvers, seek(k), selectSolver(name), linkFrames(), tip(),
-// loadMs}.
+// canvasPNG(), loadMs}.
 
 const api = {
   ready: false,
@@ -388,7 +388,10 @@ async function main() {
         geo.setAttribute('position', new THREE.BufferAttribute(f32(b.vertices), 3));
         geo.computeVertexNormals();
       }
-      const mesh = new THREE.Mesh(geo, material(b.color, [0.7, 0.74, 0.79, 1]));
+      const mat = material(b.color, [0.7, 0.74, 0.79, 1]);
+      // STL winding is not reliable: draw both faces of meshes.
+      if (b.shape === 'mesh') mat.side = THREE.DoubleSide;
+      const mesh = new THREE.Mesh(geo, mat);
       mesh.matrixAutoUpdate = false;
       poseMatrix(b.origin, mesh.matrix);
       if (b.shape === 'mesh') mesh.matrix.multiply(new THREE.Matrix4().makeScale(...b.scale));
@@ -503,12 +506,21 @@ async function main() {
   grid.rotateX(Math.PI / 2);
   grid.position.set(Math.round(center.x / cell) * cell, Math.round(center.y / cell) * cell, Math.min(0, box.min.z));
   scene.add(grid);
-  // A three-quarter view from the front right, a little from above; the
-  // distance fits the bounding sphere in the narrower field of view.
+  // A three-quarter view from the front right, a little from above, at the
+  // distance where every corner of the bounding box is inside the view.
+  const AZ = -0.85, EL = 0.32;
   const fit = () => {
-    const half = (camera.fov * Math.PI) / 360;
-    const narrow = camera.aspect < 1 ? Math.atan(Math.tan(half) * camera.aspect) : half;
-    return (radius / Math.sin(narrow)) * 1.2;
+    const fwd = new THREE.Vector3(Math.cos(EL) * Math.cos(AZ), Math.cos(EL) * Math.sin(AZ), Math.sin(EL));
+    const right = new THREE.Vector3(-Math.sin(AZ), Math.cos(AZ), 0);
+    const up = new THREE.Vector3().crossVectors(fwd, right);
+    const tv = Math.tan((camera.fov * Math.PI) / 360), th = tv * camera.aspect;
+    let d = 0;
+    for (let i = 0; i < 8; i++) {
+      const c = new THREE.Vector3(i & 1 ? box.max.x : box.min.x, i & 2 ? box.max.y : box.min.y, i & 4 ? box.max.z : box.min.z).sub(center);
+      const f = c.dot(fwd);
+      d = Math.max(d, f + Math.abs(c.dot(up)) / tv, f + Math.abs(c.dot(right)) / th);
+    }
+    return Math.max(d * 1.08, 4 * R);
   };
   let framed = false;
   const resize = () => {
@@ -516,7 +528,7 @@ async function main() {
     renderer.setSize(w, h, false);
     camera.aspect = w / Math.max(1, h);
     camera.updateProjectionMatrix();
-    if (!framed) { orbit.home(center, fit(), -0.85, 0.32); framed = true; }
+    if (!framed) { orbit.home(center, fit(), AZ, EL); framed = true; }
     render();
   };
 
@@ -564,7 +576,8 @@ async function main() {
     D.constraints.forEach((c, i) => charts.push({ chart: new Chart(chartBox, `|${c.name}|`, c.unit === 'deg' ? '°' : 'm'), series: (s) => s.errors[i] }));
     charts.push({ chart: new Chart(chartBox, 'task error |tip − target|', 'mm'), series: (s) => s.task });
     if (run.targetQuat) charts.push({ chart: new Chart(chartBox, 'orientation error', '°'), series: (s) => s.orientation });
-    panel.append(el('div', { class: 'sub' }, 'log scale; red ticks: samples whose solve did not converge'));
+    panel.append(el('div', { class: 'sub' }, solvers.some((x) => x.status)
+      ? 'log scale; red ticks: samples whose solve did not converge' : 'log scale'));
   }
 
   panel.append(el('h2', {}, 'Show'));
@@ -576,6 +589,8 @@ async function main() {
     input.addEventListener('change', () => { obj.visible = input.checked; render(); });
     toggles.append(el('label', {}, input, label));
   };
+  const robot = { set visible(v) { for (const g of groups) g.visible = v; }, get visible() { return groups[0].visible; } };
+  toggle('robot', robot, true);
   toggle('joint axes', axes, true);
   toggle('base & tip frames', frames, true);
   if (run) {
@@ -701,6 +716,8 @@ async function main() {
   };
   api.linkFrames = () => W.map((w) => w.slice());
   api.tip = () => W[tipIndex].slice();
+  // The 3-D canvas alone (no overlays), rendered now: for pixel tests.
+  api.canvasPNG = () => { render(); return renderer.domElement.toDataURL('image/png'); };
   api.tipTrace = (name) => Array.from(solvers.find((s) => s.name === name).tracePoints);
 
   new ResizeObserver(() => {

@@ -8,7 +8,10 @@
 //   node check.mjs SPEC.json
 //
 // SPEC: {"chromium": "/usr/bin/chromium", "pages": [{"name", "file",
-//   "frames": [k…], "shots": [{"k", "path"}], "solver"?}]}
+//   "frames": [k…], "slider": k?, "shots": [{"k", "path"}], "control": bool,
+//   "solver"?}], "output"?: path}
+// "control" also screenshots the canvas with every "Show" box unticked (the
+// background and nothing else), the reference a blank screenshot is judged by.
 import { mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
@@ -26,6 +29,12 @@ const context = await chromium.launchPersistentContext(profile, {
     '--disable-background-networking', '--disable-component-update', '--disable-sync',
   ],
 });
+
+// The 3-D canvas alone (no DOM overlays) as PNG bytes.
+async function canvasPNG(page) {
+  const url = await page.evaluate(() => window.jointlyViewer.canvasPNG());
+  return Buffer.from(url.slice(url.indexOf(',') + 1), 'base64');
+}
 
 // Pixel statistics of a PNG, computed in a blank page with a 2-D canvas.
 async function pixelStats(png) {
@@ -90,14 +99,31 @@ for (const p of spec.pages) {
       for (const k of p.frames || []) {
         r.frames[k] = await page.evaluate((k) => { const v = window.jointlyViewer; v.seek(k); return { sample: v.sample, links: v.linkFrames(), tip: v.tip(), joints: v.joints }; }, k);
       }
+      if (p.slider !== undefined) {
+        r.slider = await page.evaluate((k) => {
+          const s = document.querySelector('#panel input[type=range]');
+          s.value = String(k);
+          s.dispatchEvent(new Event('input', { bubbles: true }));
+          const v = window.jointlyViewer;
+          return { value: Number(s.value), sample: v.sample, joints: v.joints, tip: v.tip() };
+        }, p.slider);
+      }
       r.shots = [];
       for (const s of p.shots || []) {
         await page.evaluate((k) => window.jointlyViewer.seek(k), s.k);
         await page.evaluate(() => new Promise((res) => requestAnimationFrame(() => requestAnimationFrame(res))));
         const full = await page.screenshot({ path: s.path });
-        const canvas = await page.locator('#view canvas').screenshot();
+        const canvas = await canvasPNG(page);
         r.shots.push({ k: s.k, path: s.path, page: await pixelStats(full), canvas: await pixelStats(canvas) });
       }
+    }
+    if (r.ready && p.control) {
+      await page.evaluate(() => {
+        for (const b of document.querySelectorAll('#panel input[type=checkbox]')) {
+          if (b.checked) b.click();
+        }
+      });
+      r.control = await pixelStats(await canvasPNG(page));
     }
   } catch (e) {
     r.failure = String(e && e.message ? e.message : e);

@@ -374,15 +374,24 @@ pub fn read_run(
 }
 
 /// The rotation angle between two quaternions (`w, x, y, z`; need not be
-/// normalised), in degrees.
+/// normalised), in degrees: `2·atan2(|v|, |w|)` of `conj(a)·b`, accurate
+/// for small angles too (an `acos` of the dot product loses everything
+/// below ~1e-8 rad).
 fn quaternion_angle_deg(a: &[f64; 4], b: &[f64; 4]) -> f64 {
-    let na = a.iter().map(|x| x * x).sum::<f64>().sqrt();
-    let nb = b.iter().map(|x| x * x).sum::<f64>().sqrt();
-    if na == 0.0 || nb == 0.0 {
+    let [aw, ax, ay, az] = *a;
+    let [bw, bx, by, bz] = *b;
+    let w = aw * bw + ax * bx + ay * by + az * bz;
+    // a.w·b.v − b.w·a.v − a.v × b.v
+    let v = [
+        aw * bx - bw * ax - (ay * bz - az * by),
+        aw * by - bw * ay - (az * bx - ax * bz),
+        aw * bz - bw * az - (ax * by - ay * bx),
+    ];
+    let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    if n == 0.0 && w == 0.0 {
         return f64::NAN;
     }
-    let dot: f64 = a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>() / (na * nb);
-    (2.0 * dot.abs().min(1.0).acos()).to_degrees()
+    (2.0 * n.atan2(w.abs())).to_degrees()
 }
 
 #[cfg(test)]
@@ -417,5 +426,20 @@ mod tests {
         let h = std::f64::consts::FRAC_PI_4;
         let z90 = [h.cos(), 0.0, 0.0, h.sin()];
         assert!((quaternion_angle_deg(&id, &z90) - 90.0).abs() < 1e-9);
+        // Small angles survive (1e-9 rad about x), and scale does not matter.
+        let e = 1e-9_f64;
+        let small = [2.0 * (e / 2.0).cos(), 2.0 * (e / 2.0).sin(), 0.0, 0.0];
+        let got = quaternion_angle_deg(&z90, &mul(&z90, &small)).to_radians();
+        assert!((got - e).abs() < 1e-15, "{got}");
+        assert!(quaternion_angle_deg(&id, &[0.0; 4]).is_nan());
+    }
+
+    fn mul(a: &[f64; 4], b: &[f64; 4]) -> [f64; 4] {
+        [
+            a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
+            a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
+            a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
+            a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0],
+        ]
     }
 }
