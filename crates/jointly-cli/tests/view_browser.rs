@@ -398,6 +398,7 @@ fn pages_work_in_headless_chromium() {
             let mut p = json!({
                 "name": c.name, "file": c.file, "frames": c.frames, "shots": shots,
                 "control": c.name == "harmony" || c.name == "shapes",
+                "play": c.name == "harmony",
             });
             if let Some((_, solver)) = &c.run {
                 p["solver"] = json!(solver);
@@ -453,6 +454,7 @@ fn pages_work_in_headless_chromium() {
         match &c.run {
             Some((run_dir, solver)) => {
                 let (header, rows) = read_csv(&run_dir.join(format!("{solver}.csv")));
+                let (_, targets) = read_csv(&run_dir.join("target.csv"));
                 assert_eq!(r["samples"], json!(rows.len()), "{name}: samples");
                 assert_eq!(r["solver"], json!(solver), "{name}");
                 // After seek(samples - 1), joints equal the CSV's last row.
@@ -479,6 +481,42 @@ fn pages_work_in_headless_chromium() {
                     let tip = c.model.model.chain.fk(&q).unwrap().translation;
                     let js_tip = common::floats(&f["tip"]);
                     assert!((js_tip[9] - tip.x).abs() < 1e-9 && (js_tip[11] - tip.z).abs() < 1e-9);
+                    // The charts show jointly's errors of this sample (f32).
+                    let mut eval = jointly_view::scene::Evaluator::new(&c.model.model);
+                    let e = eval.evaluate(&q).unwrap();
+                    let target: Vec<f64> = targets[k][1..4]
+                        .iter()
+                        .map(|x| x.parse().unwrap())
+                        .collect();
+                    let task: f64 = (0..3)
+                        .map(|i| (e.tip[i] - target[i]).powi(2))
+                        .sum::<f64>()
+                        .sqrt()
+                        * 1000.0;
+                    let close = |page: &Value, want: f64, what: &str| {
+                        let got = page.as_f64().unwrap();
+                        assert!(
+                            (got - want).abs() <= 1e-6 * want.abs() + 1e-30,
+                            "{name} k={k}: {what}: page {got}, jointly {want}"
+                        );
+                    };
+                    close(&f["errors"]["task"], task, "task error");
+                    for (con, r) in c.model.model.constraints.names().iter().zip(e.residuals) {
+                        close(&f["errors"][con.as_str()], *r, con);
+                    }
+                    let labels = f["errors"]["charts"].as_array().unwrap();
+                    let orientation = usize::from(targets[k].len() == 8);
+                    assert_eq!(
+                        labels.len(),
+                        e.residuals.len() + 1 + orientation,
+                        "{name}: charts"
+                    );
+                    assert!(
+                        labels
+                            .iter()
+                            .all(|l| l.as_str().is_some_and(|l| !l.is_empty())),
+                        "{name}: chart labels"
+                    );
                 }
                 // The slider moves to a sample as seek() does.
                 let sl = &r["slider"];
@@ -521,6 +559,30 @@ fn pages_work_in_headless_chromium() {
                 "{name}: blank screenshot (variance {v}, {far})"
             );
             shot_stats.push(format!("variance {v:.0}, {:.1}% drawn", 100.0 * far));
+        }
+        // Play at 4x for ~0.6 s, then pause: the run advanced in its own
+        // time, scaled, and holds still once paused.
+        if let Some(p) = r.get("play").filter(|p| !p.is_null()) {
+            assert_eq!(p["wasPlaying"], true, "{name}: {p}");
+            assert!(
+                p["playingLabel"].as_str().unwrap().contains("Pause"),
+                "{name}: {p}"
+            );
+            assert!(
+                p["pausedLabel"].as_str().unwrap().contains("Play"),
+                "{name}: {p}"
+            );
+            assert_eq!(p["stillPlaying"], false, "{name}: {p}");
+            assert_eq!(p["paused"], p["later"], "{name}: moved while paused: {p}");
+            let (_, rows) = read_csv(&c.run.as_ref().unwrap().0.join("target.csv"));
+            let k = p["paused"].as_u64().unwrap() as usize;
+            let t: f64 = rows[k][0].parse().unwrap();
+            let elapsed = p["elapsed"].as_f64().unwrap();
+            assert!(
+                t >= 1.2 && t <= 4.0 * elapsed + 0.1,
+                "{name}: played to t = {t} s in {elapsed} s at 4x"
+            );
+            shot_stats.push(format!("played to t = {t:.2} s in {elapsed:.2} s at 4x"));
         }
         if let Some(ctl) = r.get("control").filter(|c| !c.is_null()) {
             let v = ctl["variance"].as_f64().unwrap();

@@ -9,7 +9,7 @@
 //
 // Test hook: window.jointlyViewer = {ready, error, links, samples, joints,
 // sample, solver, solvers, seek(k), selectSolver(name), linkFrames(), tip(),
-// canvasPNG(), loadMs}.
+// errors(), playing(), canvasPNG(), loadMs}.
 
 const api = {
   ready: false,
@@ -716,6 +716,16 @@ async function main() {
   };
   api.linkFrames = () => W.map((w) => w.slice());
   api.tip = () => W[tipIndex].slice();
+  // The errors the charts show at the current sample (selected solver).
+  api.errors = () => {
+    if (!solvers.length) return null;
+    const s = solvers[current], k = api.sample, out = { task: s.task[k] };
+    D.constraints.forEach((c, i) => { out[c.name] = s.errors[i][k]; });
+    if (s.orientation) out.orientation = s.orientation[k];
+    out.charts = charts.map((c) => c.chart.value.textContent);
+    return out;
+  };
+  api.playing = () => playing;
   // The 3-D canvas alone (no overlays), rendered now: for pixel tests.
   api.canvasPNG = () => { render(); return renderer.domElement.toDataURL('image/png'); };
   api.tipTrace = (name) => Array.from(solvers.find((s) => s.name === name).tracePoints);

@@ -8,7 +8,7 @@
 //   node check.mjs SPEC.json
 //
 // SPEC: {"chromium": "/usr/bin/chromium", "pages": [{"name", "file",
-//   "frames": [k…], "slider": k?, "shots": [{"k", "path"}], "control": bool,
+//   "frames": [k…], "slider": k?, "play": bool, "shots": [{"k", "path"}], "control": bool,
 //   "solver"?}], "output"?: path}
 // "control" also screenshots the canvas with every "Show" box unticked (the
 // background and nothing else), the reference a blank screenshot is judged by.
@@ -92,12 +92,13 @@ for (const p of spec.pages) {
       return { ready: v.ready, error: v.error, pageLoadMs: v.loadMs, links: v.links, linkNames: v.linkNames, samples: v.samples, solvers: v.solvers, jointsFirst: v.joints };
     }));
     if (r.ready) {
-      if (p.solver) await page.evaluate((s) => window.jointlyViewer.selectSolver(s), p.solver);
+      // Pick the solver as a user does: its radio button in the side panel.
+      if (p.solver) await page.locator(`#panel input[name=solver][value="${p.solver}"]`).check();
       r.solver = await page.evaluate(() => window.jointlyViewer.solver);
       r.jointsLast = await page.evaluate(() => { const v = window.jointlyViewer; v.seek(v.samples - 1); return { sample: v.sample, joints: v.joints }; });
       r.frames = {};
       for (const k of p.frames || []) {
-        r.frames[k] = await page.evaluate((k) => { const v = window.jointlyViewer; v.seek(k); return { sample: v.sample, links: v.linkFrames(), tip: v.tip(), joints: v.joints }; }, k);
+        r.frames[k] = await page.evaluate((k) => { const v = window.jointlyViewer; v.seek(k); return { sample: v.sample, links: v.linkFrames(), tip: v.tip(), joints: v.joints, errors: v.errors() }; }, k);
       }
       if (p.slider !== undefined) {
         r.slider = await page.evaluate((k) => {
@@ -107,6 +108,25 @@ for (const p of spec.pages) {
           const v = window.jointlyViewer;
           return { value: Number(s.value), sample: v.sample, joints: v.joints, tip: v.tip() };
         }, p.slider);
+      }
+      if (p.play) {
+        // Play at 4x from the start for ~0.6 s, pause, and check it holds.
+        await page.evaluate(() => window.jointlyViewer.seek(0));
+        await page.locator('#panel select').selectOption('4');
+        const button = page.locator('#panel button');
+        await button.click();
+        const started = Date.now();
+        await page.waitForTimeout(600);
+        const playingLabel = await button.textContent();
+        const wasPlaying = await page.evaluate(() => window.jointlyViewer.playing());
+        await button.click();
+        const elapsed = (Date.now() - started) / 1000;
+        const paused = await page.evaluate(() => window.jointlyViewer.sample);
+        await page.waitForTimeout(300);
+        const later = await page.evaluate(() => window.jointlyViewer.sample);
+        r.play = { playingLabel, wasPlaying, elapsed, paused, later, pausedLabel: await button.textContent(),
+                   stillPlaying: await page.evaluate(() => window.jointlyViewer.playing()) };
+        await page.locator('#panel select').selectOption('1');
       }
       r.shots = [];
       for (const s of p.shots || []) {
