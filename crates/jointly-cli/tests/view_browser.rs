@@ -377,7 +377,9 @@ fn pages_work_in_headless_chromium() {
     });
 
     // Screenshots of Harmony at three times, plus one of each other page.
-    let shots_dir = std::env::var_os("JOINTLY_VIEW_SCREENSHOTS").map(PathBuf::from);
+    // Relative to the workspace root (tests run in the crate's directory).
+    let shots_dir = std::env::var_os("JOINTLY_VIEW_SCREENSHOTS")
+        .map(|d| Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(d));
     let shot = |name: &str| dir.join(format!("{name}.png"));
     let harmony_shots = [
         (0usize, "harmony-t0"),

@@ -119,7 +119,8 @@ const run = D.run;
 const N = run ? run.samples : 1;
 const T = run ? f64(run.t) : new Float64Array([0]);
 const target = run ? f64(run.target) : null;
-const PALETTE = ['#1f77b4', '#2ca02c', '#9467bd', '#d62728', '#8c564b', '#e377c2', '#17becf', '#bcbd22', '#7f7f7f'];
+// No red (not-converged ticks) and no orange (the target) among the solvers.
+const PALETTE = ['#1f77b4', '#2ca02c', '#9467bd', '#8c564b', '#e377c2', '#17becf', '#bcbd22', '#7f7f7f', '#393b79'];
 const TARGET_COLOR = '#ff7f0e';
 const solvers = run
   ? run.solvers.map((s, i) => ({
@@ -197,7 +198,7 @@ class Chart {
     lo = Math.max(lo, hi - 16);
     if (lo >= hi) lo = hi - 1;
     this.lo = lo; this.hi = hi;
-    const L = 38, R = 6, Tp = 4, B = 14;
+    const L = 38, R = 6, Tp = 7, B = 14;
     this.plot = { L, R, Tp, B, pw: w - L - R, ph: h - Tp - B };
     const { pw, ph } = this.plot;
     g.font = '10px system-ui, sans-serif';
@@ -508,7 +509,24 @@ async function main() {
   scene.add(grid);
   // A three-quarter view from the front right, a little from above, at the
   // distance where every corner of the bounding box is inside the view.
-  const AZ = -0.85, EL = 0.32;
+  // The three-quarter view already sees vertical paths (frontal, sagittal)
+  // at about 45°; a path in a horizontal plane would be edge-on, so the view
+  // rises with the vertical part of the path's normal (Newell's normal of the
+  // closed polygon).
+  const AZ = -0.85;
+  let EL = 0.32;
+  if (run && N > 2) {
+    const n = [0, 0, 0];
+    for (let k = 0; k < N; k++) {
+      const a = 3 * k, b = 3 * ((k + 1) % N);
+      n[0] += (target[a + 1] - target[b + 1]) * (target[a + 2] + target[b + 2]);
+      n[1] += (target[a + 2] - target[b + 2]) * (target[a] + target[b]);
+      n[2] += (target[a] - target[b]) * (target[a + 1] + target[b + 1]);
+    }
+    const len = Math.hypot(...n);
+    const ext = box.getSize(new THREE.Vector3()).length();
+    if (len > 1e-9 * ext * ext) EL += 0.6 * Math.abs(n[2]) / len;
+  }
   const fit = () => {
     const fwd = new THREE.Vector3(Math.cos(EL) * Math.cos(AZ), Math.cos(EL) * Math.sin(AZ), Math.sin(EL));
     const right = new THREE.Vector3(-Math.sin(AZ), Math.cos(AZ), 0);
@@ -610,8 +628,9 @@ async function main() {
   // Legend over the 3-D view.
   const legend = document.getElementById('legend');
   if (run) {
-    legend.append(el('div', {}, el('i', { style: `background:${TARGET_COLOR}` }), 'target path'));
-    for (const s of solvers) legend.append(el('div', {}, el('i', { style: `background:${s.color}` }), `tip trace: ${s.name}`));
+    const items = el('div', { class: 'items' }, el('span', {}, el('i', { style: `background:${TARGET_COLOR}` }), 'target'), el('span', { class: 'hint' }, 'tip traces:'));
+    for (const s of solvers) items.append(el('span', {}, el('i', { style: `background:${s.color}` }), s.name));
+    legend.append(items);
   }
   legend.append(el('div', { class: 'hint' }, 'drag: rotate · right-drag or shift: pan · wheel: zoom · double-click: reset'));
 

@@ -48,8 +48,15 @@ impl Entry {
                 .map(join)
                 .collect()
         };
+        // A plot written both as SVG and PNG is linked once, as SVG.
+        let plots = with(&[".svg", ".png"])
+            .into_iter()
+            .filter(|p| {
+                !(p.ends_with(".png") && names.contains(&format!("{}.svg", stem(file_label(p)))))
+            })
+            .collect();
         Ok(Self {
-            plots: with(&[".svg", ".png"]),
+            plots,
             csvs: with(&[".csv"]),
             path,
         })
@@ -100,17 +107,23 @@ fn file_label(href: &str) -> &str {
     href.rsplit('/').next().unwrap_or(href)
 }
 
-/// The index page.
+fn stem(file: &str) -> &str {
+    file.rsplit_once('.').map_or(file, |(s, _)| s)
+}
+
+/// The index page: `top` are files beside it to link first (`table.md`,
+/// `metrics.json`), then one row per run.
 ///
 /// # Examples
 /// ```
 /// use jointly_view::index::{index_html, Entry};
 /// let e = Entry { path: "circle/frontal".into(), plots: vec!["circle/frontal/path.svg".into()], csvs: vec![] };
-/// let html = index_html("runs", &[e]);
+/// let html = index_html("runs", &["table.md".into()], &[e]);
 /// assert!(html.contains("href=\"circle/frontal/view.html\""));
-/// assert!(html.contains("href=\"circle/frontal/path.svg\""));
+/// assert!(html.contains("href=\"circle/frontal/path.svg\">path</a>"));
+/// assert!(html.contains("href=\"table.md\""));
 /// ```
-pub fn index_html(title: &str, entries: &[Entry]) -> String {
+pub fn index_html(title: &str, top: &[String], entries: &[Entry]) -> String {
     let mut s = String::new();
     let _ = write!(
         s,
@@ -121,8 +134,17 @@ pub fn index_html(title: &str, entries: &[Entry]) -> String {
          <h1>{t}</h1>\n<p>Each viewer is one self-contained HTML file (three.js inside, no network): \
          the robot's posture over time for every solver, the target path, tip traces and the \
          constraint and task errors against time.</p>\n\
-         <table>\n<tr><th>run</th><th>viewer</th><th>plots</th><th>data</th></tr>\n",
-        t = esc(title)
+         {extra}<table>\n<tr><th>run</th><th>viewer</th><th>plots</th><th>data</th></tr>\n",
+        t = esc(title),
+        extra = if top.is_empty() {
+            String::new()
+        } else {
+            let links: Vec<String> = top
+                .iter()
+                .map(|f| format!("<a href=\"{0}\">{0}</a>", esc(f)))
+                .collect();
+            format!("<p>Summary: {}</p>\n", links.join(" · "))
+        }
     );
     for e in entries {
         let viewer = if e.path.is_empty() {
@@ -132,7 +154,7 @@ pub fn index_html(title: &str, entries: &[Entry]) -> String {
         };
         let links = |v: &[String]| {
             v.iter()
-                .map(|h| format!("<a href=\"{}\">{}</a>", esc(h), esc(file_label(h))))
+                .map(|h| format!("<a href=\"{}\">{}</a>", esc(h), esc(stem(file_label(h)))))
                 .collect::<Vec<_>>()
                 .join(" · ")
         };

@@ -64,6 +64,22 @@ pub fn build_page(
     run_dir: Option<&Path>,
     options: &SceneOptions,
 ) -> Result<Page, ViewError> {
+    build_labelled_page(spec, model, robot, run_dir, None, options)
+}
+
+/// [`build_page`], with the run shown as `label` (default: the run
+/// directory's name).
+///
+/// # Errors
+/// See [`build_page`].
+pub fn build_labelled_page(
+    spec: &str,
+    model: &Model,
+    robot: &Robot,
+    run_dir: Option<&Path>,
+    label: Option<&str>,
+    options: &SceneOptions,
+) -> Result<Page, ViewError> {
     let mut warnings = Vec::new();
     let urdf = match scene::urdf_text(spec) {
         Ok(u) => Some(u),
@@ -76,7 +92,11 @@ pub fn build_page(
     let run = match run_dir {
         Some(dir) => {
             let mut eval = scene::Evaluator::new(model);
-            Some(run::read_run(dir, &scene, &mut eval, &mut warnings)?)
+            let mut run = run::read_run(dir, &scene, &mut eval, &mut warnings)?;
+            if let Some(l) = label {
+                run.label = l.to_string();
+            }
+            Some(run)
         }
         None => None,
     };
@@ -114,7 +134,9 @@ pub fn write_viewers(
     let mut name = String::new();
     for rel in &runs {
         let dir: PathBuf = out.join(rel);
-        let page = build_page(spec, model, robot, Some(&dir), options)?;
+        let entry = index::Entry::from_dir(out, rel).map_err(|e| io(&dir, e))?;
+        let label = (!entry.path.is_empty()).then_some(entry.path.as_str());
+        let page = build_labelled_page(spec, model, robot, Some(&dir), label, options)?;
         let file = dir.join("view.html");
         std::fs::write(&file, &page.html).map_err(|e| io(&file, e))?;
         name = page.model_name;
@@ -123,10 +145,19 @@ pub fn write_viewers(
                 warnings.push(w);
             }
         }
-        entries.push(index::Entry::from_dir(out, rel).map_err(|e| io(&dir, e))?);
+        entries.push(entry);
     }
-    let title = format!("jointly — {name}");
+    let title = if name.is_empty() {
+        "jointly runs".to_string()
+    } else {
+        format!("jointly — {name}")
+    };
     let file = out.join("index.html");
-    std::fs::write(&file, index::index_html(&title, &entries)).map_err(|e| io(&file, e))?;
+    let top: Vec<String> = ["table.md", "metrics.json"]
+        .iter()
+        .filter(|f| out.join(f).is_file())
+        .map(|f| (*f).to_string())
+        .collect();
+    std::fs::write(&file, index::index_html(&title, &top, &entries)).map_err(|e| io(&file, e))?;
     Ok(warnings)
 }
