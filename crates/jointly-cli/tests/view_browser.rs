@@ -586,6 +586,31 @@ fn pages_work_in_headless_chromium() {
             );
             shot_stats.push(format!("played to t = {t:.2} s in {elapsed:.2} s at 4x"));
         }
+        // Every "Show" toggle (robot, joint axes, base & tip frames, tip
+        // traces, target path, grid) changes the picture when unticked.
+        if let Some(t) = r.get("toggles").filter(|t| !t.is_null()) {
+            let t = t.as_array().unwrap();
+            let labels: Vec<&str> = t.iter().map(|x| x["label"].as_str().unwrap()).collect();
+            for want in ["robot", "joint axes", "base & tip frames", "ground grid"] {
+                assert!(labels.contains(&want), "{name}: toggles {labels:?}");
+            }
+            if c.run.is_some() {
+                assert!(
+                    labels.contains(&"tip traces") && labels.contains(&"target path"),
+                    "{name}: {labels:?}"
+                );
+            }
+            let mut before =
+                r["shots"].as_array().unwrap().last().unwrap()["canvas"]["checksum"].clone();
+            for x in t {
+                assert_ne!(
+                    x["checksum"], before,
+                    "{name}: unticking '{}' changed nothing",
+                    x["label"]
+                );
+                before = x["checksum"].clone();
+            }
+        }
         if let Some(ctl) = r.get("control").filter(|c| !c.is_null()) {
             let v = ctl["variance"].as_f64().unwrap();
             let far = ctl["farFromBackground"].as_f64().unwrap();

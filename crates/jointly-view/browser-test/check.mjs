@@ -10,8 +10,9 @@
 // SPEC: {"chromium": "/usr/bin/chromium", "pages": [{"name", "file",
 //   "frames": [k…], "slider": k?, "play": bool, "shots": [{"k", "path"}], "control": bool,
 //   "solver"?}], "output"?: path}
-// "control" also screenshots the canvas with every "Show" box unticked (the
-// background and nothing else), the reference a blank screenshot is judged by.
+// "control" unticks the "Show" boxes one by one, recording the canvas after
+// each ("toggles"); the last, with every box unticked, is the background and
+// nothing else: the reference a blank screenshot is judged by.
 import { mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
@@ -61,12 +62,13 @@ async function pixelStats(png) {
       let mode = 0, best = -1;
       for (const [k, v] of counts) if (v > best) { best = v; mode = k; }
       const mr = mode >> 16, mg = (mode >> 8) & 255, mb = mode & 255;
-      let far = 0;
+      let far = 0, checksum = 0;
       for (let i = 0; i < d.length; i += 4) {
+        checksum = (checksum * 31 + d[i] * 65536 + d[i + 1] * 256 + d[i + 2]) % 2147483647;
         if (Math.abs(d[i] - mr) + Math.abs(d[i + 1] - mg) + Math.abs(d[i + 2] - mb) > 60) far++;
       }
       const mean = sum / n;
-      return { width: c.width, height: c.height, variance: sum2 / n - mean * mean, farFromBackground: far / n };
+      return { width: c.width, height: c.height, variance: sum2 / n - mean * mean, farFromBackground: far / n, checksum };
     }, png.toString('base64'));
   } finally {
     await page.close();
@@ -138,12 +140,16 @@ for (const p of spec.pages) {
       }
     }
     if (r.ready && p.control) {
-      await page.evaluate(() => {
-        for (const b of document.querySelectorAll('#panel input[type=checkbox]')) {
-          if (b.checked) b.click();
-        }
-      });
-      r.control = await pixelStats(await canvasPNG(page));
+      // Untick the "Show" boxes one by one (each must change the picture),
+      // ending with the background alone.
+      r.toggles = [];
+      const boxes = page.locator('#panel .toggles label');
+      for (let i = 0; i < await boxes.count(); i++) {
+        const label = boxes.nth(i);
+        await label.locator('input').uncheck();
+        r.toggles.push({ label: (await label.textContent()).trim(), ...(await pixelStats(await canvasPNG(page))) });
+      }
+      r.control = r.toggles[r.toggles.length - 1];
     }
   } catch (e) {
     r.failure = String(e && e.message ? e.message : e);
