@@ -34,7 +34,7 @@ fn fails(args: &[&str]) -> String {
 #[test]
 fn every_shipped_model_gets_a_page() {
     let dir = tmp("shipped");
-    for name in jointly_urdf::shipped_names() {
+    for name in jointly::urdf::shipped_names() {
         let out = dir.join(format!("{name}.html"));
         let o = jointly(&["view", name, "--out", s(&out)]);
         assert_eq!(
@@ -55,10 +55,10 @@ fn every_shipped_model_gets_a_page() {
         ] {
             assert!(!html.contains(bad), "{name}: {bad}");
         }
-        let chain_links = jointly_urdf::load(name, &Default::default())
+        let chain_links = jointly::load(name, &Default::default())
             .unwrap()
             .model
-            .chain
+            .chain()
             .links()
             .len();
         let stdout = String::from_utf8_lossy(&o.stdout);
@@ -74,10 +74,10 @@ fn every_shipped_model_gets_a_page() {
 #[test]
 fn a_run_of_another_model_is_an_error_naming_the_column_and_writes_nothing() {
     let dir = tmp("mismatch");
-    let run = dir.join("panda-run");
+    let run = dir.join("dobot-run");
     let o = jointly(&[
         "track",
-        "panda",
+        "dobot-magician",
         "--trajectory",
         "circle",
         "--points",
@@ -96,7 +96,7 @@ fn a_run_of_another_model_is_an_error_naming_the_column_and_writes_nothing() {
     let out = dir.join("page.html");
     let err = fails(&["view", "harmony", "--run", s(&run), "--out", s(&out)]);
     assert!(
-        err.contains("jik.csv: column 2 'panda_joint1' is not a joint of model 'harmony-right'"),
+        err.contains("jik.csv: column 2 'dobot_j1' is not a joint of model 'harmony-right'"),
         "{err}"
     );
     assert!(!out.exists(), "a page was written");
@@ -113,10 +113,15 @@ fn a_run_of_another_model_is_an_error_naming_the_column_and_writes_nothing() {
     ]);
     assert!(err.contains("not a directory"), "{err}");
     assert!(!out.exists());
-    let err = fails(&["view", "panda", "--out", s(&dir.join("no/such/dir/x.html"))]);
+    let err = fails(&[
+        "view",
+        "dobot-magician",
+        "--out",
+        s(&dir.join("no/such/dir/x.html")),
+    ]);
     assert!(err.contains("cannot write"), "{err}");
     // The matching model works on the same run.
-    let o = jointly(&["view", "panda", "--run", s(&run), "--out", s(&out)]);
+    let o = jointly(&["view", "dobot-magician", "--run", s(&run), "--out", s(&out)]);
     assert_eq!(
         o.status.code(),
         Some(0),

@@ -400,17 +400,19 @@ async function main() {
       g.add(mesh);
     }
     if (l.joint && l.joint.drive !== null) g.add(new THREE.Mesh(jointBall, jointMaterial));
-    if (l.capsuleTo) {
-      const to = new THREE.Vector3(...l.capsuleTo);
-      const len = to.length();
+    if (l.capsules.length) {
       const mat = material(null, moving[i] ? linkColors[shade++ % 2] : BASE_COLOR);
-      if (len > 1e-6) {
-        const cap = new THREE.Mesh(new THREE.CapsuleGeometry(R, len, 6, 20), mat);
-        cap.quaternion.setFromUnitVectors(new THREE.Vector3(0, 1, 0), to.clone().normalize());
-        cap.position.copy(to).multiplyScalar(0.5);
-        g.add(cap);
-      } else {
-        g.add(new THREE.Mesh(new THREE.SphereGeometry(R * 1.35, 24, 12), mat));
+      for (const c of l.capsules) {
+        const to = new THREE.Vector3(...c);
+        const len = to.length();
+        if (len > 1e-6) {
+          const cap = new THREE.Mesh(new THREE.CapsuleGeometry(R, len, 6, 20), mat);
+          cap.quaternion.setFromUnitVectors(new THREE.Vector3(0, 1, 0), to.clone().normalize());
+          cap.position.copy(to).multiplyScalar(0.5);
+          g.add(cap);
+        } else {
+          g.add(new THREE.Mesh(new THREE.SphereGeometry(R * 1.35, 24, 12), mat));
+        }
       }
     }
     scene.add(g);
@@ -477,7 +479,7 @@ async function main() {
     scene.add(targetGroup);
   }
   const traces = new THREE.Group();
-  const tipIndex = D.links.length - 1;
+  const tipIndex = D.tipIndex;
   const saved = current;
   solvers.forEach((s, i) => {
     current = i;
@@ -498,6 +500,7 @@ async function main() {
   for (const W of [fk(D.home), fk(qAt(0))]) for (const w of W) box.expandByPoint(new THREE.Vector3(w[9], w[10], w[11]));
   if (run) for (let k = 0; k < N; k++) box.expandByPoint(new THREE.Vector3(target[3 * k], target[3 * k + 1], target[3 * k + 2]));
   for (const s of solvers) box.expandByObject(s.trace);
+  box.expandByScalar(2.5 * R); // the bodies around the link origins
   const center = box.getCenter(new THREE.Vector3());
   const radius = Math.max(box.getSize(new THREE.Vector3()).length() / 2, S / 2, 0.05);
   const span = Math.pow(10, Math.ceil(Math.log10(radius * 3)));

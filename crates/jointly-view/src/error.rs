@@ -73,6 +73,18 @@ impl From<jointly_core::Error> for ViewError {
     }
 }
 
+impl From<jointly_core::ModelError> for ViewError {
+    fn from(e: jointly_core::ModelError) -> Self {
+        Self::Model(e.to_string())
+    }
+}
+
+impl From<jointly_core::SolveError> for ViewError {
+    fn from(e: jointly_core::SolveError) -> Self {
+        Self::Model(e.to_string())
+    }
+}
+
 impl From<jointly_urdf::LoadError> for ViewError {
     fn from(e: jointly_urdf::LoadError) -> Self {
         Self::Model(e.to_string())

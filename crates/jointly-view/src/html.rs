@@ -122,7 +122,7 @@ fn scene_json(scene: &Scene) -> Value {
                 "parent": l.parent,
                 "joint": joint,
                 "bodies": bodies,
-                "capsuleTo": l.capsule_to,
+                "capsules": l.capsules,
             })
         })
         .collect();
@@ -143,6 +143,7 @@ fn scene_json(scene: &Scene) -> Value {
         "name": scene.name,
         "base": scene.base,
         "tip": scene.tip,
+        "tipIndex": scene.tip_index,
         "size": scene.size,
         "capsuleRadius": scene.capsule_radius,
         "poseTask": scene.pose_task,
@@ -207,7 +208,7 @@ fn escape_html(s: &str) -> String {
 /// # use jointly_view::scene::*;
 /// let scene = Scene { name: "one".into(), base: "b".into(), tip: "b".into(),
 ///     links: vec![SceneLink { name: "b".into(), parent: None, joint: None, bodies: vec![],
-///                             capsule_to: Some([0.0; 3]) }],
+///                             capsules: vec![[0.0; 3]] }], tip_index: 0,
 ///     joints: vec![], variables: vec![], home: vec![], constraints: vec![],
 ///     pose_task: false, size: 1.0, capsule_radius: 0.02 };
 /// let html = jointly_view::html::page(&scene, None);

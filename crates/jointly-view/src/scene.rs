@@ -134,10 +134,11 @@ pub struct SceneLink {
     pub joint: Option<LinkJoint>,
     /// Visuals that could be drawn.
     pub bodies: Vec<Body>,
-    /// When the link has no body: a capsule from the link origin to this
-    /// point of the link frame (the next joint's origin), or a ball when
-    /// the point is the origin (the tip, or coincident joints).
-    pub capsule_to: Option<[f64; 3]>,
+    /// When the link has no body: a capsule from the link origin to each
+    /// of these points of the link frame (its child joints' origins), a
+    /// ball for a point at the origin (coincident joints) and for a link
+    /// without children (the tip). Empty when the link has bodies.
+    pub capsules: Vec<[f64; 3]>,
 }
 
 /// A constraint shown in the side panel.
@@ -156,10 +157,14 @@ pub struct Scene {
     pub name: String,
     /// Base link.
     pub base: String,
-    /// Tip link.
+    /// Tip link (the first tip of a tree).
     pub tip: String,
-    /// Links of the chain, base first; a link's parent comes before it.
+    /// Links of the chain (a kinematic tree: every link on the paths from
+    /// the base to the tips), base first; a link's parent comes before it.
     pub links: Vec<SceneLink>,
+    /// Index in `links` of the chain's tip (the first tip of a tree): its
+    /// trace is drawn and its frame shown.
+    pub tip_index: usize,
     /// Movable joints of the chain, base to tip.
     pub joints: Vec<SceneJoint>,
     /// Names of the variables of q (the columns of a run CSV), in order.
@@ -265,7 +270,7 @@ impl Scene {
         options: &SceneOptions,
         warnings: &mut Vec<String>,
     ) -> Result<Self, ViewError> {
-        let chain = &model.chain;
+        let chain = model.chain();
         let visuals = urdf
             .map(|u| read_visuals(&u.text, &u.file, warnings))
             .unwrap_or_default();
@@ -338,24 +343,33 @@ impl Scene {
                 parent,
                 joint,
                 bodies,
-                capsule_to: None,
+                capsules: Vec::new(),
             });
         }
-        // Capsules for links with nothing to draw: to the next joint's origin.
+        // Capsules for links with nothing to draw: to each child joint's
+        // origin (a kinematic tree branches), a ball when there is none.
         for i in 0..links.len() {
             if !links[i].bodies.is_empty() {
                 continue;
             }
-            let to = links
+            let mut to: Vec<[f64; 3]> = links
                 .iter()
-                .find(|l| l.parent == Some(i))
-                .and_then(|l| l.joint.as_ref())
-                .map_or([0.0; 3], |j| [j.origin[9], j.origin[10], j.origin[11]]);
-            links[i].capsule_to = Some(to);
+                .filter(|l| l.parent == Some(i))
+                .filter_map(|l| l.joint.as_ref())
+                .map(|j| [j.origin[9], j.origin[10], j.origin[11]])
+                .collect();
+            if to.is_empty() {
+                to.push([0.0; 3]);
+            }
+            links[i].capsules = to;
         }
+        let tip_index = names
+            .iter()
+            .position(|n| *n == chain.tip())
+            .unwrap_or(names.len() - 1);
         let size = home_size(model)?;
         let constraints = model
-            .constraints
+            .constraints()
             .iter()
             .map(|c| SceneConstraint {
                 name: c.name().to_string(),
@@ -367,15 +381,16 @@ impl Scene {
             })
             .collect();
         Ok(Self {
-            name: model.name.clone(),
+            name: model.name().to_string(),
             base: chain.base().to_string(),
             tip: chain.tip().to_string(),
             links,
+            tip_index,
             joints,
             variables: chain.variable_names().map(str::to_string).collect(),
-            home: model.home.clone(),
+            home: model.home().to_vec(),
             constraints,
-            pose_task: model.task == jointly_core::TaskKind::Pose,
+            pose_task: model.task_kind() == jointly_core::TaskKind::Pose,
             size,
             capsule_radius: (0.02 * size).clamp(0.003, 0.04),
         })
@@ -384,7 +399,7 @@ impl Scene {
 
 /// The diagonal of the bounding box of the link origins at home.
 fn home_size(model: &Model) -> Result<f64, ViewError> {
-    let frames = link_frames(model, &model.home)?;
+    let frames = link_frames(model, model.home())?;
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
     for f in &frames {
@@ -404,7 +419,7 @@ fn home_size(model: &Model) -> Result<f64, ViewError> {
 /// # Errors
 /// A q of the wrong length or with non-finite values.
 pub fn link_frames(model: &Model, q: &[f64]) -> Result<Vec<Pose>, ViewError> {
-    let chain = &model.chain;
+    let chain = model.chain();
     let mut state = chain.state();
     chain.update(&mut state, q)?;
     Ok((0..chain.links().len())
@@ -549,9 +564,9 @@ pub struct Evaluated<'a> {
 impl<'m> Evaluator<'m> {
     /// An evaluator for `model`.
     pub fn new(model: &'m Model) -> Self {
-        let chain = &model.chain;
+        let chain = model.chain();
         let scales = model
-            .constraints
+            .constraints()
             .iter()
             .map(|c| {
                 if chain.variable_joint(c.dependent()).kind.is_angular() {
@@ -564,7 +579,7 @@ impl<'m> Evaluator<'m> {
         Self {
             model,
             state: chain.state(),
-            residuals: vec![0.0; model.constraints.len()],
+            residuals: vec![0.0; model.constraints().len()],
             scales,
         }
     }
@@ -574,10 +589,10 @@ impl<'m> Evaluator<'m> {
     /// # Errors
     /// A q of the wrong length or with non-finite values.
     pub fn evaluate(&mut self, q: &[f64]) -> Result<Evaluated<'_>, ViewError> {
-        let chain = &self.model.chain;
+        let chain = self.model.chain();
         chain.update(&mut self.state, q)?;
         self.model
-            .constraints
+            .constraints()
             .residuals_into(chain, &self.state, &mut self.residuals);
         for (r, s) in self.residuals.iter_mut().zip(&self.scales) {
             *r *= s;

@@ -113,7 +113,7 @@ fn primitives_stl_meshes_and_capsule_fallback() {
     let (scene, warnings) = scene_of(urdf.to_str().unwrap(), &loaded, &options);
     let names: Vec<&str> = scene.links.iter().map(|l| l.name.as_str()).collect();
     assert_eq!(names, ["base", "l1", "l2", "l3", "l4", "l5", "tool"]);
-    assert_eq!(scene.links.len(), loaded.model.chain.links().len());
+    assert_eq!(scene.links.len(), loaded.model.chain().links().len());
     // base: a box in the named material.
     assert_eq!(scene.links[0].bodies.len(), 1);
     assert!(matches!(scene.links[0].bodies[0].shape, Shape::Box(s) if s == [0.2, 0.2, 0.1]));
@@ -148,10 +148,10 @@ fn primitives_stl_meshes_and_capsule_fallback() {
     for (i, link) in scene.links.iter().enumerate() {
         let drawn = !link.bodies.is_empty();
         assert_eq!(drawn, i < 4, "{}", link.name);
-        assert_eq!(link.capsule_to.is_some(), !drawn, "{}", link.name);
+        assert_eq!(!link.capsules.is_empty(), !drawn, "{}", link.name);
     }
-    assert_eq!(scene.links[4].capsule_to, Some([0.05, 0.0, 0.0]));
-    assert_eq!(scene.links[6].capsule_to, Some([0.0; 3]));
+    assert_eq!(scene.links[4].capsules, [[0.05, 0.0, 0.0]]);
+    assert_eq!(scene.links[6].capsules, [[0.0; 3]]);
     assert_eq!(warnings.len(), 2, "{warnings:?}");
     assert!(warnings[0].contains("link 'l4'") && warnings[0].contains("package 'elsewhere'"));
     assert!(warnings[0].ends_with("drawn as a capsule"), "{warnings:?}");
@@ -193,7 +193,7 @@ fn a_missing_mesh_with_other_visuals_is_left_out_and_the_link_keeps_them() {
     let loaded = load_urdf(&p, "b");
     let (scene, warnings) = scene_of(p.to_str().unwrap(), &loaded, &SceneOptions::default());
     assert_eq!(scene.links[0].bodies.len(), 1);
-    assert_eq!(scene.links[0].capsule_to, None);
+    assert!(scene.links[0].capsules.is_empty());
     assert_eq!(warnings.len(), 1);
     assert!(warnings[0].ends_with("left out"), "{warnings:?}");
     // A corrupt STL is a warning too, never an error.
@@ -222,12 +222,12 @@ fn public_urdfs_fall_back_to_capsules() {
         let (scene, warnings) = scene_of(p.to_str().unwrap(), &loaded, &SceneOptions::default());
         assert_eq!(
             scene.links.len(),
-            loaded.model.chain.links().len(),
+            loaded.model.chain().links().len(),
             "{file}"
         );
         for l in &scene.links {
             assert!(
-                !l.bodies.is_empty() || l.capsule_to.is_some(),
+                !l.bodies.is_empty() || !l.capsules.is_empty(),
                 "{file}: link {} is not drawn",
                 l.name
             );
@@ -269,7 +269,7 @@ fn write_run(dir: &Path, solver_csv: &str, target_csv: &str) {
 
 fn harmony_rows(status: bool) -> (String, String) {
     let h = harmony();
-    let names: Vec<&str> = h.model.chain.variable_names().collect();
+    let names: Vec<&str> = h.model.chain().variable_names().collect();
     let mut solver = format!("t,{}", names.join(","));
     if status {
         solver.push_str(",status");
@@ -277,9 +277,9 @@ fn harmony_rows(status: bool) -> (String, String) {
     solver.push('\n');
     let mut target = String::from("t,x,y,z\n");
     for k in 0..3 {
-        let mut q = h.model.home.clone();
+        let mut q = h.model.home().to_vec();
         q[3] += 0.1 * k as f64;
-        let tip = h.model.chain.fk(&q).unwrap().translation;
+        let tip = h.model.chain().fk(&q).unwrap().translation;
         let row: Vec<String> = q.iter().map(|v| v.to_string()).collect();
         solver.push_str(&format!("{},{}", k as f64 * 0.5, row.join(",")));
         if status {
@@ -367,7 +367,7 @@ fn a_run_of_another_model_names_the_first_mismatching_column() {
         "{msg}"
     );
     // A joint missing (the others present, in another order).
-    let names: Vec<&str> = h.model.chain.variable_names().collect();
+    let names: Vec<&str> = h.model.chain().variable_names().collect();
     let mut cols: Vec<&str> = names[1..].to_vec();
     cols.reverse();
     let row = vec!["0"; cols.len()].join(",");
@@ -510,9 +510,9 @@ fn shipped_and_toml_models_find_their_urdf() {
 #[test]
 fn link_frames_are_jointlys_link_frames() {
     let h = harmony();
-    let f = link_frames(&h.model, &h.model.home).unwrap();
-    assert_eq!(f.len(), h.model.chain.links().len());
-    let tip = h.model.chain.fk(&h.model.home).unwrap();
+    let f = link_frames(&h.model, h.model.home()).unwrap();
+    assert_eq!(f.len(), h.model.chain().links().len());
+    let tip = h.model.chain().fk(h.model.home()).unwrap();
     let last = f.last().unwrap();
     assert!((last[9] - tip.translation.x).abs() < 1e-12);
     assert!((last[11] - tip.translation.z).abs() < 1e-12);
