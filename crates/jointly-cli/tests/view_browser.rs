@@ -376,6 +376,34 @@ fn pages_work_in_headless_chromium() {
         frames: vec![0],
     });
 
+    // URDF mimic joints eliminated from q: the page computes the mimic
+    // finger from its source (home: finger_joint = 0.4, its mimic -0.4).
+    let page = dir.join("robotiq-eliminate.html");
+    run_ok(&[
+        "view",
+        "robotiq-2f85",
+        "--mimic",
+        "eliminate",
+        "--out",
+        s(&page),
+    ]);
+    let robotiq = jointly::load(
+        "robotiq-2f85",
+        &LoadOptions {
+            mimic: Some(jointly::MimicMode::Eliminate),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(robotiq.model.chain().joints().len() > robotiq.model.dof());
+    cases.push(PageCase {
+        name: "robotiq-eliminate",
+        file: page,
+        model: robotiq,
+        run: None,
+        frames: vec![0],
+    });
+
     // A kinematic tree: TALOS's two arms from the torso, one task each.
     let talos = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/talos-reduced.urdf");
     let tree_toml = dir.join("talos-arms.toml");
@@ -561,6 +589,13 @@ fn pages_work_in_headless_chromium() {
             }
             None => {
                 assert_eq!(r["samples"], json!(1), "{name}");
+                // Every moving joint, eliminated mimics included, at home.
+                let q = c.model.model.home();
+                for j in c.model.model.chain().joints() {
+                    let want = j.multiplier * q[j.variable] + j.offset;
+                    let got = r["jointsLast"]["joints"][&j.name].as_f64();
+                    assert_eq!(got, Some(want), "{name}: joint {}", j.name);
+                }
                 let q = &c.model.model.home();
                 fk_worst = fk_worst.max(fk_difference(&c.model, q, &r["frames"]["0"]["links"]));
                 for (v, n) in c.model.model.chain().variable_names().enumerate() {

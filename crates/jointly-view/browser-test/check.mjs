@@ -116,8 +116,8 @@ for (const p of spec.pages) {
         await page.evaluate(() => window.jointlyViewer.seek(0));
         await page.locator('#panel select').selectOption('4');
         const button = page.locator('#panel button');
+        const started = Date.now(); // before the click: the page starts on it
         await button.click();
-        const started = Date.now();
         await page.waitForTimeout(600);
         const playingLabel = await button.textContent();
         const wasPlaying = await page.evaluate(() => window.jointlyViewer.playing());
