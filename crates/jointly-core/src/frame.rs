@@ -90,6 +90,33 @@ impl Frame {
     }
 }
 
+/// The Euclidean norm of `v`, computed without overflow or underflow: the
+/// components are divided by the largest magnitude first, so
+/// `[1e200, 1e200, 0]` gives `1.414…e200` (not `inf`) and `[1e-200, 0, 0]`
+/// gives `1e-200` (not `0`). NaN when a component is NaN, `inf` when one is
+/// infinite.
+///
+/// # Examples
+/// ```
+/// let n = jointly_core::frame::stable_norm(&[1e200, 1e200, 0.0]);
+/// assert!((n / 1e200 - std::f64::consts::SQRT_2).abs() < 1e-15);
+/// ```
+pub fn stable_norm(v: &[f64]) -> f64 {
+    let m = v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    if v.iter().any(|x| x.is_nan()) {
+        return f64::NAN;
+    }
+    if m == 0.0 || m.is_infinite() {
+        return m;
+    }
+    m * v.iter().map(|x| (x / m) * (x / m)).sum::<f64>().sqrt()
+}
+
+/// [`normalize_scaled`] for a [`Vector3`] (joint axes).
+pub fn unit_vector(v: &Vector3<f64>) -> Option<Vector3<f64>> {
+    normalize_scaled(&[v.x, v.y, v.z]).map(|[x, y, z]| Vector3::new(x, y, z))
+}
+
 /// `Rz(yaw) · Ry(pitch) · Rx(roll)` as in URDF.
 pub fn rpy_matrix(rpy: [f64; 3]) -> Matrix3<f64> {
     let (sr, cr) = rpy[0].sin_cos();
@@ -179,6 +206,38 @@ pub fn rotation_log(r: &Matrix3<f64>) -> Vector3<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn regression_huge_axis_keeps_its_direction_when_normalised() {
+        let u = unit_vector(&Vector3::new(1e200, 1e200, 0.0)).unwrap();
+        let e = Vector3::new(1.0, 1.0, 0.0) / 2.0_f64.sqrt();
+        assert!((u - e).norm() < 1e-15, "{u:?}");
+        // The naive way loses it: the squared norm overflows.
+        assert_eq!(
+            Vector3::new(1e200, 1e200, 0.0).normalize(),
+            Vector3::zeros()
+        );
+        let u = unit_vector(&Vector3::new(-1e-200, 0.0, 1e-200)).unwrap();
+        assert!((u - Vector3::new(-1.0, 0.0, 1.0) / 2.0_f64.sqrt()).norm() < 1e-15);
+        let q = normalize_scaled(&[1e300, -1e300, 1e300, 1e300]).unwrap();
+        assert_eq!(q, [0.5, -0.5, 0.5, 0.5]);
+        let m = f64::MAX;
+        let u = normalize_scaled(&[m, m, m]).unwrap();
+        assert!(u.iter().all(|x| (x - 1.0 / 3.0_f64.sqrt()).abs() < 1e-15));
+    }
+
+    #[test]
+    fn normalised_rejects_zero_and_non_finite() {
+        assert_eq!(normalize_scaled(&[0.0, -0.0, 0.0]), None);
+        assert_eq!(normalize_scaled(&[f64::NAN, 1.0, 0.0]), None);
+        assert_eq!(normalize_scaled(&[1.0, f64::NEG_INFINITY]), None);
+        assert_eq!(normalize_scaled(&[0.0, 3.0, 4.0]), Some([0.0, 0.6, 0.8]));
+        assert_eq!(stable_norm(&[3.0, 4.0]), 5.0);
+        assert_eq!(stable_norm(&[]), 0.0);
+        assert!(stable_norm(&[f64::NAN, 1.0]).is_nan());
+        assert_eq!(stable_norm(&[f64::INFINITY, 1.0]), f64::INFINITY);
+        assert_eq!(stable_norm(&[1e-300, 0.0]), 1e-300);
+    }
 
     #[test]
     fn rpy_matches_axis_composition() {

@@ -293,6 +293,28 @@ mod tests {
     }
 
     #[test]
+    fn regression_huge_elevation_reference_is_scaled_not_zeroed() {
+        // [1e300, 1e300, 0] used to overflow the norm and become [0, 0, 0].
+        let chain = arm();
+        let huge = Elevation::new(&chain, "gh", "elbow", [0.0, 1e300, -1e300]).unwrap();
+        let unit = Elevation::new(&chain, "gh", "elbow", [0.0, 1.0, -1.0]).unwrap();
+        let tiny = Elevation::new(&chain, "gh", "elbow", [0.0, 1e-200, -1e-200]).unwrap();
+        let mut s = chain.state();
+        for q in [0.0, 0.3, -1.2, 2.5] {
+            chain.update(&mut s, &[q]).unwrap();
+            let b = unit.value(&chain, &s);
+            assert_eq!(huge.value(&chain, &s), b, "q = {q}");
+            assert!((tiny.value(&chain, &s) - b).abs() < 1e-15, "q = {q}");
+        }
+        chain.update(&mut s, &[0.0]).unwrap();
+        assert!((huge.value(&chain, &s) - FRAC_PI_4).abs() < 1e-12);
+        // Zero and non-finite are still errors.
+        for r in [[0.0; 3], [f64::INFINITY, 0.0, 0.0], [f64::NAN, 1.0, 0.0]] {
+            assert!(Elevation::new(&chain, "gh", "elbow", r).is_err(), "{r:?}");
+        }
+    }
+
+    #[test]
     fn elevation_at_hand_built_postures() {
         let chain = arm();
         // A non-unit reference is normalised.
