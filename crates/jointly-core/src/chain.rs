@@ -276,7 +276,13 @@ impl Chain {
         // their (root) source in eliminate mode.
         let mut variables = Vec::new();
         let names: Vec<String> = joints.iter().map(|cj| cj.name.clone()).collect();
-        let position = |name: &str| names.iter().position(|n| n == name);
+        // A map, not a scan: a scan per joint made long chains quadratic.
+        let positions: std::collections::HashMap<&str, usize> = names
+            .iter()
+            .enumerate()
+            .map(|(i, n)| (n.as_str(), i))
+            .collect();
+        let position = |name: &str| positions.get(name).copied();
         let mut mapping = Vec::with_capacity(joints.len());
         for cj in &joints {
             let mut mult = 1.0;
@@ -313,9 +319,13 @@ impl Chain {
                 variables.push(i);
             }
         }
+        let mut variable_of = vec![0; joints.len()];
+        for (v, &ji) in variables.iter().enumerate() {
+            variable_of[ji] = v;
+        }
         for (i, (source, mult, off)) in mapping.into_iter().enumerate() {
             let src_joint = position(&source).unwrap_or(i);
-            let var = variables.iter().position(|&v| v == src_joint).unwrap_or(0);
+            let var = variable_of[src_joint];
             joints[i].variable = var;
             joints[i].multiplier = mult;
             joints[i].offset = off;

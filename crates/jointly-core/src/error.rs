@@ -88,6 +88,21 @@ pub enum ModelError {
         /// Which number (origin, axis, limit ...).
         field: &'static str,
     },
+    /// A finite number so large that the kinematics would overflow (see
+    /// [`crate::robot::MAX_MAGNITUDE`]).
+    #[error(
+        "joint '{joint}' has {field} {value:e}, beyond the ±{max:e} jointly accepts (its kinematics would overflow)"
+    )]
+    OutOfRange {
+        /// The joint.
+        joint: String,
+        /// Which number (`origin x`, `lower limit`, `mimic multiplier` ...).
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// The bound.
+        max: f64,
+    },
     /// Lower limit above upper limit.
     #[error("joint '{joint}' has lower limit {lower} > upper limit {upper}")]
     InvertedLimits {

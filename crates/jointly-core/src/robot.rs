@@ -23,6 +23,8 @@ pub(crate) struct TreeIndex<'a> {
     pub link_index: HashMap<&'a str, usize>,
     /// For each link, the joint whose child it is.
     pub parent_joint: Vec<Option<usize>>,
+    /// For each joint, the index of its parent link.
+    pub parent_link: Vec<usize>,
     pub joint_index: HashMap<&'a str, usize>,
 }
 
@@ -58,6 +60,9 @@ impl Robot {
         self.index().map(|_| ())
     }
 
+    /// Builds the name indexes and checks the whole robot, in time linear in
+    /// the number of links and joints (each link and each mimic relation is
+    /// walked once).
     pub(crate) fn index(&self) -> Result<TreeIndex<'_>> {
         let mut link_index = HashMap::with_capacity(self.links.len());
         for (i, l) in self.links.iter().enumerate() {
@@ -67,17 +72,18 @@ impl Robot {
         }
         let mut joint_index = HashMap::with_capacity(self.joints.len());
         let mut parent_joint: Vec<Option<usize>> = vec![None; self.links.len()];
+        let mut parent_link = Vec::with_capacity(self.joints.len());
         for (ji, j) in self.joints.iter().enumerate() {
             if joint_index.insert(j.name.as_str(), ji).is_some() {
                 return Err(Error::DuplicateJoint(j.name.clone()));
             }
-            if !link_index.contains_key(j.parent.as_str()) {
+            let Some(&p) = link_index.get(j.parent.as_str()) else {
                 return Err(Error::UnknownLink {
                     joint: j.name.clone(),
                     role: "parent",
                     link: j.parent.clone(),
                 });
-            }
+            };
             let Some(&c) = link_index.get(j.child.as_str()) else {
                 return Err(Error::UnknownLink {
                     joint: j.name.clone(),
@@ -93,41 +99,40 @@ impl Robot {
                 });
             }
             parent_joint[c] = Some(ji);
+            parent_link.push(p);
             validate_joint(j)?;
         }
-        // Cycles: walking up from any link must reach a root within n steps.
-        for start in 0..self.links.len() {
-            let mut link = start;
-            let mut steps = 0;
-            while let Some(ji) = parent_joint[link] {
-                link = link_index[self.joints[ji].parent.as_str()];
-                steps += 1;
-                if steps > self.links.len() {
-                    return Err(Error::LinkCycle(self.links[start].clone()));
-                }
-            }
+        // Cycles of links: every link has at most one parent, so following
+        // parents from a link either reaches a root or enters a cycle.
+        // Links already known to reach a root end a walk early.
+        let up = |link: usize| parent_joint[link].map(|ji| parent_link[ji]);
+        if let Some(l) = first_cycle(self.links.len(), up) {
+            return Err(Error::LinkCycle(self.links[l].clone()));
         }
-        // Mimic sources exist and do not form cycles.
+        // Mimic sources exist and do not form cycles (same walk over the
+        // "mimics" relation).
+        let mut source = Vec::with_capacity(self.joints.len());
         for j in &self.joints {
-            let mut cur = j;
-            let mut steps = 0;
-            while let Some(m) = &cur.mimic {
-                let Some(&si) = joint_index.get(m.joint.as_str()) else {
-                    return Err(Error::UnknownMimicSource {
-                        joint: cur.name.clone(),
-                        source_joint: m.joint.clone(),
-                    });
-                };
-                cur = &self.joints[si];
-                steps += 1;
-                if steps > self.joints.len() {
-                    return Err(Error::MimicCycle(j.name.clone()));
-                }
-            }
+            source.push(match &j.mimic {
+                None => None,
+                Some(m) => match joint_index.get(m.joint.as_str()) {
+                    Some(&si) => Some(si),
+                    None => {
+                        return Err(Error::UnknownMimicSource {
+                            joint: j.name.clone(),
+                            source_joint: m.joint.clone(),
+                        });
+                    }
+                },
+            });
+        }
+        if let Some(ji) = first_cycle(self.joints.len(), |ji| source[ji]) {
+            return Err(Error::MimicCycle(self.joints[ji].name.clone()));
         }
         Ok(TreeIndex {
             link_index,
             parent_joint,
+            parent_link,
             joint_index,
         })
     }
@@ -234,7 +239,7 @@ impl Robot {
                     });
                 };
                 path.push(ji);
-                link = idx.link_index[self.joints[ji].parent.as_str()];
+                link = idx.parent_link[ji];
             }
             path.reverse();
             for &ji in &path {
@@ -252,6 +257,47 @@ impl Robot {
     }
 }
 
+/// In a functional graph on `0..n` (`next(i)` is the one successor of `i`,
+/// or none), a node on a cycle, if there is one. Linear: every node is
+/// entered once; nodes known to lead out of any cycle end later walks.
+fn first_cycle(n: usize, next: impl Fn(usize) -> Option<usize>) -> Option<usize> {
+    const NEW: u8 = 0;
+    const ON_WALK: u8 = 1;
+    const DONE: u8 = 2;
+    let mut state = vec![NEW; n];
+    let mut walk = Vec::new();
+    for start in 0..n {
+        let mut node = start;
+        loop {
+            match state[node] {
+                DONE => break,
+                ON_WALK => return Some(node),
+                _ => {}
+            }
+            state[node] = ON_WALK;
+            walk.push(node);
+            match next(node) {
+                Some(k) => node = k,
+                None => break,
+            }
+        }
+        for k in walk.drain(..) {
+            state[k] = DONE;
+        }
+    }
+    None
+}
+
+/// The largest magnitude jointly accepts for a joint's origin translation
+/// (each of x, y, z, in m), its finite position limits (m or rad) and its
+/// mimic multiplier and offset: 10⁶ (1000 km). Far beyond any robot, and far
+/// below overflow: a path of a million joints at this bound still sums to
+/// 10¹², whose square (in norms and Jacobian products) is 10²⁴ ≪ 10³⁰⁸.
+/// Values above it (`1e308`) would make forward kinematics overflow to
+/// `inf` and print `null`; they are rejected by [`Robot::validate`] with
+/// the joint named.
+pub const MAX_MAGNITUDE: f64 = 1e6;
+
 fn validate_joint(j: &Joint) -> Result<()> {
     let non_finite = |field| Error::NonFiniteJoint {
         joint: j.name.clone(),
@@ -263,7 +309,7 @@ fn validate_joint(j: &Joint) -> Result<()> {
     if !j.axis.iter().all(|v| v.is_finite()) {
         return Err(non_finite("axis"));
     }
-    if j.kind.is_movable() && j.axis.norm() < 1e-12 {
+    if j.kind.is_movable() && crate::frame::stable_norm(j.axis.as_slice()) < 1e-12 {
         return Err(Error::ZeroAxis(j.name.clone()));
     }
     let l = &j.limits;
@@ -284,6 +330,35 @@ fn validate_joint(j: &Joint) -> Result<()> {
         && !(m.multiplier.is_finite() && m.offset.is_finite())
     {
         return Err(Error::NonFiniteMimic(j.name.clone()));
+    }
+    let too_big = |field: &'static str, value: f64| Error::OutOfRange {
+        joint: j.name.clone(),
+        field,
+        value,
+        max: MAX_MAGNITUDE,
+    };
+    for (field, v) in ["origin x", "origin y", "origin z"]
+        .into_iter()
+        .zip(j.origin.translation.iter())
+    {
+        if v.abs() > MAX_MAGNITUDE {
+            return Err(too_big(field, *v));
+        }
+    }
+    for (field, v) in [("lower limit", l.lower), ("upper limit", l.upper)] {
+        if v.is_finite() && v.abs() > MAX_MAGNITUDE {
+            return Err(too_big(field, v));
+        }
+    }
+    if let Some(m) = &j.mimic {
+        for (field, v) in [
+            ("mimic multiplier", m.multiplier),
+            ("mimic offset", m.offset),
+        ] {
+            if v.abs() > MAX_MAGNITUDE {
+                return Err(too_big(field, v));
+            }
+        }
     }
     Ok(())
 }
@@ -342,6 +417,158 @@ mod tests {
             0
         );
         assert!(r.joint("k1").is_some() && r.joint("nope").is_none());
+    }
+
+    /// A serial chain l0 -> j1 -> l1 -> ... -> jn -> ln, 1 mm per joint.
+    fn long_chain(n: usize) -> Robot {
+        let mut r = Robot::new("long").with_link("l0");
+        for i in 1..=n {
+            r = r.with_link(&format!("l{i}")).with_joint(
+                Joint::new(
+                    &format!("j{i}"),
+                    JointKind::Revolute,
+                    &format!("l{}", i - 1),
+                    &format!("l{i}"),
+                )
+                .with_origin(Frame::from_xyz_rpy([0.0, 0.0, 1e-3], [0.0; 3])),
+            );
+        }
+        r
+    }
+
+    #[test]
+    fn regression_index_is_linear_not_a_walk_to_the_root_per_link() {
+        // 100 000 joints: the old walk took ~n²/2 = 5e9 steps (minutes); a
+        // linear index takes milliseconds even unoptimised. The bound is
+        // generous for a shared debug-build machine.
+        let r = long_chain(100_000);
+        let start = std::time::Instant::now();
+        r.validate().unwrap();
+        assert_eq!(r.root().unwrap(), "l0");
+        let chain = r.chain(None, "l100000", MimicMode::Constraint).unwrap();
+        assert_eq!(chain.dof(), 100_000);
+        let took = start.elapsed();
+        assert!(took.as_secs_f64() < 20.0, "took {took:?}");
+        // Mimic relations chained along the whole robot are walked once too.
+        let mut r = long_chain(20_000);
+        for i in 2..=20_000 {
+            r.joints[i - 1].mimic = Some(crate::joint::Mimic {
+                joint: format!("j{}", i - 1),
+                multiplier: 1.0,
+                offset: 0.0,
+            });
+        }
+        r.validate().unwrap();
+        r.joints[0].mimic = Some(crate::joint::Mimic {
+            joint: "j20000".into(),
+            multiplier: 1.0,
+            offset: 0.0,
+        });
+        assert!(matches!(r.validate().unwrap_err(), Error::MimicCycle(_)));
+    }
+
+    #[test]
+    fn a_cycle_is_found_whatever_link_the_walk_starts_from() {
+        // A tail (t2 -> t1 -> a) hanging off the cycle a -> b -> c -> a: the
+        // link named is on the cycle.
+        let mut r = Robot::new("c");
+        for l in ["t2", "t1", "a", "b", "c"] {
+            r = r.with_link(l);
+        }
+        for (name, p, c) in [
+            ("j1", "t1", "t2"),
+            ("j2", "a", "t1"),
+            ("ab", "a", "b"),
+            ("bc", "b", "c"),
+            ("ca", "c", "a"),
+        ] {
+            r = r.with_joint(Joint::new(name, JointKind::Fixed, p, c));
+        }
+        match r.validate().unwrap_err() {
+            Error::LinkCycle(l) => assert!(["a", "b", "c"].contains(&l.as_str()), "{l}"),
+            e => panic!("{e}"),
+        }
+    }
+
+    #[test]
+    fn regression_huge_axis_rotates_about_its_direction_not_about_z() {
+        // axis 1e200 1e200 0 used to be normalised to [0, 0, 0] (the squared
+        // norm overflowed), and FK then rotated about z.
+        let arm = |axis: [f64; 3]| {
+            Robot::new("a")
+                .with_link("base")
+                .with_link("l1")
+                .with_link("tip")
+                .with_joint(Joint::new("j1", JointKind::Revolute, "base", "l1").with_axis(axis))
+                .with_joint(
+                    Joint::new("t", JointKind::Fixed, "l1", "tip")
+                        .with_origin(Frame::from_xyz_rpy([0.0, 0.0, 1.0], [0.0; 3])),
+                )
+                .chain(None, "tip", MimicMode::Constraint)
+                .unwrap()
+        };
+        let huge = arm([1e200, 1e200, 0.0]);
+        let unit = arm([1.0, 1.0, 0.0]);
+        let e = nalgebra::Vector3::new(1.0, 1.0, 0.0) / 2.0_f64.sqrt();
+        assert!((huge.joints()[0].axis - e).norm() < 1e-15);
+        for q in [0.0, 0.7, -2.0] {
+            let (a, b) = (huge.fk(&[q]).unwrap(), unit.fk(&[q]).unwrap());
+            assert!((a.translation - b.translation).norm() < 1e-15, "q = {q}");
+        }
+        // A rotation about (1,1,0)/√2 moves the tip off the z axis; one about
+        // z would not.
+        assert!(huge.fk(&[1.0]).unwrap().translation.x.abs() > 0.5);
+        // Tiny but non-zero is still a zero axis (below 1e-12).
+        let r = tree().with_link("x").with_joint(
+            Joint::new("tiny", JointKind::Revolute, "l2", "x").with_axis([1e-13, 0.0, 0.0]),
+        );
+        assert_eq!(r.validate().unwrap_err(), Error::ZeroAxis("tiny".into()));
+    }
+
+    #[test]
+    fn regression_origin_of_1e308_is_rejected_naming_the_joint() {
+        let add = |j: Joint| tree().with_link("x").with_joint(j);
+        let base = || Joint::new("far", JointKind::Prismatic, "l2", "x");
+        for (joint, field) in [
+            (
+                base().with_origin(Frame::from_xyz_rpy([1e308, 0.0, 0.0], [0.0; 3])),
+                "origin x",
+            ),
+            (
+                base().with_origin(Frame::from_xyz_rpy([0.0, 0.0, -2e6], [0.0; 3])),
+                "origin z",
+            ),
+            (
+                base().with_limits(Limits::position(-1e300, 1.0)),
+                "lower limit",
+            ),
+            (
+                base().with_limits(Limits::position(0.0, 1e7)),
+                "upper limit",
+            ),
+            (base().with_mimic("j1", 1e300, 0.0), "mimic multiplier"),
+            (base().with_mimic("j1", 1.0, -1e9), "mimic offset"),
+        ] {
+            let err = chain_err(&add(joint), None, "l2", &["far"]);
+            assert!(
+                matches!(&err, Error::OutOfRange { field: f, .. } if *f == field),
+                "{err}"
+            );
+            assert!(err.to_string().contains(field), "{err}");
+        }
+        // A 10 m crane boom and a 1 mm finger are fine, as are unlimited joints.
+        for xyz in [
+            [10.0, 0.0, 0.0],
+            [0.0, 1e-3, 0.0],
+            [0.0, 0.0, MAX_MAGNITUDE],
+        ] {
+            add(base().with_origin(Frame::from_xyz_rpy(xyz, [0.0; 3])))
+                .validate()
+                .unwrap();
+        }
+        add(base().with_limits(Limits::UNLIMITED))
+            .validate()
+            .unwrap();
     }
 
     #[test]
