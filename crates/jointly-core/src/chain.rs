@@ -124,6 +124,9 @@ pub struct Chain {
     /// Identifies the chain (and its clones) for constraint sets and
     /// kinematic states built on it.
     id: u64,
+    /// Variable index by joint name ([`Chain::variable_index`] in O(1): a
+    /// scan made name loops over long chains quadratic).
+    variable_by_name: std::collections::HashMap<String, usize>,
 }
 
 /// Source of [`Chain::id`].
@@ -331,6 +334,11 @@ impl Chain {
             joints[i].offset = off;
         }
         let variable_limits = variables.iter().map(|&ji| joints[ji].limits).collect();
+        let variable_by_name = variables
+            .iter()
+            .enumerate()
+            .map(|(v, &ji)| (joints[ji].name.clone(), v))
+            .collect();
         for cj in &joints {
             if let Some(m) = &cj.mimic
                 && mimic_mode == MimicMode::Constraint
@@ -358,6 +366,7 @@ impl Chain {
             mimic_mode,
             warnings,
             id: NEXT_CHAIN_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
+            variable_by_name,
         })
     }
 
@@ -402,9 +411,7 @@ impl Chain {
     }
     /// Index of the variable named `name`.
     pub fn variable_index(&self, name: &str) -> Option<usize> {
-        self.variables
-            .iter()
-            .position(|&i| self.joints[i].name == name)
+        self.variable_by_name.get(name).copied()
     }
     /// Limits of each variable.
     pub fn limits(&self) -> &[Limits] {

@@ -36,9 +36,51 @@ pub enum LoadErrorKind {
     /// The file is empty.
     #[error("the file is empty")]
     Empty,
+    /// The file is larger than [`crate::limits::MAX_FILE_BYTES`].
+    #[error("the file is {bytes} bytes, over the limit of {limit} bytes (64 MiB)")]
+    TooLarge {
+        /// Size of the file (or of the text given).
+        bytes: u64,
+        /// The limit.
+        limit: u64,
+    },
+    /// Elements, arrays or tables nested beyond the limit
+    /// ([`crate::limits::MAX_XML_DEPTH`], [`crate::limits::MAX_TOML_DEPTH`]).
+    #[error("{what} are nested more than {limit} levels deep")]
+    TooDeep {
+        /// What is nested, e.g. `XML elements (at <x>)`.
+        what: String,
+        /// The limit.
+        limit: usize,
+    },
     /// The URDF XML could not be parsed.
     #[error("malformed URDF: {0}")]
     Xml(String),
+    /// A xacro file (by its name, or an `xacro:` element) given as a URDF.
+    #[error("xacro is not expanded: run `{command}` first")]
+    Xacro {
+        /// The command to run, e.g. `xacro arm.urdf.xacro > arm.urdf`.
+        command: String,
+    },
+    /// An MJCF (MuJoCo) file given as a URDF.
+    #[error(
+        "this is an MJCF (MuJoCo) file (root element <mujoco>): MJCF is not read, jointly reads URDF only"
+    )]
+    Mjcf,
+    /// An XML file whose root element is not `<robot>`.
+    #[error("the root element is <{root}>, expected <robot>: not a URDF file")]
+    NotUrdf {
+        /// The root element found.
+        root: String,
+    },
+    /// A URDF element that is missing something or holds a bad value.
+    #[error("{element}: {message}")]
+    Element {
+        /// The element, e.g. `joint 'j2'` or `<link>`.
+        element: String,
+        /// What is wrong, e.g. `<origin> xyz: "0 0" has 2 numbers, expected 3`.
+        message: String,
+    },
     /// A joint `type` that URDF does not define.
     #[error("joint '{joint}' has an unknown joint type{detail}")]
     UnknownJointType {
@@ -84,12 +126,18 @@ pub enum LoadErrorKind {
         /// The allowed values.
         expected: String,
     },
-    /// A joint name that is not in the URDF.
-    #[error("unknown joint '{0}'")]
-    UnknownJoint(String),
-    /// A link name that is not in the URDF.
-    #[error("unknown link '{0}'")]
-    UnknownLink(String),
+    /// A joint or link name that does not exist, with the closest known
+    /// names (edit distance, up to 3).
+    #[error("{context} '{name}'{}", crate::names::suffix(closest))]
+    UnknownName {
+        /// What was looked for, e.g. `unknown joint`, `unknown tip link`,
+        /// `joint 'j1' refers to unknown child link`.
+        context: String,
+        /// The unknown name.
+        name: String,
+        /// The closest known names, closest first (may be empty).
+        closest: Vec<String>,
+    },
     /// A model-level problem, fully described.
     #[error("{0}")]
     Invalid(String),

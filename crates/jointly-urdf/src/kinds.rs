@@ -314,7 +314,8 @@ impl<'a> ConstraintContext<'a> {
 /// A joint used by a model file: it exists, is movable and on the chain.
 pub(crate) fn check_joint(robot: &Robot, chain: &Chain, n: &str) -> Result<(), LoadErrorKind> {
     let Some(j) = robot.joint(n) else {
-        return Err(LoadErrorKind::UnknownJoint(n.to_string()));
+        let joints = robot.joints.iter().map(|j| j.name.as_str());
+        return Err(crate::model_file::unknown_name("unknown joint", n, joints));
     };
     match &j.kind {
         JointKind::Fixed => {
@@ -342,7 +343,8 @@ pub(crate) fn check_joint(robot: &Robot, chain: &Chain, n: &str) -> Result<(), L
 /// A link used by a model file: it exists and is on the chain.
 pub(crate) fn check_link(robot: &Robot, chain: &Chain, n: &str) -> Result<(), LoadErrorKind> {
     if !robot.links.iter().any(|l| l == n) {
-        return Err(LoadErrorKind::UnknownLink(n.to_string()));
+        let links = robot.links.iter().map(String::as_str);
+        return Err(crate::model_file::unknown_name("unknown link", n, links));
     }
     if chain.link_id(n).is_none() {
         return Err(LoadErrorKind::Invalid(format!(

@@ -1,6 +1,6 @@
 //! # jointly-urdf
 //!
-//! Loads robots and models for jointly: a URDF (read with urdf-rs) becomes a
+//! Loads robots and models for jointly: a URDF (read in one streaming pass) becomes a
 //! [`jointly_core::Robot`]; a model file (TOML) adds the chain (base, tip),
 //! the task, the mimic handling, a home posture and the joint equality
 //! constraints, and becomes a [`jointly_core::Model`]. Shipped models are
@@ -13,7 +13,8 @@
 //! `kinds.rs` (the `[[constraint]]` kinds, extensible), `entry.rs` (a
 //! constraint table with the line of every key),
 //! `shipped.rs` (embedded models), `load.rs` (the entry point),
-//! `error.rs` (the error type).
+//! `error.rs` (the error type), `limits.rs` (file size and nesting limits,
+//! the bounded file reader), `names.rs` (closest names for unknown ones).
 //!
 //! ## The model file
 //!
@@ -62,13 +63,16 @@
 pub mod entry;
 pub mod error;
 pub mod kinds;
+pub mod limits;
 pub mod load;
 mod model_file;
+mod names;
 pub mod shipped;
 pub mod urdf;
 
 pub use error::{LoadError, LoadErrorKind};
 pub use kinds::{ConstraintContext, ConstraintKinds, RegisterError};
+pub use limits::{MAX_FILE_BYTES, MAX_TOML_DEPTH, MAX_XML_DEPTH};
 pub use load::{
     LoadOptions, Loaded, leaf_links, load, load_model_str, load_model_str_with, load_urdf_str,
     load_with,

@@ -92,8 +92,7 @@ pub fn load_with(
         let is_toml = path
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| LoadError::new(spec, LoadErrorKind::Io(e.to_string())))?;
+        let text = crate::limits::read_text(path, spec)?;
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         return if is_toml {
             load_model_str_with(&text, spec, &dir, options, kinds)
@@ -276,12 +275,14 @@ fn finish(
     })
 }
 
-/// Links that are no joint's parent (candidate tips).
+/// Links that are no joint's parent (candidate tips), in file order.
 pub fn leaf_links(robot: &Robot) -> Vec<String> {
+    let parents: std::collections::HashSet<&str> =
+        robot.joints.iter().map(|j| j.parent.as_str()).collect();
     robot
         .links
         .iter()
-        .filter(|l| !robot.joints.iter().any(|j| &j.parent == *l))
+        .filter(|l| !parents.contains(l.as_str()))
         .cloned()
         .collect()
 }

@@ -168,8 +168,19 @@ pub struct ExperimentDefaults {
 
 /// Parses the TOML text; `file` names it in errors.
 pub(crate) fn parse(text: &str, file: &str) -> Result<RawModel, LoadError> {
+    crate::limits::check_text_size(text, file)?;
     if text.trim().is_empty() {
         return Err(LoadError::new(file, LoadErrorKind::Empty));
+    }
+    if let Some(at) = too_deep(text, crate::limits::MAX_TOML_DEPTH) {
+        return Err(LoadError::at(
+            file,
+            Some(line_of(text, at)),
+            LoadErrorKind::TooDeep {
+                what: "TOML arrays and inline tables".into(),
+                limit: crate::limits::MAX_TOML_DEPTH,
+            },
+        ));
     }
     toml::from_str::<RawModel>(text).map_err(|e| {
         let line = e.span().map(|s| line_of(text, s.start));
@@ -179,6 +190,50 @@ pub(crate) fn parse(text: &str, file: &str) -> Result<RawModel, LoadError> {
         }
         LoadError::at(file, line, LoadErrorKind::Toml(msg))
     })
+}
+
+/// The byte offset where `[` / `{` nesting first exceeds `limit`, outside
+/// strings and comments; `None` when it never does. One pass, no recursion,
+/// so it runs before the (recursive) TOML parser sees the text. Table
+/// headers (`[a]`, `[[a]]`) count like arrays, which costs them at most 2.
+fn too_deep(text: &str, limit: usize) -> Option<usize> {
+    let b = text.as_bytes();
+    let mut depth = 0usize;
+    let mut i = 0;
+    while i < b.len() {
+        match b[i] {
+            b'#' => {
+                while i < b.len() && b[i] != b'\n' {
+                    i += 1;
+                }
+            }
+            q @ (b'"' | b'\'') => {
+                let triple = b.get(i..i + 3) == Some(&[q, q, q][..]);
+                if triple {
+                    i += 3;
+                    while i < b.len() && b.get(i..i + 3) != Some(&[q, q, q][..]) {
+                        i += if q == b'"' && b[i] == b'\\' { 2 } else { 1 };
+                    }
+                    i += 2;
+                } else {
+                    i += 1;
+                    while i < b.len() && b[i] != q && b[i] != b'\n' {
+                        i += if q == b'"' && b[i] == b'\\' { 2 } else { 1 };
+                    }
+                }
+            }
+            b'[' | b'{' => {
+                depth += 1;
+                if depth > limit {
+                    return Some(i);
+                }
+            }
+            b']' | b'}' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+        i += 1;
+    }
+    None
 }
 
 /// The `[[constraint]]` tables with every key's span (the text parsed
@@ -520,7 +575,14 @@ impl Builder<'_> {
                 }
                 _ => goals.first().and_then(|g| g.line),
             };
-            self.err_line(line, LoadErrorKind::from(e))
+            let kind = match e {
+                ModelError::UnknownChainLink { role, link } => {
+                    let links = self.robot().links.iter().map(String::as_str);
+                    unknown_name(&format!("unknown {role} link"), &link, links)
+                }
+                e => LoadErrorKind::from(e),
+            };
+            self.err_line(line, kind)
         })?;
 
         let mut warnings = chain_warnings(self.urdf, &chain);
@@ -760,6 +822,19 @@ impl Builder<'_> {
     }
 }
 
+/// `unknown joint 'x' (closest: ...)` with up to three known names.
+pub(crate) fn unknown_name<'a>(
+    context: &str,
+    name: &str,
+    known: impl IntoIterator<Item = &'a str>,
+) -> LoadErrorKind {
+    LoadErrorKind::UnknownName {
+        context: context.to_string(),
+        name: name.to_string(),
+        closest: crate::names::closest(name, known),
+    }
+}
+
 fn unknown(what: &str, value: &str, expected: &str) -> LoadErrorKind {
     LoadErrorKind::UnknownValue {
         what: what.into(),
@@ -770,12 +845,13 @@ fn unknown(what: &str, value: &str, expected: &str) -> LoadErrorKind {
 
 /// URDF warnings about joints on the chain (and those about no joint).
 pub(crate) fn chain_warnings(urdf: &UrdfRobot, chain: &Chain) -> Vec<Warning> {
+    // A set, not a scan per warning: a long chain of unlimited joints made
+    // this quadratic.
+    let on_chain: std::collections::HashSet<&str> =
+        chain.joints().iter().map(|cj| cj.name.as_str()).collect();
     urdf.warnings
         .iter()
-        .filter(|w| {
-            w.joint()
-                .is_none_or(|j| chain.joints().iter().any(|cj| cj.name == j))
-        })
+        .filter(|w| w.joint().is_none_or(|j| on_chain.contains(j)))
         .cloned()
         .collect()
 }

@@ -1,25 +1,52 @@
-//! Reading a URDF (with urdf-rs) into a [`jointly_core::Robot`].
+//! Reading a URDF into a [`jointly_core::Robot`].
+//!
+//! The file is read by one streaming pass over the XML (quick-xml's pull
+//! parser: no recursion, linear time), which keeps the byte position of every
+//! element so that errors carry the line. Only what IK uses is interpreted:
+//! the `<robot>` name and version, every `<link>` name, and each `<joint>`'s
+//! `name`, `type`, `<origin>`, `<parent>`, `<child>`, `<axis>`, `<limit>` and
+//! `<mimic>`. Everything else (`<visual>`, `<collision>`, `<inertial>`,
+//! `<material>`, `<gazebo>`, `<transmission>`, `<calibration>`,
+//! `<dynamics>`, `<safety_controller>`, vendor extensions) must be
+//! well-formed XML but is never interpreted, so an empty `<texture/>` or a
+//! mesh without a file name never blocks loading.
 //!
 //! Conventions and choices:
 //! - joint kinds revolute, continuous, prismatic, fixed are kept; floating,
 //!   planar and spherical become [`JointKind::Unsupported`] (an error only
 //!   when such a joint is on the chosen chain);
-//! - a missing `<axis>` is the URDF default `1 0 0` (urdf-rs applies it);
-//! - urdf-rs reads a missing `<limit>` as `lower = upper = 0`: continuous
-//!   joints are always unlimited; a revolute or prismatic joint with
-//!   `lower = upper = 0` gets a warning and is treated as unlimited;
-//! - velocity `0` (or missing `<limit>`) means no velocity limit;
-//! - NaN anywhere, and infinite origins, axes or limits, are errors naming
-//!   the joint (URDF ≥ 1.2 files may omit limits: urdf-rs then reads ±inf,
-//!   which means unlimited);
-//! - `<mimic>` is kept on the joint (multiplier default 1, offset default 0).
+//! - a missing `<axis>` is the URDF default `1 0 0`; a missing `<origin>`
+//!   (or attribute) is zero;
+//! - `<origin quat_xyzw="x y z w">` is read for `version="1.1"` and later
+//!   (not together with `rpy`), ignored before, as urdfdom does;
+//! - a missing `<limit>` (or `lower`/`upper`) reads as `lower = upper = 0`
+//!   before URDF 1.2: continuous joints are always unlimited; a revolute or
+//!   prismatic joint with `lower = upper = 0` gets a warning and is treated
+//!   as unlimited. From `version="1.2"` a missing bound is infinite
+//!   (unlimited), and `inf` may be written;
+//! - velocity `0` (or missing) means no velocity limit;
+//! - NaN anywhere, and infinite origins, axes or limits (before 1.2), are
+//!   errors naming the joint; so are magnitudes beyond
+//!   [`jointly_core::robot::MAX_MAGNITUDE`];
+//! - `<mimic>` is kept on the joint (multiplier default 1, offset default 0);
+//! - a `.xacro` file, or any `xacro:` element, is an error telling to run
+//!   xacro first; an MJCF (`<mujoco>`) or SDF (`<sdf>`) file, or any other
+//!   root element, is an error naming what was found.
+//!
+//! Limits: [`crate::limits::MAX_FILE_BYTES`] and
+//! [`crate::limits::MAX_XML_DEPTH`].
 
+use std::collections::HashMap;
 use std::path::Path;
 
 use jointly_core::warning::Range;
 use jointly_core::{Frame, Joint, JointKind, Limits, Mimic, Robot, Warning};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use quick_xml::events::{BytesStart, Event};
 
-use crate::error::{LoadError, LoadErrorKind, one_line};
+use crate::error::{LoadError, LoadErrorKind, line_of, one_line};
+use crate::limits::{MAX_XML_DEPTH, check_text_size, read_text};
+use crate::names;
 
 /// A robot read from a URDF, with the warnings found while reading it.
 #[derive(Debug, Clone)]
@@ -32,24 +59,33 @@ pub struct UrdfRobot {
     pub warnings: Vec<Warning>,
 }
 
-/// Reads and validates a URDF file.
+/// Reads and validates a URDF file (at most
+/// [`MAX_FILE_BYTES`](crate::limits::MAX_FILE_BYTES)).
 ///
 /// # Errors
-/// A missing or unreadable file, or any error of [`read_urdf_str`].
+/// A missing, unreadable, non-UTF-8 or too large file, or any error of
+/// [`read_urdf_str`].
 pub fn read_urdf_file(path: &Path) -> Result<UrdfRobot, LoadError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| LoadError::new(&file, LoadErrorKind::Io(e.to_string())))?;
+    if is_xacro_name(&file) {
+        return Err(xacro_error(&file, None));
+    }
+    let text = read_text(path, &file)?;
     read_urdf_str(&text, &file)
 }
 
 /// Reads and validates a URDF from a string; `file` names it in errors.
 ///
 /// # Errors
-/// Empty or malformed XML, an unknown joint type, NaN/inf numbers, and every
-/// error of [`Robot::validate`] (unknown links, duplicate joints, link
-/// cycles, zero axes, inverted limits, mimic of an unknown joint, mimic
-/// cycles), each naming the file and the element.
+/// Empty, too large, too deeply nested or malformed XML; a root other than
+/// `<robot>` (MJCF, SDF, anything else) or unexpanded xacro; a link or joint
+/// without a name, a joint without a type, parent or child; an unknown joint
+/// type; a vector with the wrong number of numbers or a word where a number
+/// goes; NaN/inf numbers; and every error of [`Robot::validate`] (unknown
+/// links, duplicate names, link cycles, zero axes, inverted limits, mimic of
+/// an unknown joint, mimic cycles, magnitudes that would overflow). Each
+/// error names the file, the line and the element; unknown names list the
+/// closest known ones.
 ///
 /// # Examples
 /// ```
@@ -59,136 +95,767 @@ pub fn read_urdf_file(path: &Path) -> Result<UrdfRobot, LoadError> {
 /// </robot>"#;
 /// let r = jointly_urdf::read_urdf_str(urdf, "r.urdf")?;
 /// assert_eq!(r.robot.joints[0].axis, nalgebra::Vector3::x()); // URDF default axis
+///
+/// let e = jointly_urdf::read_urdf_str(&urdf.replace("\"b\"/></joint>", "\"c\"/></joint>"), "r.urdf")
+///     .unwrap_err();
+/// assert_eq!(e.to_string(),
+///     "r.urdf:3: joint 'j' refers to unknown child link 'c' (closest: 'a', 'b')");
 /// # Ok::<(), jointly_urdf::LoadError>(())
 /// ```
 pub fn read_urdf_str(text: &str, file: &str) -> Result<UrdfRobot, LoadError> {
-    let err = |kind| LoadError::new(file, kind);
-    if text.trim().is_empty() {
-        return Err(err(LoadErrorKind::Empty));
+    check_text_size(text, file)?;
+    let body = text.strip_prefix('\u{feff}').unwrap_or(text);
+    if body.trim().is_empty() {
+        return Err(LoadError::new(file, LoadErrorKind::Empty));
     }
-    let parsed = urdf_rs::read_from_string(text).map_err(|e| err(map_urdf_error(text, &e)))?;
-    let v12 = urdf_version_at_least_1_2(parsed.version.as_deref());
-    let mut robot = Robot::new(&parsed.name);
-    let mut warnings = Vec::new();
-    for l in &parsed.links {
-        robot.links.push(l.name.clone());
+    if is_xacro_name(file) {
+        return Err(xacro_error(file, None));
     }
-    for j in &parsed.joints {
-        let joint = convert_joint(j, v12, &mut warnings).map_err(err)?;
-        robot.joints.push(joint);
+    let doc = Parser::new(body, file).run()?;
+    let Document {
+        robot,
+        link_pos,
+        joint_pos,
+        mut warnings,
+    } = doc;
+    if let Err(e) = robot.validate() {
+        return Err(locate_core_error(
+            e, body, file, &robot, &link_pos, &joint_pos,
+        ));
     }
-    robot.validate().map_err(|e| err(LoadErrorKind::from(e)))?;
     mimic_range_warnings(&robot, &mut warnings);
     Ok(UrdfRobot { robot, warnings })
 }
 
-fn urdf_version_at_least_1_2(v: Option<&str>) -> bool {
-    let Some((maj, min)) = v.and_then(|s| s.trim().split_once('.')) else {
-        return false;
-    };
-    match (maj.parse::<u32>(), min.parse::<u32>()) {
-        (Ok(a), Ok(b)) => (a, b) >= (1, 2),
-        _ => false,
-    }
+fn is_xacro_name(file: &str) -> bool {
+    file.to_ascii_lowercase().ends_with(".xacro")
 }
 
-fn convert_joint(
-    j: &urdf_rs::Joint,
-    v12: bool,
-    warnings: &mut Vec<Warning>,
-) -> Result<Joint, LoadErrorKind> {
-    use urdf_rs::JointType as T;
-    let kind = match j.joint_type {
-        T::Revolute => JointKind::Revolute,
-        T::Continuous => JointKind::Continuous,
-        T::Prismatic => JointKind::Prismatic,
-        T::Fixed => JointKind::Fixed,
-        T::Floating => JointKind::Unsupported("floating".into()),
-        T::Planar => JointKind::Unsupported("planar".into()),
-        T::Spherical => JointKind::Unsupported("spherical".into()),
-    };
-    let non_finite = |field: &str| LoadErrorKind::NonFinite {
-        item: format!("joint '{}'", j.name),
-        field: field.to_string(),
-    };
-    let finite3 = |v: &[f64; 3]| v.iter().all(|x| x.is_finite());
-    if !finite3(&j.origin.xyz) {
-        return Err(non_finite("origin xyz"));
-    }
-    if !finite3(&j.origin.rpy) {
-        return Err(non_finite("origin rpy"));
-    }
-    if !finite3(&j.axis.xyz) {
-        return Err(non_finite("axis"));
-    }
-    let l = &j.limit;
-    if l.lower.is_nan() || l.upper.is_nan() {
-        return Err(non_finite("limit"));
-    }
-    if l.velocity.is_nan() {
-        return Err(non_finite("velocity limit"));
-    }
-    if !v12 && (l.lower.is_infinite() || l.upper.is_infinite()) {
-        return Err(non_finite("limit"));
-    }
-    if !v12 && l.velocity.is_infinite() {
-        return Err(non_finite("velocity limit"));
-    }
-    let velocity = if l.velocity == 0.0 {
-        f64::INFINITY
-    } else {
-        l.velocity
-    };
-    let limits = match kind {
-        JointKind::Continuous => Limits {
-            velocity,
-            ..Limits::UNLIMITED
+/// "xacro is not expanded: run `xacro FILE > OUT` first", with an output
+/// name that never overwrites the input.
+fn xacro_error(file: &str, line: Option<usize>) -> LoadError {
+    let out = match file.strip_suffix(".xacro") {
+        Some(stem) if stem.ends_with(".urdf") => stem.to_string(),
+        Some(stem) => format!("{stem}.urdf"),
+        None => match file.strip_suffix(".urdf") {
+            Some(stem) => format!("{stem}.expanded.urdf"),
+            None => format!("{file}.urdf"),
         },
-        JointKind::Revolute | JointKind::Prismatic if l.lower == 0.0 && l.upper == 0.0 => {
-            warnings.push(Warning::NoLimits {
-                joint: j.name.clone(),
-            });
-            Limits {
-                velocity,
-                ..Limits::UNLIMITED
+    };
+    LoadError::at(
+        file,
+        line,
+        LoadErrorKind::Xacro {
+            command: format!("xacro {file} > {out}"),
+        },
+    )
+}
+
+/// What one pass over the XML produces.
+struct Document {
+    robot: Robot,
+    /// Byte offset of each `<link>` (same order as `robot.links`).
+    link_pos: Vec<usize>,
+    /// Byte offset of each `<joint>` (same order as `robot.joints`).
+    joint_pos: Vec<usize>,
+    warnings: Vec<Warning>,
+}
+
+/// A `<joint>` being read.
+struct RawJoint {
+    name: String,
+    kind: JointKind,
+    pos: usize,
+    origin: Option<Frame>,
+    parent: Option<String>,
+    child: Option<String>,
+    axis: Option<[f64; 3]>,
+    limit: Option<RawLimit>,
+    mimic: Option<Mimic>,
+}
+
+#[derive(Default)]
+struct RawLimit {
+    lower: Option<f64>,
+    upper: Option<f64>,
+    velocity: Option<f64>,
+}
+
+/// An open element: its name and where it starts.
+struct Open {
+    name: String,
+    pos: usize,
+}
+
+struct Parser<'a> {
+    text: &'a str,
+    file: &'a str,
+    reader: quick_xml::Reader<&'a [u8]>,
+    stack: Vec<Open>,
+    /// URDF version ≥ 1.1 (quat_xyzw) and ≥ 1.2 (infinite default limits).
+    v11: bool,
+    v12: bool,
+    root_seen: bool,
+    robot: Robot,
+    link_pos: Vec<usize>,
+    joint_pos: Vec<usize>,
+    joint: Option<RawJoint>,
+    warnings: Vec<Warning>,
+}
+
+impl<'a> Parser<'a> {
+    fn new(text: &'a str, file: &'a str) -> Self {
+        let mut reader = quick_xml::Reader::from_reader(text.as_bytes());
+        let config = reader.config_mut();
+        config.check_end_names = true;
+        config.expand_empty_elements = false;
+        Self {
+            text,
+            file,
+            reader,
+            stack: Vec::new(),
+            v11: false,
+            v12: false,
+            root_seen: false,
+            robot: Robot::default(),
+            link_pos: Vec::new(),
+            joint_pos: Vec::new(),
+            joint: None,
+            warnings: Vec::new(),
+        }
+    }
+
+    fn at(&self, pos: usize, kind: LoadErrorKind) -> LoadError {
+        LoadError::at(self.file, Some(line_of(self.text, pos)), kind)
+    }
+
+    fn xml_error(&self, pos: usize, msg: impl Into<String>) -> LoadError {
+        self.at(pos, LoadErrorKind::Xml(msg.into()))
+    }
+
+    /// An error about an element: `joint 'j2': <origin> ...`.
+    fn element_error(&self, pos: usize, element: String, message: String) -> LoadError {
+        self.at(pos, LoadErrorKind::Element { element, message })
+    }
+
+    fn run(mut self) -> Result<Document, LoadError> {
+        if let Some(i) = self
+            .text
+            .bytes()
+            .position(|b| b < 0x20 && !matches!(b, b'\t' | b'\n' | b'\r'))
+        {
+            return Err(self.xml_error(
+                i,
+                format!(
+                    "character U+{:04X} is not allowed in XML",
+                    self.text.as_bytes()[i]
+                ),
+            ));
+        }
+        loop {
+            let pos = usize::try_from(self.reader.buffer_position()).unwrap_or(usize::MAX);
+            let event = match self.reader.read_event() {
+                Ok(e) => e,
+                Err(e) => {
+                    let at = usize::try_from(self.reader.error_position()).unwrap_or(pos);
+                    return Err(self.xml_error(at, one_line(&e.to_string())));
+                }
+            };
+            match event {
+                Event::Start(e) => {
+                    self.start(&e, pos, false)?;
+                }
+                Event::Empty(e) => {
+                    self.start(&e, pos, true)?;
+                }
+                Event::End(_) => {
+                    // quick-xml has checked that the name matches.
+                    if let Some(open) = self.stack.pop() {
+                        self.end(&open.name, self.stack.len() + 1)?;
+                    }
+                }
+                Event::Text(t) => {
+                    if self.stack.is_empty()
+                        && let Some(k) = t.iter().position(|b| !b.is_ascii_whitespace())
+                    {
+                        return Err(self.xml_error(pos + k, text_outside(self.root_seen)));
+                    }
+                }
+                Event::CData(_) | Event::GeneralRef(_) => {
+                    if self.stack.is_empty() {
+                        return Err(self.xml_error(pos, text_outside(self.root_seen)));
+                    }
+                }
+                Event::Comment(_) | Event::Decl(_) | Event::PI(_) | Event::DocType(_) => {}
+                Event::Eof => break,
             }
         }
-        JointKind::Revolute | JointKind::Prismatic => Limits {
-            lower: l.lower,
-            upper: l.upper,
-            velocity,
-        },
-        _ => Limits::UNLIMITED,
-    };
-    let mimic = j.mimic.as_ref().map(|m| Mimic {
-        joint: m.joint.clone(),
-        multiplier: m.multiplier.unwrap_or(1.0),
-        offset: m.offset.unwrap_or(0.0),
-    });
-    if let Some(m) = &mimic
-        && !(m.multiplier.is_finite() && m.offset.is_finite())
-    {
-        return Err(non_finite("mimic multiplier or offset"));
+        if let Some(open) = self.stack.last() {
+            return Err(self.xml_error(
+                self.text.len(),
+                format!(
+                    "the file ends inside <{}> (opened at line {}, never closed)",
+                    open.name,
+                    line_of(self.text, open.pos)
+                ),
+            ));
+        }
+        if !self.root_seen {
+            return Err(self.xml_error(0, "no XML element found (expected <robot>)"));
+        }
+        Ok(Document {
+            robot: self.robot,
+            link_pos: self.link_pos,
+            joint_pos: self.joint_pos,
+            warnings: self.warnings,
+        })
     }
-    Ok(Joint {
-        name: j.name.clone(),
-        kind,
-        parent: j.parent.link.clone(),
-        child: j.child.link.clone(),
-        origin: Frame::from_xyz_rpy(j.origin.xyz.0, j.origin.rpy.0),
-        axis: nalgebra::Vector3::new(j.axis.xyz[0], j.axis.xyz[1], j.axis.xyz[2]),
-        limits,
-        mimic,
-    })
+
+    /// A start or empty-element tag at byte `pos`.
+    fn start(&mut self, e: &BytesStart<'_>, pos: usize, empty: bool) -> Result<(), LoadError> {
+        let name = String::from_utf8_lossy(e.name().as_ref()).into_owned();
+        let depth = self.stack.len() + 1;
+        if depth > MAX_XML_DEPTH {
+            return Err(self.at(
+                pos,
+                LoadErrorKind::TooDeep {
+                    what: format!("XML elements (at <{name}>)"),
+                    limit: MAX_XML_DEPTH,
+                },
+            ));
+        }
+        if name.starts_with("xacro:") {
+            return Err(xacro_error(self.file, Some(line_of(self.text, pos))));
+        }
+        match depth {
+            1 => self.root(e, &name, pos)?,
+            2 => self.top_level(e, &name, pos)?,
+            3 if self.joint.is_some() => self.joint_child(e, &name, pos)?,
+            _ => {}
+        }
+        if empty {
+            self.end(&name, depth)?;
+        } else {
+            self.stack.push(Open { name, pos });
+        }
+        Ok(())
+    }
+
+    /// The end of an element at `depth` (1 = the root).
+    fn end(&mut self, name: &str, depth: usize) -> Result<(), LoadError> {
+        if depth == 2
+            && name == "joint"
+            && let Some(raw) = self.joint.take()
+        {
+            let (joint, warning) = self.convert_joint(raw)?;
+            self.robot.joints.push(joint);
+            self.warnings.extend(warning);
+        }
+        Ok(())
+    }
+
+    fn root(&mut self, e: &BytesStart<'_>, name: &str, pos: usize) -> Result<(), LoadError> {
+        if self.root_seen {
+            return Err(self.xml_error(
+                pos,
+                format!("a second root element <{name}> after the <robot> element"),
+            ));
+        }
+        self.root_seen = true;
+        match name {
+            "robot" => {}
+            "mujoco" => return Err(self.at(pos, LoadErrorKind::Mjcf)),
+            _ => {
+                return Err(self.at(
+                    pos,
+                    LoadErrorKind::NotUrdf {
+                        root: name.to_string(),
+                    },
+                ));
+            }
+        }
+        let attrs = self.attributes(e, pos, "<robot>")?;
+        self.robot.name = attrs.get("name").cloned().unwrap_or_default();
+        let version = attrs.get("version").and_then(|v| {
+            let (major, minor) = v.trim().split_once('.')?;
+            Some((major.parse::<u32>().ok()?, minor.parse::<u32>().ok()?))
+        });
+        let version = version.unwrap_or((1, 0));
+        self.v11 = version >= (1, 1);
+        self.v12 = version >= (1, 2);
+        Ok(())
+    }
+
+    /// A direct child of `<robot>`.
+    fn top_level(&mut self, e: &BytesStart<'_>, name: &str, pos: usize) -> Result<(), LoadError> {
+        match name {
+            "link" => {
+                let attrs = self.attributes(e, pos, "<link>")?;
+                let Some(link) = attrs.get("name") else {
+                    return Err(self.element_error(
+                        pos,
+                        "<link>".into(),
+                        "the name attribute is missing".into(),
+                    ));
+                };
+                self.robot.links.push(link.clone());
+                self.link_pos.push(pos);
+            }
+            "joint" => {
+                let attrs = self.attributes(e, pos, "<joint>")?;
+                let Some(joint) = attrs.get("name").cloned() else {
+                    return Err(self.element_error(
+                        pos,
+                        "<joint>".into(),
+                        "the name attribute is missing".into(),
+                    ));
+                };
+                let Some(ty) = attrs.get("type") else {
+                    return Err(self.element_error(
+                        pos,
+                        format!("joint '{joint}'"),
+                        "the type attribute is missing".into(),
+                    ));
+                };
+                let kind = match ty.as_str() {
+                    "revolute" => JointKind::Revolute,
+                    "continuous" => JointKind::Continuous,
+                    "prismatic" => JointKind::Prismatic,
+                    "fixed" => JointKind::Fixed,
+                    "floating" | "planar" | "spherical" => JointKind::Unsupported(ty.clone()),
+                    other => {
+                        return Err(self.at(
+                            pos,
+                            LoadErrorKind::UnknownJointType {
+                                joint,
+                                detail: format!(
+                                    " '{other}' (expected revolute, continuous, prismatic, fixed, floating, planar or spherical)"
+                                ),
+                            },
+                        ));
+                    }
+                };
+                self.joint = Some(RawJoint {
+                    name: joint,
+                    kind,
+                    pos,
+                    origin: None,
+                    parent: None,
+                    child: None,
+                    axis: None,
+                    limit: None,
+                    mimic: None,
+                });
+                self.joint_pos.push(pos);
+            }
+            // material, gazebo, transmission, ros2_control, ...: not used.
+            _ => {}
+        }
+        Ok(())
+    }
+
+    /// A direct child of a `<joint>`.
+    fn joint_child(&mut self, e: &BytesStart<'_>, name: &str, pos: usize) -> Result<(), LoadError> {
+        if !matches!(
+            name,
+            "origin" | "parent" | "child" | "axis" | "limit" | "mimic"
+        ) {
+            return Ok(()); // calibration, dynamics, safety_controller, ...
+        }
+        let Some(raw) = self.joint.as_ref() else {
+            return Ok(());
+        };
+        let item = format!("joint '{}'", raw.name);
+        let tag = format!("<{name}>");
+        let attrs = self.attributes(e, pos, &format!("{item}: {tag}"))?;
+        let duplicate = match name {
+            "origin" => raw.origin.is_some(),
+            "parent" => raw.parent.is_some(),
+            "child" => raw.child.is_some(),
+            "axis" => raw.axis.is_some(),
+            "limit" => raw.limit.is_some(),
+            _ => raw.mimic.is_some(),
+        };
+        if duplicate {
+            return Err(self.element_error(
+                pos,
+                item,
+                format!(
+                    "a second {tag} element (the first is at line {} of the joint)",
+                    line_of(self.text, raw.pos)
+                ),
+            ));
+        }
+        let vector = |key: &str, default: [f64; 3]| -> Result<[f64; 3], LoadError> {
+            match attrs.get(key) {
+                None => Ok(default),
+                Some(v) => numbers::<3>(v).map_err(|m| {
+                    self.element_error(pos, item.clone(), format!("{tag} {key}: {m}"))
+                }),
+            }
+        };
+        let number = |key: &str| -> Result<Option<f64>, LoadError> {
+            match attrs.get(key) {
+                None => Ok(None),
+                Some(v) => numbers::<1>(v).map(|[x]| Some(x)).map_err(|m| {
+                    self.element_error(pos, item.clone(), format!("{tag} {key}: {m}"))
+                }),
+            }
+        };
+        let link = |role: &str| -> Result<String, LoadError> {
+            attrs.get("link").cloned().ok_or_else(|| {
+                self.element_error(pos, item.clone(), format!("<{role}> has no link attribute"))
+            })
+        };
+        match name {
+            "origin" => {
+                let xyz = vector("xyz", [0.0; 3])?;
+                let quat = if self.v11 {
+                    attrs.get("quat_xyzw")
+                } else {
+                    None
+                };
+                let frame = match quat {
+                    None => Frame::from_xyz_rpy(xyz, vector("rpy", [0.0; 3])?),
+                    Some(_) if attrs.contains_key("rpy") => {
+                        return Err(self.element_error(
+                            pos,
+                            item,
+                            "<origin> has both rpy and quat_xyzw: give one".into(),
+                        ));
+                    }
+                    Some(q) => {
+                        let [x, y, z, w] = numbers::<4>(q).map_err(|m| {
+                            self.element_error(
+                                pos,
+                                item.clone(),
+                                format!("<origin> quat_xyzw: {m}"),
+                            )
+                        })?;
+                        if ![x, y, z, w].iter().all(|v| v.is_finite()) {
+                            return Err(self.at(
+                                pos,
+                                LoadErrorKind::NonFinite {
+                                    item,
+                                    field: "origin quat_xyzw".into(),
+                                },
+                            ));
+                        }
+                        let Some([w, x, y, z]) =
+                            jointly_core::frame::normalize_scaled(&[w, x, y, z])
+                        else {
+                            return Err(self.element_error(
+                                pos,
+                                item,
+                                "<origin> quat_xyzw is zero".into(),
+                            ));
+                        };
+                        let q = UnitQuaternion::new_unchecked(Quaternion::new(w, x, y, z));
+                        Frame::new(
+                            *q.to_rotation_matrix().matrix(),
+                            Vector3::new(xyz[0], xyz[1], xyz[2]),
+                        )
+                    }
+                };
+                if let Some(raw) = self.joint.as_mut() {
+                    raw.origin = Some(frame);
+                }
+            }
+            "parent" => {
+                let l = link("parent")?;
+                if let Some(raw) = self.joint.as_mut() {
+                    raw.parent = Some(l);
+                }
+            }
+            "child" => {
+                let l = link("child")?;
+                if let Some(raw) = self.joint.as_mut() {
+                    raw.child = Some(l);
+                }
+            }
+            "axis" => {
+                let a = vector("xyz", [1.0, 0.0, 0.0])?;
+                if let Some(raw) = self.joint.as_mut() {
+                    raw.axis = Some(a);
+                }
+            }
+            "limit" => {
+                let limit = RawLimit {
+                    lower: number("lower")?,
+                    upper: number("upper")?,
+                    velocity: number("velocity")?,
+                };
+                if self.v12 {
+                    for (key, v) in [("velocity", limit.velocity), ("effort", number("effort")?)] {
+                        if v.is_some_and(|v| v < 0.0) {
+                            return Err(self.element_error(
+                                pos,
+                                item,
+                                format!("<limit> {key} is negative"),
+                            ));
+                        }
+                    }
+                }
+                if let Some(raw) = self.joint.as_mut() {
+                    raw.limit = Some(limit);
+                }
+            }
+            _ => {
+                let Some(source) = attrs.get("joint").cloned() else {
+                    return Err(self.element_error(
+                        pos,
+                        item,
+                        "<mimic> has no joint attribute".into(),
+                    ));
+                };
+                let mimic = Mimic {
+                    joint: source,
+                    multiplier: number("multiplier")?.unwrap_or(1.0),
+                    offset: number("offset")?.unwrap_or(0.0),
+                };
+                if let Some(raw) = self.joint.as_mut() {
+                    raw.mimic = Some(mimic);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The attributes of a tag, unescaped (`&amp;` ...); duplicates and
+    /// malformed attributes are errors naming `what`.
+    fn attributes(
+        &self,
+        e: &BytesStart<'_>,
+        pos: usize,
+        what: &str,
+    ) -> Result<HashMap<String, String>, LoadError> {
+        let mut out = HashMap::new();
+        for a in e.attributes() {
+            let a = a.map_err(|err| self.xml_error(pos, format!("{what}: {err}")))?;
+            let key = String::from_utf8_lossy(a.key.as_ref()).into_owned();
+            let value = a
+                .decode_and_unescape_value(self.reader.decoder())
+                .map_err(|err| {
+                    self.xml_error(
+                        pos,
+                        format!("{what}: attribute {key}: {}", one_line(&err.to_string())),
+                    )
+                })?;
+            out.insert(key, value.into_owned());
+        }
+        Ok(out)
+    }
+
+    fn convert_joint(&self, j: RawJoint) -> Result<(Joint, Option<Warning>), LoadError> {
+        let item = format!("joint '{}'", j.name);
+        let non_finite = |field: &str| {
+            self.at(
+                j.pos,
+                LoadErrorKind::NonFinite {
+                    item: item.clone(),
+                    field: field.to_string(),
+                },
+            )
+        };
+        let (Some(parent), Some(child)) = (&j.parent, &j.child) else {
+            let missing = if j.parent.is_none() {
+                "parent"
+            } else {
+                "child"
+            };
+            return Err(self.element_error(
+                j.pos,
+                item.clone(),
+                format!("the <{missing} link=\"...\"/> element is missing"),
+            ));
+        };
+        let origin = j.origin.unwrap_or_default();
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        if !finite(origin.translation.as_slice()) {
+            return Err(non_finite("origin xyz"));
+        }
+        if !finite(origin.rotation.as_slice()) {
+            return Err(non_finite("origin rpy"));
+        }
+        let axis = j.axis.unwrap_or([1.0, 0.0, 0.0]);
+        if !finite(&axis) {
+            return Err(non_finite("axis"));
+        }
+        let v12 = self.v12;
+        let missing_bound = if v12 { f64::INFINITY } else { 0.0 };
+        let (lower, upper, velocity) = match &j.limit {
+            Some(l) => (
+                l.lower.unwrap_or(-missing_bound),
+                l.upper.unwrap_or(missing_bound),
+                l.velocity.unwrap_or(if v12 { f64::INFINITY } else { 0.0 }),
+            ),
+            None => (0.0, 0.0, 0.0),
+        };
+        if lower.is_nan() || upper.is_nan() {
+            return Err(non_finite("limit"));
+        }
+        if velocity.is_nan() {
+            return Err(non_finite("velocity limit"));
+        }
+        if !v12 && (lower.is_infinite() || upper.is_infinite()) {
+            return Err(non_finite("limit"));
+        }
+        if !v12 && velocity.is_infinite() {
+            return Err(non_finite("velocity limit"));
+        }
+        let velocity = if velocity == 0.0 {
+            f64::INFINITY
+        } else {
+            velocity
+        };
+        let mut warning = None;
+        let limits = match j.kind {
+            JointKind::Continuous => Limits {
+                velocity,
+                ..Limits::UNLIMITED
+            },
+            JointKind::Revolute | JointKind::Prismatic if lower == 0.0 && upper == 0.0 => {
+                warning = Some(Warning::NoLimits {
+                    joint: j.name.clone(),
+                });
+                Limits {
+                    velocity,
+                    ..Limits::UNLIMITED
+                }
+            }
+            JointKind::Revolute | JointKind::Prismatic => Limits {
+                lower,
+                upper,
+                velocity,
+            },
+            _ => Limits::UNLIMITED,
+        };
+        if let Some(m) = &j.mimic
+            && !(m.multiplier.is_finite() && m.offset.is_finite())
+        {
+            return Err(non_finite("mimic multiplier or offset"));
+        }
+        let joint = Joint {
+            name: j.name.clone(),
+            kind: j.kind.clone(),
+            parent: parent.clone(),
+            child: child.clone(),
+            origin,
+            axis: Vector3::new(axis[0], axis[1], axis[2]),
+            limits,
+            mimic: j.mimic.clone(),
+        };
+        Ok((joint, warning))
+    }
 }
 
-/// Warns when a mimic joint's own limits do not contain the range of its
-/// source mapped through `multiplier · source + offset` (the Robotiq 2F-85
-/// inner fingers: multiplier −1, source 0…0.8, own limits [0, 0.8757]).
+fn text_outside(root_seen: bool) -> String {
+    if root_seen {
+        "text after the root element".into()
+    } else {
+        "text before the root element: not an XML document".into()
+    }
+}
+
+/// Exactly `N` whitespace-separated numbers.
+fn numbers<const N: usize>(text: &str) -> Result<[f64; N], String> {
+    let mut out = [0.0; N];
+    let mut count = 0;
+    for token in text.split_whitespace() {
+        let Ok(x) = token.parse::<f64>() else {
+            let hint = if token.contains("${") || token.contains("$(") {
+                " (a xacro expression: run xacro first)"
+            } else {
+                ""
+            };
+            return Err(format!("'{token}' is not a number in \"{text}\"{hint}"));
+        };
+        if count < N {
+            out[count] = x;
+        }
+        count += 1;
+    }
+    if count != N {
+        return Err(format!("\"{text}\" has {count} numbers, expected {N}"));
+    }
+    Ok(out)
+}
+
+/// Gives a validation error of the core the line of the element it names,
+/// and the closest known names when it names an unknown one.
+fn locate_core_error(
+    e: jointly_core::ModelError,
+    text: &str,
+    file: &str,
+    robot: &Robot,
+    link_pos: &[usize],
+    joint_pos: &[usize],
+) -> LoadError {
+    use jointly_core::ModelError as E;
+    // The last element of that name (for duplicates: the second one).
+    let joint_line = |name: &str| {
+        robot
+            .joints
+            .iter()
+            .rposition(|j| j.name == name)
+            .and_then(|i| joint_pos.get(i))
+            .map(|&p| line_of(text, p))
+    };
+    let link_line = |name: &str| {
+        robot
+            .links
+            .iter()
+            .rposition(|l| l == name)
+            .and_then(|i| link_pos.get(i))
+            .map(|&p| line_of(text, p))
+    };
+    let line = match &e {
+        E::DuplicateLink(l) | E::LinkCycle(l) => link_line(l),
+        E::DuplicateJoint(j)
+        | E::ZeroAxis(j)
+        | E::MimicCycle(j)
+        | E::NonFiniteMimic(j)
+        | E::NonFiniteJoint { joint: j, .. }
+        | E::InvertedLimits { joint: j, .. }
+        | E::OutOfRange { joint: j, .. }
+        | E::UnknownLink { joint: j, .. }
+        | E::UnknownMimicSource { joint: j, .. } => joint_line(j),
+        E::TwoParents { second, .. } => joint_line(second),
+        _ => None,
+    };
+    let kind = match e {
+        E::UnknownLink { joint, role, link } => LoadErrorKind::UnknownName {
+            closest: names::closest(&link, robot.links.iter().map(String::as_str)),
+            context: format!("joint '{joint}' refers to unknown {role} link"),
+            name: link,
+        },
+        E::UnknownMimicSource {
+            joint,
+            source_joint,
+        } => LoadErrorKind::UnknownName {
+            closest: names::closest(&source_joint, robot.joints.iter().map(|j| j.name.as_str())),
+            context: format!("joint '{joint}' mimics unknown joint"),
+            name: source_joint,
+        },
+        e => LoadErrorKind::from(e),
+    };
+    LoadError::at(file, line, kind)
+}
+
+/// Warns when a revolute or prismatic joint has no limits, and when a mimic
+/// joint's own limits do not contain the range of its source mapped through
+/// `multiplier · source + offset` (the Robotiq 2F-85 inner fingers:
+/// multiplier −1, source 0…0.8, own limits [0, 0.8757]).
 fn mimic_range_warnings(robot: &Robot, warnings: &mut Vec<Warning>) {
+    let by_name: HashMap<&str, usize> = robot
+        .joints
+        .iter()
+        .enumerate()
+        .map(|(i, j)| (j.name.as_str(), i))
+        .collect();
     for j in &robot.joints {
         let Some(m) = &j.mimic else { continue };
-        let Some(src) = robot.joint(&m.joint) else {
+        let Some(src) = by_name.get(m.joint.as_str()).map(|&i| &robot.joints[i]) else {
             continue;
         };
         if !j.kind.is_movable() || !src.kind.is_movable() {
@@ -220,55 +887,4 @@ fn mimic_range_warnings(robot: &Robot, warnings: &mut Vec<Warning>) {
             });
         }
     }
-}
-
-/// Maps a urdf-rs error to ours, recognising unknown joint types and naming
-/// the joint when it can be found in the text.
-fn map_urdf_error(text: &str, e: &urdf_rs::UrdfError) -> LoadErrorKind {
-    let msg = one_line(&e.to_string());
-    if msg.contains("unknown variant") && msg.contains("revolute") {
-        // serde: "unknown variant `foo`, expected one of `revolute`, ..."
-        let bad = msg
-            .split("unknown variant `")
-            .nth(1)
-            .and_then(|s| s.split('`').next())
-            .unwrap_or("?")
-            .to_string();
-        let joint = find_joint_with_type(text, &bad).unwrap_or_else(|| "?".into());
-        return LoadErrorKind::UnknownJointType {
-            joint,
-            detail: format!(
-                " '{bad}' (expected revolute, continuous, prismatic, fixed, floating, planar or spherical)"
-            ),
-        };
-    }
-    LoadErrorKind::Xml(msg)
-}
-
-/// Finds `<joint name="X" type="bad">` (attributes in any order) in raw XML.
-fn find_joint_with_type(text: &str, bad: &str) -> Option<String> {
-    for chunk in text.split("<joint").skip(1) {
-        let head = chunk.split('>').next().unwrap_or("");
-        let ty = attr(head, "type");
-        if ty.as_deref() == Some(bad) {
-            return attr(head, "name");
-        }
-    }
-    None
-}
-
-fn attr(head: &str, name: &str) -> Option<String> {
-    for quote in ['"', '\''] {
-        let pat = format!("{name}={quote}");
-        let mut rest = head;
-        while let Some(i) = rest.find(&pat) {
-            let before = rest[..i].chars().last();
-            let after = &rest[i + pat.len()..];
-            if before.is_none_or(|c| c.is_whitespace()) {
-                return after.split(quote).next().map(str::to_string);
-            }
-            rest = after;
-        }
-    }
-    None
 }
