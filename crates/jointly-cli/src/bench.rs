@@ -14,8 +14,8 @@ use std::time::Instant;
 
 use jointly::core::TaskKind;
 use jointly::core::solver::{
-    Budget, GlobalReport, GlobalSettings, Seeds, Settings, Target, mid_range,
-    random_reachable_targets, solve_batch,
+    Budget, GlobalReport, GlobalSettings, Seeds, Settings, mid_range, random_reachable_targets,
+    solve_batch,
 };
 use serde::Serialize;
 
@@ -49,53 +49,6 @@ struct BenchJson<'a> {
     solutions: Vec<SolutionJson<'a>>,
 }
 
-/// Parses a targets CSV: `x,y,z` (position) or `x,y,z,qw,qx,qy,qz` (pose)
-/// per row; `position_only` drops the orientation of 7-column rows. Errors
-/// name the file and the line.
-pub fn parse_targets(file: &str, text: &str, position_only: bool) -> Result<Vec<Target>, CliError> {
-    let mut out = Vec::new();
-    for (k, line) in text.lines().enumerate() {
-        let line = line.trim();
-        if line.is_empty() || line.starts_with('#') {
-            continue;
-        }
-        let at = |msg: String| CliError(format!("{file}:{}: {msg}", k + 1));
-        let mut v = Vec::with_capacity(7);
-        for (i, item) in line.split(',').map(str::trim).enumerate() {
-            match item.parse::<f64>() {
-                Ok(x) if x.is_finite() => v.push(x),
-                _ => {
-                    return Err(at(format!(
-                        "column {} '{item}' is not a finite number",
-                        i + 1
-                    )));
-                }
-            }
-        }
-        let t = match v.len() {
-            3 => Target::position([v[0], v[1], v[2]]),
-            7 if position_only => Target::position([v[0], v[1], v[2]]),
-            7 => {
-                let norm = (v[3] * v[3] + v[4] * v[4] + v[5] * v[5] + v[6] * v[6]).sqrt();
-                if norm < 1e-12 {
-                    return Err(at("the quaternion (qw,qx,qy,qz) is zero".into()));
-                }
-                Target::pose([v[0], v[1], v[2]], [v[3], v[4], v[5], v[6]])
-            }
-            c => {
-                return Err(at(format!(
-                    "{c} columns, expected 3 (x,y,z) or 7 (x,y,z,qw,qx,qy,qz)"
-                )));
-            }
-        };
-        out.push(t);
-    }
-    if out.is_empty() {
-        return Err(CliError(format!("{file}: no targets")));
-    }
-    Ok(out)
-}
-
 /// Nearest-rank percentile of sorted values.
 fn percentile(sorted: &[f64], p: f64) -> f64 {
     if sorted.is_empty() {
@@ -115,14 +68,16 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
     let model = Arc::new(loaded.model);
     let task = model.task_kind();
     let (targets, source) = match &args.targets {
-        Some(file) => {
-            let text = std::fs::read_to_string(file)
-                .map_err(|e| CliError(format!("cannot read {file}: {e}")))?;
-            (
-                parse_targets(file, &text, task == TaskKind::Position)?,
-                file.clone(),
+        Some(file) => (
+            // The one CSV reader (jointly::eval::csv): header optional,
+            // comments, errors with file, line and column.
+            jointly::eval::csv::read_targets(
+                std::path::Path::new(file),
+                task == TaskKind::Position,
             )
-        }
+            .map_err(|e| CliError(e.to_string()))?,
+            file.clone(),
+        ),
         None => {
             if args.n == 0 {
                 return Err(CliError("--n must be at least 1".into()));

@@ -1,18 +1,34 @@
-//! Reading and writing trajectory and joint tables as CSV.
+//! The one CSV reader of jointly (trajectories, targets and joint tables, on
+//! the `csv` crate) and the CSV writers.
 //!
-//! # Trajectory files
+//! # The dialect
 //!
-//! The first non-blank line is a header, either `t,x,y,z` (positions only) or
-//! `t,x,y,z,qw,qx,qy,qz` (poses; the quaternion is `[w, x, y, z]`). Header names
-//! are compared case-insensitively after trimming spaces. Every following
-//! non-blank line is one sample; fields are separated by `,` and may be padded
-//! with spaces. A UTF-8 byte-order mark and `\r\n` line ends are accepted.
+//! * Fields are separated by `,`, may be padded with spaces and may be
+//!   quoted (`"x"`). `\n` and `\r\n` line ends; a UTF-8 byte-order mark is
+//!   skipped.
+//! * Blank lines and lines whose first non-blank character is `#` are
+//!   skipped (they still count for line numbers).
+//! * The header is optional: a first row in which no field is a number is
+//!   a header and must name the columns of one of the layouts below
+//!   (case-insensitive); otherwise the number of fields of the first row
+//!   chooses the layout and the columns get its names.
+//! * Trajectories (`jointly track --trajectory FILE.csv`): `t,x,y,z`
+//!   (positions) or `t,x,y,z,qw,qx,qy,qz` (poses, quaternion `[w, x, y, z]`).
+//!   Time stamps are finite, within ±10⁹ s, and strictly increasing by at
+//!   least [`MIN_TIME_STEP`] (1 µs: the smoothness metric divides by the
+//!   cube of the step).
+//! * Targets (`jointly bench --targets FILE.csv`): `x,y,z` or
+//!   `x,y,z,qw,qx,qy,qz`; without a header, position and pose rows may be
+//!   mixed (each row is one target).
+//! * Every number is finite; positions are within ±[`MAX_COORDINATE`] m;
+//!   quaternions are any non-zero finite 4-vector, normalised on reading
+//!   after scaling (so `1e200,0,0,0` is the identity, exactly as
+//!   [`Target::pose`] reads it).
+//! * Files are at most [`MAX_CSV_BYTES`] (64 MiB).
 //!
-//! A file is rejected — with the file name, the 1-based line number and the
-//! column (index and header name) in the message — when a row has the wrong
-//! number of fields, a field is not a number or not finite, the time stamps are
-//! not strictly increasing, or a quaternion has zero norm. Quaternions are
-//! normalised on reading. A file without data rows is rejected as empty.
+//! Every error names the file, the 1-based line and, for a bad value, the
+//! column (index and name): `targets.csv:7: column 2 (`y`): `1e300` is
+//! beyond ±1000000 m`.
 //!
 //! # Float format
 //!
@@ -21,20 +37,40 @@
 //! [`write_trajectory`] followed by [`parse_trajectory`] is lossless (except
 //! that quaternions are re-normalised).
 
+use std::borrow::Cow;
+use std::io::Read;
 use std::path::Path;
 
+use jointly_core::solver::Target;
 use thiserror::Error;
 
 use crate::trajectory::Trajectory;
 
 const POSITION_HEADER: [&str; 4] = ["t", "x", "y", "z"];
 const POSE_HEADER: [&str; 8] = ["t", "x", "y", "z", "qw", "qx", "qy", "qz"];
+const TARGET_POSITION: [&str; 3] = ["x", "y", "z"];
+const TARGET_POSE: [&str; 7] = ["x", "y", "z", "qw", "qx", "qy", "qz"];
+
+/// The largest CSV file read: 64 MiB (over a million trajectory samples).
+pub const MAX_CSV_BYTES: u64 = 64 * 1024 * 1024;
+
+/// The largest |x|, |y|, |z| of a target or trajectory position: 10⁶ m, the
+/// bound jointly puts on joint origins
+/// ([`jointly_core::robot::MAX_MAGNITUDE`]). `1e300` would overflow the
+/// squared task error.
+pub const MAX_COORDINATE: f64 = 1e6;
+
+/// The largest |t| of a trajectory: 10⁹ s (31 years).
+pub const MAX_TIME: f64 = 1e9;
+
+/// The smallest step between two trajectory time stamps: 1 µs.
+pub const MIN_TIME_STEP: f64 = 1e-6;
 
 /// Error reading a CSV file. Every variant names the file (as given by the
 /// caller) and, where it applies, the 1-based line and column.
 #[derive(Debug, Error)]
 pub enum CsvError {
-    /// The file could not be read.
+    /// The file could not be read (or is not UTF-8 text).
     #[error("{file}: cannot read: {source}")]
     Io {
         /// File name.
@@ -43,7 +79,17 @@ pub enum CsvError {
         #[source]
         source: std::io::Error,
     },
-    /// No header, or a header but no data rows.
+    /// The file is larger than [`MAX_CSV_BYTES`].
+    #[error("{file}: the file is {bytes} bytes, over the limit of {limit} bytes (64 MiB)")]
+    TooLarge {
+        /// File name.
+        file: String,
+        /// Its size.
+        bytes: u64,
+        /// The limit.
+        limit: u64,
+    },
+    /// No data rows.
     #[error("{file}: empty file (expected a header `{expected}` and at least one data row)")]
     Empty {
         /// File name.
@@ -70,10 +116,22 @@ pub enum CsvError {
         file: String,
         /// Line number.
         line: usize,
-        /// Number of header columns.
+        /// Number of columns of the layout.
         expected: usize,
         /// Number of fields in the row.
         found: usize,
+    },
+    /// A first row (no header) whose number of fields is no layout's.
+    #[error("{file}:{line}: {found} fields, expected {expected}")]
+    Layout {
+        /// File name.
+        file: String,
+        /// Line number.
+        line: usize,
+        /// Number of fields in the row.
+        found: usize,
+        /// The accepted layouts, e.g. `4 (t,x,y,z) or 8 (t,x,y,z,qw,qx,qy,qz)`.
+        expected: String,
     },
     /// A field that does not parse as a number, or is NaN or infinite.
     #[error("{file}:{line}: column {column} (`{name}`): `{text}` is not a finite number")]
@@ -84,10 +142,28 @@ pub enum CsvError {
         line: usize,
         /// 1-based column index.
         column: usize,
-        /// Header name of the column.
+        /// Name of the column.
         name: String,
         /// The offending text.
         text: String,
+    },
+    /// A finite number beyond what the column allows.
+    #[error("{file}:{line}: column {column} (`{name}`): `{text}` is beyond ±{max} {unit}")]
+    OutOfRange {
+        /// File name.
+        file: String,
+        /// Line number.
+        line: usize,
+        /// 1-based column index.
+        column: usize,
+        /// Name of the column.
+        name: String,
+        /// The offending text.
+        text: String,
+        /// The bound.
+        max: f64,
+        /// `m` or `s`.
+        unit: &'static str,
     },
     /// A time stamp not greater than the previous one.
     #[error(
@@ -103,13 +179,43 @@ pub enum CsvError {
         /// The previous time stamp.
         previous: f64,
     },
+    /// A time step below [`MIN_TIME_STEP`].
+    #[error(
+        "{file}:{line}: column 1 (`t`): time `{t}` is only {step:e} s after the previous time `{previous}` (the smallest step is 1e-6 s)"
+    )]
+    TimeStep {
+        /// File name.
+        file: String,
+        /// Line number.
+        line: usize,
+        /// The time stamp on this line, as written.
+        t: String,
+        /// The previous time stamp, as written.
+        previous: String,
+        /// The step.
+        step: f64,
+    },
     /// A quaternion of zero norm.
-    #[error("{file}:{line}: columns 5-8 (`qw,qx,qy,qz`): quaternion has zero norm")]
+    #[error("{file}:{line}: columns {first}-{last} (`qw,qx,qy,qz`): quaternion has zero norm")]
     ZeroQuaternion {
         /// File name.
         file: String,
         /// Line number.
         line: usize,
+        /// 1-based column of `qw`.
+        first: usize,
+        /// 1-based column of `qz`.
+        last: usize,
+    },
+    /// The CSV structure could not be read.
+    #[error("{file}:{line}: malformed CSV: {message}")]
+    Syntax {
+        /// File name.
+        file: String,
+        /// Line number.
+        line: usize,
+        /// What the CSV reader said.
+        message: String,
     },
 }
 
@@ -124,22 +230,56 @@ pub struct JointTable {
     pub rows: Vec<Vec<f64>>,
 }
 
+/// Reads a CSV file of at most [`MAX_CSV_BYTES`] as UTF-8 text; `name` is
+/// the file name in errors.
+fn read_text(path: &Path, name: &str) -> Result<String, CsvError> {
+    let io = |source| CsvError::Io {
+        file: name.to_string(),
+        source,
+    };
+    let file = std::fs::File::open(path).map_err(io)?;
+    let too_large = |bytes| CsvError::TooLarge {
+        file: name.to_string(),
+        bytes,
+        limit: MAX_CSV_BYTES,
+    };
+    if let Ok(meta) = file.metadata()
+        && meta.len() > MAX_CSV_BYTES
+    {
+        return Err(too_large(meta.len()));
+    }
+    let mut bytes = Vec::new();
+    file.take(MAX_CSV_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(io)?;
+    if bytes.len() as u64 > MAX_CSV_BYTES {
+        return Err(too_large(bytes.len() as u64));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        io(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!(
+                "the file is not UTF-8 text (invalid byte at offset {})",
+                e.utf8_error().valid_up_to()
+            ),
+        ))
+    })
+}
+
 /// Reads a trajectory CSV file (see the [module docs](self)); the path as
 /// displayed is used as the file name in errors.
 ///
 /// # Errors
-/// [`CsvError::Io`] if the file cannot be read, otherwise as [`parse_trajectory`].
+/// [`CsvError::Io`] or [`CsvError::TooLarge`] if the file cannot be read,
+/// otherwise as [`parse_trajectory`].
 pub fn read_trajectory(path: &Path) -> Result<Trajectory, CsvError> {
     let name = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| CsvError::Io {
-        file: name.clone(),
-        source,
-    })?;
+    let text = read_text(path, &name)?;
     parse_trajectory(&name, &text)
 }
 
-/// Parses trajectory CSV text (see the [module docs](self)); `file` is only used
-/// in error messages.
+/// Parses trajectory CSV text (see the [module docs](self)); `file` is only
+/// used in error messages.
 ///
 /// # Errors
 /// A [`CsvError`] naming `file`, the line and the column of the first problem.
@@ -151,76 +291,103 @@ pub fn read_trajectory(path: &Path) -> Result<Trajectory, CsvError> {
 /// assert_eq!(tr.t, vec![0.0, 0.5]);
 /// assert_eq!(tr.positions[1], [0.1, 0.25, 0.3]);
 /// assert!(tr.orientations.is_none());
+/// // No header, a comment and a blank line: the same samples.
+/// let again = parse_trajectory("demo.csv", "# t x y z\n0,0.1,0.2,0.3\n\n0.5,0.1,0.25,0.3\n")?;
+/// assert_eq!(again, tr);
 ///
 /// let err = parse_trajectory("demo.csv", "t,x,y,z\n0,0,0,nan\n").unwrap_err();
 /// assert_eq!(err.to_string(), "demo.csv:2: column 4 (`z`): `nan` is not a finite number");
 /// # Ok::<(), jointly_eval::csv::CsvError>(())
 /// ```
 pub fn parse_trajectory(file: &str, text: &str) -> Result<Trajectory, CsvError> {
-    let mut lines = data_lines(text);
-    let Some((hline, header)) = lines.next() else {
-        return Err(CsvError::Empty {
-            file: file.to_string(),
-            expected: POSITION_HEADER.join(","),
-        });
-    };
-    let names: Vec<String> = split(header).map(|s| s.to_ascii_lowercase()).collect();
-    let pose = if names == POSITION_HEADER {
-        false
-    } else if names == POSE_HEADER {
-        true
-    } else {
-        return Err(CsvError::Header {
-            file: file.to_string(),
-            line: hline,
-            found: header.trim().to_string(),
-            expected: format!(
-                "`{}` or `{}`",
-                POSITION_HEADER.join(","),
-                POSE_HEADER.join(",")
-            ),
-        });
-    };
-
-    let mut t = Vec::new();
-    let mut positions = Vec::new();
+    let table = Table::read(file, text, &[&POSITION_HEADER, &POSE_HEADER], false)?;
+    let pose = table.names.len() == POSE_HEADER.len();
+    let mut t: Vec<f64> = Vec::with_capacity(table.rows.len());
+    let mut positions = Vec::with_capacity(table.rows.len());
     let mut orientations = Vec::new();
-    for (line, row) in lines {
-        let v = parse_row(file, line, row, &names)?;
-        if let Some(&previous) = t.last()
-            && v[0] <= previous
-        {
-            return Err(CsvError::NonIncreasingTime {
-                file: file.to_string(),
-                line,
-                t: v[0],
-                previous,
-            });
+    for (k, row) in table.rows.iter().enumerate() {
+        let v = &row.values;
+        let time = v[0];
+        if time.abs() > MAX_TIME {
+            return Err(table.out_of_range(row, 0, MAX_TIME, "s"));
         }
-        t.push(v[0]);
-        positions.push([v[1], v[2], v[3]]);
-        if pose {
-            let n = (v[4] * v[4] + v[5] * v[5] + v[6] * v[6] + v[7] * v[7]).sqrt();
-            if !(n > 0.0 && n.is_finite()) {
-                return Err(CsvError::ZeroQuaternion {
+        if let Some(&previous) = t.last() {
+            if time <= previous {
+                return Err(CsvError::NonIncreasingTime {
                     file: file.to_string(),
-                    line,
+                    line: row.line,
+                    t: time,
+                    previous,
                 });
             }
-            orientations.push([v[4] / n, v[5] / n, v[6] / n, v[7] / n]);
+            if time - previous < MIN_TIME_STEP {
+                return Err(CsvError::TimeStep {
+                    file: file.to_string(),
+                    line: row.line,
+                    t: row.texts[0].clone(),
+                    previous: table.rows[k - 1].texts[0].clone(),
+                    step: time - previous,
+                });
+            }
         }
-    }
-    if t.is_empty() {
-        return Err(CsvError::Empty {
-            file: file.to_string(),
-            expected: names.join(","),
-        });
+        t.push(time);
+        positions.push(table.position(row, 1)?);
+        if pose {
+            orientations.push(table.quaternion(row, 4)?);
+        }
     }
     Ok(Trajectory {
         t,
         positions,
         orientations: pose.then_some(orientations),
     })
+}
+
+/// Reads a targets CSV file (see the [module docs](self)): one target per
+/// row, `x,y,z` or `x,y,z,qw,qx,qy,qz`. With `position_only` the
+/// orientation of pose rows is dropped.
+///
+/// # Errors
+/// [`CsvError::Io`] or [`CsvError::TooLarge`] if the file cannot be read,
+/// otherwise as [`parse_targets`].
+pub fn read_targets(path: &Path, position_only: bool) -> Result<Vec<Target>, CsvError> {
+    let name = path.display().to_string();
+    let text = read_text(path, &name)?;
+    parse_targets(&name, &text, position_only)
+}
+
+/// Parses targets CSV text (see [`read_targets`]); `file` is only used in
+/// error messages.
+///
+/// # Errors
+/// A [`CsvError`] naming `file`, the line and the column of the first problem.
+///
+/// # Examples
+/// ```
+/// use jointly_eval::csv::parse_targets;
+/// let t = parse_targets("t.csv", "x,y,z,qw,qx,qy,qz\n0.3,0,0.5,1e200,0,0,0\n", false)?;
+/// assert_eq!(t[0].first().orientation, Some(nalgebra::Matrix3::identity()));
+/// let e = parse_targets("t.csv", "0.3,0,0.5\n0.3,1e300,0.5\n", false).unwrap_err();
+/// assert_eq!(e.to_string(), "t.csv:2: column 2 (`y`): `1e300` is beyond ±1000000 m");
+/// # Ok::<(), jointly_eval::csv::CsvError>(())
+/// ```
+pub fn parse_targets(file: &str, text: &str, position_only: bool) -> Result<Vec<Target>, CsvError> {
+    let table = Table::read(file, text, &[&TARGET_POSITION, &TARGET_POSE], true)?;
+    let mut out = Vec::with_capacity(table.rows.len());
+    for row in &table.rows {
+        let pose = row.values.len() == TARGET_POSE.len();
+        let p = table.position(row, 0)?;
+        out.push(if pose && !position_only {
+            // `Target::pose` normalises the same way (scaled first).
+            Target::pose(p, table.quaternion(row, 3)?)
+        } else {
+            if pose {
+                table.quaternion(row, 3)?;
+            }
+            Target::position(p)
+        });
+    }
+    Ok(out)
 }
 
 /// Writes a trajectory as CSV text with the header `t,x,y,z`, or
@@ -284,33 +451,34 @@ pub fn write_joint_table(header: &[String], t: &[f64], rows: &[Vec<f64>]) -> Str
     out
 }
 
-/// Parses a joint table written by [`write_joint_table`]: the header must start
-/// with `t`; every row must have as many finite numbers as the header has
-/// columns, and `t` must be strictly increasing. `file` is used in errors.
+/// Parses a joint table written by [`write_joint_table`]: the header (here
+/// required) must start with `t`; every row must have as many finite numbers
+/// as the header has columns, and `t` must be strictly increasing. `file` is
+/// used in errors.
 ///
 /// # Errors
 /// A [`CsvError`] naming `file`, the line and the column of the first problem.
 pub fn parse_joint_table(file: &str, text: &str) -> Result<JointTable, CsvError> {
-    let mut lines = data_lines(text);
-    let Some((hline, header)) = lines.next() else {
+    let mut records = Records::new(file, text);
+    let Some((hline, header)) = records.next_record()? else {
         return Err(CsvError::Empty {
             file: file.to_string(),
             expected: "t,<joint names>".to_string(),
         });
     };
-    let names: Vec<String> = split(header).map(str::to_string).collect();
+    let names: Vec<String> = header.iter().map(str::to_string).collect();
     if names.first().map(|s| s.to_ascii_lowercase()).as_deref() != Some("t") {
         return Err(CsvError::Header {
             file: file.to_string(),
             line: hline,
-            found: header.trim().to_string(),
+            found: header.iter().collect::<Vec<_>>().join(","),
             expected: "`t,<joint names>`".to_string(),
         });
     }
     let mut t: Vec<f64> = Vec::new();
     let mut rows = Vec::new();
-    for (line, row) in lines {
-        let mut v = parse_row(file, line, row, &names)?;
+    while let Some((line, record)) = records.next_record()? {
+        let mut v = numbers(file, line, &record, &names)?;
         if let Some(&previous) = t.last()
             && v[0] <= previous
         {
@@ -338,30 +506,261 @@ pub fn parse_joint_table(file: &str, text: &str) -> Result<JointTable, CsvError>
     })
 }
 
-/// Non-blank lines with their 1-based line numbers (BOM stripped).
-fn data_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    text.lines()
-        .enumerate()
-        .map(|(i, l)| (i + 1, l))
-        .filter(|(_, l)| !l.trim().is_empty())
+/// The records of a CSV text: BOM stripped, blank and `#` lines skipped,
+/// fields trimmed, each with its 1-based line.
+struct Records<'a> {
+    file: &'a str,
+    reader: ::csv::Reader<std::io::Cursor<Vec<u8>>>,
+    record: ::csv::StringRecord,
+    /// Byte offsets of the line ends (the reader's own line count skips
+    /// blank lines).
+    newlines: Vec<usize>,
 }
 
-fn split(line: &str) -> impl Iterator<Item = &str> {
-    line.split(',').map(str::trim)
+impl<'a> Records<'a> {
+    fn new(file: &'a str, text: &str) -> Self {
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        // Comment lines become blank lines (which the reader skips), so a
+        // quote inside a comment cannot open a field and line numbers stay.
+        let text: Cow<'_, str> = if text.contains('#') {
+            Cow::Owned(
+                text.split_inclusive('\n')
+                    .map(|l| {
+                        if l.trim_start().starts_with('#') {
+                            if l.ends_with("\r\n") {
+                                "\r\n"
+                            } else if l.ends_with('\n') {
+                                "\n"
+                            } else {
+                                ""
+                            }
+                        } else {
+                            l
+                        }
+                    })
+                    .collect(),
+            )
+        } else {
+            Cow::Borrowed(text)
+        };
+        let newlines = text
+            .bytes()
+            .enumerate()
+            .filter(|&(_, b)| b == b'\n')
+            .map(|(i, _)| i)
+            .collect();
+        let reader = ::csv::ReaderBuilder::new()
+            .has_headers(false)
+            .flexible(true)
+            .trim(::csv::Trim::All)
+            .from_reader(std::io::Cursor::new(text.into_owned().into_bytes()));
+        Self {
+            file,
+            reader,
+            record: ::csv::StringRecord::new(),
+            newlines,
+        }
+    }
+
+    /// The 1-based line of the first character at or after a byte offset
+    /// that is not a line end (a record's position is where the reader
+    /// started, before the blank lines it skipped).
+    fn line(&self, byte: u64) -> usize {
+        let bytes = self.reader.get_ref().get_ref();
+        let mut at = usize::try_from(byte).unwrap_or(usize::MAX).min(bytes.len());
+        while at < bytes.len() && matches!(bytes[at], b'\n' | b'\r') {
+            at += 1;
+        }
+        self.newlines.partition_point(|&nl| nl < at) + 1
+    }
+
+    /// The next non-blank record and its line.
+    fn next_record(&mut self) -> Result<Option<(usize, ::csv::StringRecord)>, CsvError> {
+        loop {
+            let more = self.reader.read_record(&mut self.record).map_err(|e| {
+                let line = e.position().map_or(0, |p| self.line(p.byte()));
+                CsvError::Syntax {
+                    file: self.file.to_string(),
+                    line,
+                    message: e.to_string(),
+                }
+            })?;
+            if !more {
+                return Ok(None);
+            }
+            if self.record.iter().all(str::is_empty) {
+                continue;
+            }
+            let line = self.record.position().map_or(0, |p| self.line(p.byte()));
+            return Ok(Some((line, self.record.clone())));
+        }
+    }
 }
 
-fn parse_row(file: &str, line: usize, row: &str, names: &[String]) -> Result<Vec<f64>, CsvError> {
-    let fields: Vec<&str> = split(row).collect();
-    if fields.len() != names.len() {
+/// A data row: its line, its numbers, their texts and column names.
+struct Row {
+    line: usize,
+    values: Vec<f64>,
+    texts: Vec<String>,
+    names: Layout,
+}
+
+/// The layout whose arity is the record's.
+fn layout_of(
+    file: &str,
+    line: usize,
+    record: &::csv::StringRecord,
+    layouts: &[Layout],
+) -> Result<Layout, CsvError> {
+    layouts
+        .iter()
+        .find(|l| l.len() == record.len())
+        .copied()
+        .ok_or_else(|| CsvError::Layout {
+            file: file.to_string(),
+            line,
+            found: record.len(),
+            expected: layouts
+                .iter()
+                .map(|l| format!("{} ({})", l.len(), l.join(",")))
+                .collect::<Vec<_>>()
+                .join(" or "),
+        })
+}
+
+/// A CSV read against a list of layouts (column names).
+struct Table<'a> {
+    file: &'a str,
+    /// The header's layout, or the first row's.
+    names: &'static [&'static str],
+    rows: Vec<Row>,
+}
+
+type Layout = &'static [&'static str];
+
+impl<'a> Table<'a> {
+    /// Reads the rows; with `mixed` and no header, each row may have the
+    /// arity of any layout (targets: positions and poses in one file),
+    /// otherwise every row has the first row's (or the header's).
+    fn read(file: &'a str, text: &str, layouts: &[Layout], mixed: bool) -> Result<Self, CsvError> {
+        let mut records = Records::new(file, text);
+        let mut rows = Vec::new();
+        let Some((first_line, first)) = records.next_record()? else {
+            return Err(CsvError::Empty {
+                file: file.to_string(),
+                expected: layouts[0].join(","),
+            });
+        };
+        let is_header = first.iter().all(|f| f.parse::<f64>().is_err());
+        let names: Layout = if is_header {
+            let found: Vec<String> = first.iter().map(str::to_ascii_lowercase).collect();
+            let Some(layout) = layouts.iter().find(|l| **l == found.as_slice()) else {
+                return Err(CsvError::Header {
+                    file: file.to_string(),
+                    line: first_line,
+                    found: first.iter().collect::<Vec<_>>().join(","),
+                    expected: layouts
+                        .iter()
+                        .map(|l| format!("`{}`", l.join(",")))
+                        .collect::<Vec<_>>()
+                        .join(" or "),
+                });
+            };
+            layout
+        } else {
+            let layout = layout_of(file, first_line, &first, layouts)?;
+            rows.push(row(file, first_line, &first, layout)?);
+            layout
+        };
+        while let Some((line, record)) = records.next_record()? {
+            let layout = if mixed && !is_header {
+                layout_of(file, line, &record, layouts)?
+            } else {
+                names
+            };
+            rows.push(row(file, line, &record, layout)?);
+        }
+        if rows.is_empty() {
+            return Err(CsvError::Empty {
+                file: file.to_string(),
+                expected: names.join(","),
+            });
+        }
+        Ok(Self { file, names, rows })
+    }
+
+    fn out_of_range(&self, row: &Row, i: usize, max: f64, unit: &'static str) -> CsvError {
+        CsvError::OutOfRange {
+            file: self.file.to_string(),
+            line: row.line,
+            column: i + 1,
+            name: row.names[i].to_string(),
+            text: row.texts[i].clone(),
+            max,
+            unit,
+        }
+    }
+
+    /// Columns `at..at + 3` as a position within ±[`MAX_COORDINATE`].
+    fn position(&self, row: &Row, at: usize) -> Result<[f64; 3], CsvError> {
+        let mut p = [0.0; 3];
+        for (k, v) in p.iter_mut().enumerate() {
+            let x = row.values[at + k];
+            if x.abs() > MAX_COORDINATE {
+                return Err(self.out_of_range(row, at + k, MAX_COORDINATE, "m"));
+            }
+            *v = x;
+        }
+        Ok(p)
+    }
+
+    /// Columns `at..at + 4` as a unit quaternion (scaled, then normalised).
+    fn quaternion(&self, row: &Row, at: usize) -> Result<[f64; 4], CsvError> {
+        let q = [
+            row.values[at],
+            row.values[at + 1],
+            row.values[at + 2],
+            row.values[at + 3],
+        ];
+        jointly_core::frame::normalize_scaled(&q).ok_or_else(|| CsvError::ZeroQuaternion {
+            file: self.file.to_string(),
+            line: row.line,
+            first: at + 1,
+            last: at + 4,
+        })
+    }
+}
+
+fn row(
+    file: &str,
+    line: usize,
+    record: &::csv::StringRecord,
+    names: Layout,
+) -> Result<Row, CsvError> {
+    Ok(Row {
+        line,
+        values: numbers(file, line, record, names)?,
+        texts: record.iter().map(str::to_string).collect(),
+        names,
+    })
+}
+
+/// The finite numbers of a record with exactly `names.len()` fields.
+fn numbers<S: AsRef<str>>(
+    file: &str,
+    line: usize,
+    record: &::csv::StringRecord,
+    names: &[S],
+) -> Result<Vec<f64>, CsvError> {
+    if record.len() != names.len() {
         return Err(CsvError::Arity {
             file: file.to_string(),
             line,
             expected: names.len(),
-            found: fields.len(),
+            found: record.len(),
         });
     }
-    fields
+    record
         .iter()
         .enumerate()
         .map(|(i, text)| match text.parse::<f64>() {
@@ -370,8 +769,8 @@ fn parse_row(file: &str, line: usize, row: &str, names: &[String]) -> Result<Vec
                 file: file.to_string(),
                 line,
                 column: i + 1,
-                name: names[i].clone(),
-                text: (*text).to_string(),
+                name: names[i].as_ref().to_string(),
+                text: text.to_string(),
             }),
         })
         .collect()
@@ -412,11 +811,16 @@ mod tests {
         parse_trajectory("f.csv", text).unwrap_err().to_string()
     }
 
+    fn targets_err(text: &str) -> String {
+        parse_targets("g.csv", text, false).unwrap_err().to_string()
+    }
+
     #[test]
     fn errors_name_file_line_and_column() {
         assert!(err("").contains("f.csv: empty file"));
         assert!(err("\n  \n").contains("empty file"));
         assert!(err("t,x,y,z\n").contains("empty file"));
+        assert!(err("# only a comment\n\n").contains("empty file"));
         assert_eq!(
             err("t,x,y\n0,0,0\n"),
             "f.csv:1: bad header `t,x,y` (expected `t,x,y,z` or `t,x,y,z,qw,qx,qy,qz`)"
@@ -450,6 +854,113 @@ mod tests {
             err("t,x,y,z\n0,0,0,\n"),
             "f.csv:2: column 4 (`z`): `` is not a finite number"
         );
+        // Without a header, the first row's arity chooses the layout.
+        assert_eq!(
+            err("0,0,0\n"),
+            "f.csv:1: 3 fields, expected 4 (t,x,y,z) or 8 (t,x,y,z,qw,qx,qy,qz)"
+        );
+        assert_eq!(
+            err("0,0,abc,0\n"),
+            "f.csv:1: column 3 (`y`): `abc` is not a finite number"
+        );
+    }
+
+    #[test]
+    fn regression_csv_targets_of_1e300_are_rejected_naming_file_line_and_column() {
+        assert_eq!(
+            targets_err("x,y,z\n0.3,0,0.5\n0.3,0,1e300\n"),
+            "g.csv:3: column 3 (`z`): `1e300` is beyond ±1000000 m"
+        );
+        assert_eq!(
+            targets_err("# targets\n0.3,-2e6,0.5\n"),
+            "g.csv:2: column 2 (`y`): `-2e6` is beyond ±1000000 m"
+        );
+        for bad in ["nan", "inf", "-inf", "1e999", "NaN", "infinity"] {
+            assert_eq!(
+                targets_err(&format!("0.3,{bad},0.5\n")),
+                format!("g.csv:1: column 2 (`y`): `{bad}` is not a finite number")
+            );
+        }
+        assert_eq!(
+            err("t,x,y,z\n0,1e300,0,0\n"),
+            "f.csv:2: column 2 (`x`): `1e300` is beyond ±1000000 m"
+        );
+        assert_eq!(
+            err("t,x,y,z\n1e300,0,0,0\n"),
+            "f.csv:2: column 1 (`t`): `1e300` is beyond ±1000000000 s"
+        );
+        // A step of 1e-300 s would overflow the jerk of the smoothness metric.
+        assert_eq!(
+            err("t,x,y,z\n0,0,0,0\n1e-300,0,0,0\n"),
+            "f.csv:3: column 1 (`t`): time `1e-300` is only 1e-300 s after the previous \
+             time `0` (the smallest step is 1e-6 s)"
+        );
+    }
+
+    #[test]
+    fn regression_csv_quaternion_of_1e200_is_read_as_target_pose_reads_it() {
+        let t = parse_targets("g.csv", "0.3,0,0.5,1e200,1e200,0,0\n", false).unwrap();
+        let s = std::f64::consts::FRAC_1_SQRT_2;
+        let expected = Target::pose([0.3, 0.0, 0.5], [1e200, 1e200, 0.0, 0.0]);
+        assert_eq!(t[0], expected);
+        assert_eq!(t[0], Target::pose([0.3, 0.0, 0.5], [s, s, 0.0, 0.0]));
+        let tr = parse_trajectory("f.csv", "0,0,0,0,0,0,1e200,1e200\n").unwrap();
+        let q = tr.orientations.unwrap()[0];
+        assert_eq!(
+            q,
+            jointly_core::frame::normalize_scaled(&[0.0, 0.0, 1.0, 1.0]).unwrap()
+        );
+        assert!((q[3] - s).abs() < 2e-16, "{q:?}");
+        assert_eq!(
+            targets_err("0.3,0,0.5,0,0,0,0\n"),
+            "g.csv:1: columns 4-7 (`qw,qx,qy,qz`): quaternion has zero norm"
+        );
+        // Position-only keeps the position (and still checks the quaternion).
+        let p = parse_targets("g.csv", "0.3,0,0.5,1,0,0,0\n", true).unwrap();
+        assert_eq!(p[0], Target::position([0.3, 0.0, 0.5]));
+        assert!(parse_targets("g.csv", "0.3,0,0.5,0,0,0,0\n", true).is_err());
+    }
+
+    #[test]
+    fn the_dialect_header_optional_bom_comments_blank_lines_quotes() {
+        let plain = parse_targets("g.csv", "0.1,0.2,0.3\n0.4,0.5,0.6\n", false).unwrap();
+        for text in [
+            "x,y,z\n0.1,0.2,0.3\n0.4,0.5,0.6\n",
+            "\u{feff}X, Y, Z\r\n0.1, 0.2, 0.3\r\n0.4,0.5,0.6",
+            "# a comment with a \"quote\n  # indented comment, 1,2\n\n0.1,0.2,0.3\n   \n0.4,0.5,0.6\n",
+            "\"x\",\"y\",\"z\"\n\"0.1\",0.2,0.3\n0.4,0.5,\"0.6\"\n",
+        ] {
+            assert_eq!(
+                parse_targets("g.csv", text, false).unwrap(),
+                plain,
+                "{text:?}"
+            );
+        }
+        // Line numbers count the skipped lines.
+        assert_eq!(
+            targets_err("# c\n\n0.1,0.2,0.3\n# c\n0.1,0.2\n"),
+            "g.csv:5: 2 fields, expected 3 (x,y,z) or 7 (x,y,z,qw,qx,qy,qz)"
+        );
+        assert_eq!(
+            targets_err("x,y,z,qw\n"),
+            "g.csv:1: bad header `x,y,z,qw` (expected `x,y,z` or `x,y,z,qw,qx,qy,qz`)"
+        );
+        assert_eq!(
+            targets_err("1,2,3,4\n"),
+            "g.csv:1: 4 fields, expected 3 (x,y,z) or 7 (x,y,z,qw,qx,qy,qz)"
+        );
+        assert!(targets_err("").contains("g.csv: empty file"));
+        // Without a header, position and pose rows mix; with one they do not.
+        let mixed = parse_targets("g.csv", "0.1,0.2,0.3\n0.1,0.2,0.3,1,0,0,0\n", false).unwrap();
+        assert!(mixed[0].first().orientation.is_none() && mixed[1].first().orientation.is_some());
+        assert_eq!(
+            targets_err("x,y,z\n0.1,0.2,0.3\n0.1,0.2,0.3,1,0,0,0\n"),
+            "g.csv:3: expected 3 fields, found 7"
+        );
+        assert_eq!(
+            targets_err("0.1,0.2,0.3\n0.1,0.2,0.3,1\n"),
+            "g.csv:2: 4 fields, expected 3 (x,y,z) or 7 (x,y,z,qw,qx,qy,qz)"
+        );
     }
 
     #[test]
@@ -460,6 +971,25 @@ mod tests {
             e.contains("jointly-eval-no-such-file-8f3a.csv: cannot read"),
             "{e}"
         );
+        assert!(read_targets(&p, false).is_err());
+    }
+
+    #[test]
+    fn regression_csv_files_over_64_mib_are_refused_before_they_are_read() {
+        let p = std::env::temp_dir().join(format!("jointly-huge-{}.csv", std::process::id()));
+        let f = std::fs::File::create(&p).unwrap();
+        f.set_len(MAX_CSV_BYTES + 1).unwrap();
+        drop(f);
+        let e = read_trajectory(&p).unwrap_err();
+        let e2 = read_targets(&p, false).unwrap_err();
+        std::fs::remove_file(&p).ok();
+        for e in [e, e2] {
+            assert!(matches!(e, CsvError::TooLarge { .. }), "{e}");
+            assert!(
+                e.to_string().contains("over the limit of 67108864 bytes"),
+                "{e}"
+            );
+        }
     }
 
     #[test]
