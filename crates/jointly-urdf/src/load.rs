@@ -148,7 +148,7 @@ pub fn load_urdf_str(text: &str, file: &str, options: &LoadOptions) -> Result<Lo
         &raw,
         text,
         file,
-        &urdf,
+        urdf,
         options,
         file,
         &ConstraintKinds::builtin(),
@@ -188,7 +188,7 @@ pub fn load_model_str_with(
         }
         Ok(UrdfSource::File(p))
     })?;
-    finish(&raw, text, file, &urdf, options, file, kinds)
+    finish(&raw, text, file, urdf, options, file, kinds)
 }
 
 enum UrdfSource {
@@ -241,7 +241,7 @@ fn load_shipped(
         &raw,
         m.toml,
         &file,
-        &urdf,
+        urdf,
         options,
         &format!("{} (shipped)", m.name),
         kinds,
@@ -252,7 +252,7 @@ fn finish(
     raw: &RawModel,
     text: &str,
     file: &str,
-    urdf: &UrdfRobot,
+    urdf: UrdfRobot,
     options: &LoadOptions,
     source: &str,
     kinds: &ConstraintKinds,
@@ -260,7 +260,7 @@ fn finish(
     let model = Builder {
         text,
         file,
-        urdf,
+        urdf: &urdf,
         options,
         kinds,
     }
@@ -268,7 +268,9 @@ fn finish(
     let warnings = model.warnings().to_vec();
     Ok(Loaded {
         model,
-        robot: urdf.robot.clone(),
+        // Moved, not cloned: a copy of a 100k-joint robot was a tenth of
+        // the load.
+        robot: urdf.robot,
         source: source.to_string(),
         warnings,
         experiment: raw.experiment(),

@@ -36,6 +36,7 @@
 //! Limits: [`crate::limits::MAX_FILE_BYTES`] and
 //! [`crate::limits::MAX_XML_DEPTH`].
 
+use std::borrow::Cow;
 use std::collections::HashMap;
 use std::path::Path;
 
@@ -181,10 +182,45 @@ struct RawLimit {
     velocity: Option<f64>,
 }
 
-/// An open element: its name and where it starts.
+/// An open element: where its `<` is and how long its name is (the name
+/// is read back from the text only for an error message).
 struct Open {
-    name: String,
     pos: usize,
+    name_len: usize,
+}
+
+/// The attributes of one tag, borrowed from it (at most a handful: a scan
+/// beats hashing).
+struct Attrs<'e>(Vec<(&'e [u8], Cow<'e, str>)>);
+
+impl Attrs<'_> {
+    fn get(&self, key: &str) -> Option<&str> {
+        self.0
+            .iter()
+            .find(|(k, _)| *k == key.as_bytes())
+            .map(|(_, v)| v.as_ref())
+    }
+}
+
+/// The child elements of `<joint>` that IK reads.
+#[derive(Clone, Copy, PartialEq)]
+enum Tag {
+    Origin,
+    Parent,
+    Child,
+    Axis,
+    Limit,
+    Mimic,
+}
+
+/// A parsed child element of `<joint>`.
+enum Parsed {
+    Origin(Frame),
+    Parent(String),
+    Child(String),
+    Axis([f64; 3]),
+    Limit(RawLimit),
+    Mimic(Mimic),
 }
 
 struct Parser<'a> {
@@ -271,7 +307,8 @@ impl<'a> Parser<'a> {
                 Event::End(_) => {
                     // quick-xml has checked that the name matches.
                     if let Some(open) = self.stack.pop() {
-                        self.end(&open.name, self.stack.len() + 1)?;
+                        let is_joint = self.name_of(&open) == "joint";
+                        self.end(is_joint, self.stack.len() + 1)?;
                     }
                 }
                 Event::Text(t) => {
@@ -295,7 +332,7 @@ impl<'a> Parser<'a> {
                 self.text.len(),
                 format!(
                     "the file ends inside <{}> (opened at line {}, never closed)",
-                    open.name,
+                    self.name_of(open),
                     line_of(self.text, open.pos)
                 ),
             ));
@@ -311,9 +348,19 @@ impl<'a> Parser<'a> {
         })
     }
 
+    /// The name of an open element, read back from the text.
+    fn name_of(&self, open: &Open) -> &str {
+        self.text
+            .get(open.pos + 1..open.pos + 1 + open.name_len)
+            .unwrap_or("?")
+    }
+
     /// A start or empty-element tag at byte `pos`.
     fn start(&mut self, e: &BytesStart<'_>, pos: usize, empty: bool) -> Result<(), LoadError> {
-        let name = String::from_utf8_lossy(e.name().as_ref()).into_owned();
+        let qname = e.name();
+        let name_len = qname.as_ref().len();
+        let name = String::from_utf8_lossy(qname.as_ref());
+        let name = name.as_ref();
         let depth = self.stack.len() + 1;
         if depth > MAX_XML_DEPTH {
             return Err(self.at(
@@ -328,23 +375,23 @@ impl<'a> Parser<'a> {
             return Err(xacro_error(self.file, Some(line_of(self.text, pos))));
         }
         match depth {
-            1 => self.root(e, &name, pos)?,
-            2 => self.top_level(e, &name, pos)?,
-            3 if self.joint.is_some() => self.joint_child(e, &name, pos)?,
+            1 => self.root(e, name, pos)?,
+            2 => self.top_level(e, name, pos)?,
+            3 if self.joint.is_some() => self.joint_child(e, name, pos)?,
             _ => {}
         }
         if empty {
-            self.end(&name, depth)?;
+            self.end(name == "joint", depth)?;
         } else {
-            self.stack.push(Open { name, pos });
+            self.stack.push(Open { pos, name_len });
         }
         Ok(())
     }
 
     /// The end of an element at `depth` (1 = the root).
-    fn end(&mut self, name: &str, depth: usize) -> Result<(), LoadError> {
+    fn end(&mut self, is_joint: bool, depth: usize) -> Result<(), LoadError> {
         if depth == 2
-            && name == "joint"
+            && is_joint
             && let Some(raw) = self.joint.take()
         {
             let (joint, warning) = self.convert_joint(raw)?;
@@ -374,8 +421,8 @@ impl<'a> Parser<'a> {
                 ));
             }
         }
-        let attrs = self.attributes(e, pos, "<robot>")?;
-        self.robot.name = attrs.get("name").cloned().unwrap_or_default();
+        let attrs = self.attributes(e, pos, &|| "<robot>".into())?;
+        self.robot.name = attrs.get("name").unwrap_or_default().to_string();
         let version = attrs.get("version").and_then(|v| {
             let (major, minor) = v.trim().split_once('.')?;
             Some((major.parse::<u32>().ok()?, minor.parse::<u32>().ok()?))
@@ -390,7 +437,7 @@ impl<'a> Parser<'a> {
     fn top_level(&mut self, e: &BytesStart<'_>, name: &str, pos: usize) -> Result<(), LoadError> {
         match name {
             "link" => {
-                let attrs = self.attributes(e, pos, "<link>")?;
+                let attrs = self.attributes(e, pos, &|| "<link>".into())?;
                 let Some(link) = attrs.get("name") else {
                     return Err(self.element_error(
                         pos,
@@ -398,12 +445,12 @@ impl<'a> Parser<'a> {
                         "the name attribute is missing".into(),
                     ));
                 };
-                self.robot.links.push(link.clone());
+                self.robot.links.push(link.to_string());
                 self.link_pos.push(pos);
             }
             "joint" => {
-                let attrs = self.attributes(e, pos, "<joint>")?;
-                let Some(joint) = attrs.get("name").cloned() else {
+                let attrs = self.attributes(e, pos, &|| "<joint>".into())?;
+                let Some(joint) = attrs.get("name").map(str::to_string) else {
                     return Err(self.element_error(
                         pos,
                         "<joint>".into(),
@@ -417,12 +464,12 @@ impl<'a> Parser<'a> {
                         "the type attribute is missing".into(),
                     ));
                 };
-                let kind = match ty.as_str() {
+                let kind = match ty {
                     "revolute" => JointKind::Revolute,
                     "continuous" => JointKind::Continuous,
                     "prismatic" => JointKind::Prismatic,
                     "fixed" => JointKind::Fixed,
-                    "floating" | "planar" | "spherical" => JointKind::Unsupported(ty.clone()),
+                    "floating" | "planar" | "spherical" => JointKind::Unsupported(ty.to_string()),
                     other => {
                         return Err(self.at(
                             pos,
@@ -456,87 +503,103 @@ impl<'a> Parser<'a> {
 
     /// A direct child of a `<joint>`.
     fn joint_child(&mut self, e: &BytesStart<'_>, name: &str, pos: usize) -> Result<(), LoadError> {
-        if !matches!(
-            name,
-            "origin" | "parent" | "child" | "axis" | "limit" | "mimic"
-        ) {
-            return Ok(()); // calibration, dynamics, safety_controller, ...
-        }
-        let Some(raw) = self.joint.as_ref() else {
+        let tag = match name {
+            "origin" => Tag::Origin,
+            "parent" => Tag::Parent,
+            "child" => Tag::Child,
+            "axis" => Tag::Axis,
+            "limit" => Tag::Limit,
+            "mimic" => Tag::Mimic,
+            _ => return Ok(()), // calibration, dynamics, safety_controller, ...
+        };
+        let parsed = self.parse_joint_child(e, tag, name, pos)?;
+        let Some(raw) = self.joint.as_mut() else {
             return Ok(());
         };
-        let item = format!("joint '{}'", raw.name);
-        let tag = format!("<{name}>");
-        let attrs = self.attributes(e, pos, &format!("{item}: {tag}"))?;
-        let duplicate = match name {
-            "origin" => raw.origin.is_some(),
-            "parent" => raw.parent.is_some(),
-            "child" => raw.child.is_some(),
-            "axis" => raw.axis.is_some(),
-            "limit" => raw.limit.is_some(),
-            _ => raw.mimic.is_some(),
-        };
+        match parsed {
+            Parsed::Origin(f) => raw.origin = Some(f),
+            Parsed::Parent(l) => raw.parent = Some(l),
+            Parsed::Child(l) => raw.child = Some(l),
+            Parsed::Axis(a) => raw.axis = Some(a),
+            Parsed::Limit(l) => raw.limit = Some(l),
+            Parsed::Mimic(m) => raw.mimic = Some(m),
+        }
+        Ok(())
+    }
+
+    fn parse_joint_child(
+        &self,
+        e: &BytesStart<'_>,
+        tag: Tag,
+        name: &str,
+        pos: usize,
+    ) -> Result<Parsed, LoadError> {
+        let joint = self.joint.as_ref().map_or("?", |raw| raw.name.as_str());
+        let joint_pos = self.joint.as_ref().map_or(pos, |raw| raw.pos);
+        // Error texts are built only when there is an error.
+        let item = || format!("joint '{joint}'");
+        let attrs = self.attributes(e, pos, &|| format!("{}: <{name}>", item()))?;
+        let duplicate = self.joint.as_ref().is_some_and(|raw| match tag {
+            Tag::Origin => raw.origin.is_some(),
+            Tag::Parent => raw.parent.is_some(),
+            Tag::Child => raw.child.is_some(),
+            Tag::Axis => raw.axis.is_some(),
+            Tag::Limit => raw.limit.is_some(),
+            Tag::Mimic => raw.mimic.is_some(),
+        });
         if duplicate {
             return Err(self.element_error(
                 pos,
-                item,
+                item(),
                 format!(
-                    "a second {tag} element (the first is at line {} of the joint)",
-                    line_of(self.text, raw.pos)
+                    "a second <{name}> element (the joint starts at line {})",
+                    line_of(self.text, joint_pos)
                 ),
             ));
         }
+        let bad =
+            |key: &str, m: String| self.element_error(pos, item(), format!("<{name}> {key}: {m}"));
         let vector = |key: &str, default: [f64; 3]| -> Result<[f64; 3], LoadError> {
             match attrs.get(key) {
                 None => Ok(default),
-                Some(v) => numbers::<3>(v).map_err(|m| {
-                    self.element_error(pos, item.clone(), format!("{tag} {key}: {m}"))
-                }),
+                Some(v) => numbers::<3>(v).map_err(|m| bad(key, m)),
             }
         };
         let number = |key: &str| -> Result<Option<f64>, LoadError> {
             match attrs.get(key) {
                 None => Ok(None),
-                Some(v) => numbers::<1>(v).map(|[x]| Some(x)).map_err(|m| {
-                    self.element_error(pos, item.clone(), format!("{tag} {key}: {m}"))
-                }),
+                Some(v) => numbers::<1>(v).map(|[x]| Some(x)).map_err(|m| bad(key, m)),
             }
         };
-        let link = |role: &str| -> Result<String, LoadError> {
-            attrs.get("link").cloned().ok_or_else(|| {
-                self.element_error(pos, item.clone(), format!("<{role}> has no link attribute"))
+        let link = || -> Result<String, LoadError> {
+            attrs.get("link").map(str::to_string).ok_or_else(|| {
+                self.element_error(pos, item(), format!("<{name}> has no link attribute"))
             })
         };
-        match name {
-            "origin" => {
+        Ok(match tag {
+            Tag::Origin => {
                 let xyz = vector("xyz", [0.0; 3])?;
                 let quat = if self.v11 {
                     attrs.get("quat_xyzw")
                 } else {
                     None
                 };
-                let frame = match quat {
+                Parsed::Origin(match quat {
                     None => Frame::from_xyz_rpy(xyz, vector("rpy", [0.0; 3])?),
-                    Some(_) if attrs.contains_key("rpy") => {
+                    Some(_) if attrs.get("rpy").is_some() => {
                         return Err(self.element_error(
                             pos,
-                            item,
+                            item(),
                             "<origin> has both rpy and quat_xyzw: give one".into(),
                         ));
                     }
                     Some(q) => {
-                        let [x, y, z, w] = numbers::<4>(q).map_err(|m| {
-                            self.element_error(
-                                pos,
-                                item.clone(),
-                                format!("<origin> quat_xyzw: {m}"),
-                            )
-                        })?;
+                        let [x, y, z, w] = numbers::<4>(q).map_err(|m| bad("quat_xyzw", m))?;
                         if ![x, y, z, w].iter().all(|v| v.is_finite()) {
                             return Err(self.at(
                                 pos,
                                 LoadErrorKind::NonFinite {
-                                    item,
+                                    item: item(),
                                     field: "origin quat_xyzw".into(),
                                 },
                             ));
@@ -546,7 +609,7 @@ impl<'a> Parser<'a> {
                         else {
                             return Err(self.element_error(
                                 pos,
-                                item,
+                                item(),
                                 "<origin> quat_xyzw is zero".into(),
                             ));
                         };
@@ -556,30 +619,12 @@ impl<'a> Parser<'a> {
                             Vector3::new(xyz[0], xyz[1], xyz[2]),
                         )
                     }
-                };
-                if let Some(raw) = self.joint.as_mut() {
-                    raw.origin = Some(frame);
-                }
+                })
             }
-            "parent" => {
-                let l = link("parent")?;
-                if let Some(raw) = self.joint.as_mut() {
-                    raw.parent = Some(l);
-                }
-            }
-            "child" => {
-                let l = link("child")?;
-                if let Some(raw) = self.joint.as_mut() {
-                    raw.child = Some(l);
-                }
-            }
-            "axis" => {
-                let a = vector("xyz", [1.0, 0.0, 0.0])?;
-                if let Some(raw) = self.joint.as_mut() {
-                    raw.axis = Some(a);
-                }
-            }
-            "limit" => {
+            Tag::Parent => Parsed::Parent(link()?),
+            Tag::Child => Parsed::Child(link()?),
+            Tag::Axis => Parsed::Axis(vector("xyz", [1.0, 0.0, 0.0])?),
+            Tag::Limit => {
                 let limit = RawLimit {
                     lower: number("lower")?,
                     upper: number("upper")?,
@@ -590,74 +635,73 @@ impl<'a> Parser<'a> {
                         if v.is_some_and(|v| v < 0.0) {
                             return Err(self.element_error(
                                 pos,
-                                item,
+                                item(),
                                 format!("<limit> {key} is negative"),
                             ));
                         }
                     }
                 }
-                if let Some(raw) = self.joint.as_mut() {
-                    raw.limit = Some(limit);
-                }
+                Parsed::Limit(limit)
             }
-            _ => {
-                let Some(source) = attrs.get("joint").cloned() else {
+            Tag::Mimic => {
+                let Some(source) = attrs.get("joint") else {
                     return Err(self.element_error(
                         pos,
-                        item,
+                        item(),
                         "<mimic> has no joint attribute".into(),
                     ));
                 };
-                let mimic = Mimic {
-                    joint: source,
+                Parsed::Mimic(Mimic {
+                    joint: source.to_string(),
                     multiplier: number("multiplier")?.unwrap_or(1.0),
                     offset: number("offset")?.unwrap_or(0.0),
-                };
-                if let Some(raw) = self.joint.as_mut() {
-                    raw.mimic = Some(mimic);
-                }
+                })
             }
-        }
-        Ok(())
+        })
     }
 
     /// The attributes of a tag, unescaped (`&amp;` ...); duplicates and
-    /// malformed attributes are errors naming `what`.
-    fn attributes(
+    /// malformed attributes are errors naming `what()`.
+    fn attributes<'e>(
         &self,
-        e: &BytesStart<'_>,
+        e: &'e BytesStart<'_>,
         pos: usize,
-        what: &str,
-    ) -> Result<HashMap<String, String>, LoadError> {
-        let mut out = HashMap::new();
+        what: &dyn Fn() -> String,
+    ) -> Result<Attrs<'e>, LoadError> {
+        let mut out = Vec::new();
         for a in e.attributes() {
-            let a = a.map_err(|err| self.xml_error(pos, format!("{what}: {err}")))?;
-            let key = String::from_utf8_lossy(a.key.as_ref()).into_owned();
+            let a = a.map_err(|err| self.xml_error(pos, format!("{}: {err}", what())))?;
+            let key = a.key.into_inner();
             let value = a
                 .decode_and_unescape_value(self.reader.decoder())
                 .map_err(|err| {
                     self.xml_error(
                         pos,
-                        format!("{what}: attribute {key}: {}", one_line(&err.to_string())),
+                        format!(
+                            "{}: attribute {}: {}",
+                            what(),
+                            String::from_utf8_lossy(key),
+                            one_line(&err.to_string())
+                        ),
                     )
                 })?;
-            out.insert(key, value.into_owned());
+            out.push((key, value));
         }
-        Ok(out)
+        Ok(Attrs(out))
     }
 
     fn convert_joint(&self, j: RawJoint) -> Result<(Joint, Option<Warning>), LoadError> {
-        let item = format!("joint '{}'", j.name);
+        let item = || format!("joint '{}'", j.name);
         let non_finite = |field: &str| {
             self.at(
                 j.pos,
                 LoadErrorKind::NonFinite {
-                    item: item.clone(),
+                    item: item(),
                     field: field.to_string(),
                 },
             )
         };
-        let (Some(parent), Some(child)) = (&j.parent, &j.child) else {
+        if j.parent.is_none() || j.child.is_none() {
             let missing = if j.parent.is_none() {
                 "parent"
             } else {
@@ -665,10 +709,10 @@ impl<'a> Parser<'a> {
             };
             return Err(self.element_error(
                 j.pos,
-                item.clone(),
+                item(),
                 format!("the <{missing} link=\"...\"/> element is missing"),
             ));
-        };
+        }
         let origin = j.origin.unwrap_or_default();
         let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
         if !finite(origin.translation.as_slice()) {
@@ -736,14 +780,14 @@ impl<'a> Parser<'a> {
             return Err(non_finite("mimic multiplier or offset"));
         }
         let joint = Joint {
-            name: j.name.clone(),
-            kind: j.kind.clone(),
-            parent: parent.clone(),
-            child: child.clone(),
+            name: j.name,
+            kind: j.kind,
+            parent: j.parent.unwrap_or_default(),
+            child: j.child.unwrap_or_default(),
             origin,
             axis: Vector3::new(axis[0], axis[1], axis[2]),
             limits,
-            mimic: j.mimic.clone(),
+            mimic: j.mimic,
         };
         Ok((joint, warning))
     }
