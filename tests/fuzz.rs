@@ -1,15 +1,21 @@
-//! Fuzzing on stable Rust with proptest: mutated shipped URDFs, model TOMLs
-//! and a trajectory CSV (byte flips, truncation, deleted/duplicated/swapped
-//! lines, numbers replaced by NaN/inf/garbage) into the parsers; random
-//! (finite and non-finite) q, targets and settings into every solver on the
-//! shipped models. Zero panics, no NaN in any `Report` or returned q, every
-//! case under 1 s (each solve is bounded by `max_iterations` ≤ 150 and
+//! Fuzzing on stable Rust with proptest: mutated URDFs (the shipped ones
+//! and the public robots of `tests/data`), model TOMLs, trajectory and
+//! target CSVs (byte flips, truncation, deleted/duplicated/swapped lines,
+//! numbers replaced by NaN/inf/1e300/garbage, deep nesting, xacro and MJCF
+//! fragments, entities, BOMs) into the parsers; random (finite and
+//! non-finite) q, targets and settings into every solver on the shipped
+//! models. Zero panics; every error one line; every model loaded has a
+//! finite home, FK and Jacobian; every CSV read has finite, bounded values
+//! and unit quaternions; no NaN in any `Report` or returned q; every case
+//! under 1 s (each solve is bounded by `max_iterations` ≤ 150 and
 //! `deadline_us` ≤ 100 ms).
 //!
 //! Cases per property: `JOINTLY_FUZZ_CASES` (default 300). Long campaign:
-//! `JOINTLY_FUZZ_CASES=100000 cargo test --release -p jointly --test fuzz -- --nocapture`
-//! (4 properties × 100 000 cases; `--nocapture` prints the solver outcome
-//! counts every 10 000 cases).
+//! `JOINTLY_FUZZ_CASES=250000 cargo test --release -p jointly --test fuzz -- --nocapture`
+//! (5 properties × 250 000 cases: 1 000 000 into the parsers (URDF, model
+//! TOML, trajectory CSV, target CSV), 250 000 into the solvers;
+//! `--nocapture` prints the outcome counts every 50 000 parser cases and
+//! every 10 000 solver cases).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::path::PathBuf;
@@ -94,6 +100,45 @@ static SOURCES: LazyLock<Vec<Source>> = LazyLock::new(|| {
         .collect()
 });
 
+/// URDFs to mutate and the tip to cut to: the shipped ones, and the public
+/// robots of `tests/data` (with vendor blocks, meshes, transmissions).
+static URDFS: LazyLock<Vec<(&'static str, String)>> = LazyLock::new(|| {
+    let mut v: Vec<(&'static str, String)> =
+        SOURCES.iter().map(|s| (s.urdf, s.tip.clone())).collect();
+    for (text, tip) in [
+        (include_str!("data/ur5.urdf"), "tool0"),
+        (include_str!("data/panda.urdf"), "panda_hand_tcp"),
+        (
+            include_str!("data/kinova-j2s6s200.urdf"),
+            "j2s6s200_end_effector",
+        ),
+        (include_str!("data/xarm7.urdf"), "link_eef"),
+        (include_str!("data/icub.urdf"), "r_gripper"),
+        (include_str!("data/romeo-laas-small.urdf"), "r_gripper"),
+        (include_str!("data/talos-reduced.urdf"), "left_sole_link"),
+    ] {
+        v.push((text, tip.to_string()));
+    }
+    v
+});
+
+/// Parser outcomes (accepted, rejected), printed every 50 000 cases.
+static PARSED_OK: AtomicUsize = AtomicUsize::new(0);
+static PARSED_ERR: AtomicUsize = AtomicUsize::new(0);
+
+fn count_parse(ok: bool) {
+    let c = if ok { &PARSED_OK } else { &PARSED_ERR };
+    c.fetch_add(1, Ordering::Relaxed);
+    let total = PARSED_OK.load(Ordering::Relaxed) + PARSED_ERR.load(Ordering::Relaxed);
+    if total.is_multiple_of(50_000) {
+        eprintln!(
+            "fuzz parser cases: {total} ({} accepted, {} rejected with a one-line error)",
+            PARSED_OK.load(Ordering::Relaxed),
+            PARSED_ERR.load(Ordering::Relaxed)
+        );
+    }
+}
+
 static MODELS: LazyLock<Vec<Arc<Model>>> = LazyLock::new(|| {
     shipped_names()
         .iter()
@@ -110,6 +155,8 @@ enum Mutation {
     SwapLines(usize, usize),
     ReplaceNumber(usize, &'static str),
     Insert(usize, &'static str),
+    /// Wraps `n` levels of `<x>` (or `[`) around a position.
+    Nest(usize, usize, bool),
 }
 
 const WEIRD: &[&str] = &[
@@ -141,6 +188,41 @@ const WEIRD: &[&str] = &[
     "kind = \"mirror\"",
     "<mimic joint=\"",
     "99999999999999999999",
+    "1e200",
+    "-1e300",
+    "1e6",
+    "1e-200",
+    "1e200 1e200 0",
+    "<xacro:property name=\"a\" value=\"1\"/>",
+    "${a}",
+    "<mujoco>",
+    "<sdf>",
+    "</robot><robot name=\"b\">",
+    " version=\"1.2\"",
+    " version=\"1.1\" ",
+    " quat_xyzw=\"0 0 0 1\"",
+    " quat_xyzw=\"0 0 0 0\"",
+    "<origin xyz=\"1e308 0 0\"/>",
+    "<axis xyz=\"1e200 1e200 0\"/>",
+    "&amp;",
+    "&bogus;",
+    "&#0;",
+    "<![CDATA[<joint>]]>",
+    "<!DOCTYPE robot [<!ENTITY e \"x\">]>",
+    "<!--",
+    "-->",
+    "<texture/>",
+    "\r\n",
+    "\t",
+    "#",
+    "\"",
+    ",",
+    ",,",
+    "1e300,1e300,0,0",
+    "reference = [1e300, 1e300, 0]",
+    "{",
+    "}",
+    "[[[[[[[[",
 ];
 
 fn mutation() -> impl Strategy<Value = Mutation> {
@@ -153,6 +235,13 @@ fn mutation() -> impl Strategy<Value = Mutation> {
         (any::<usize>(), any::<usize>()).prop_map(|(a, b)| Mutation::SwapLines(a, b)),
         (any::<usize>(), w.clone()).prop_map(|(i, s)| Mutation::ReplaceNumber(i, s)),
         (any::<usize>(), w).prop_map(|(i, s)| Mutation::Insert(i, s)),
+        // Mostly around the limits (64 XML levels, 32 TOML levels), rarely huge.
+        (
+            any::<usize>(),
+            prop_oneof![8 => 1usize..80, 1 => 80usize..50_000],
+            any::<bool>()
+        )
+            .prop_map(|(i, n, xml)| Mutation::Nest(i, n, xml)),
     ]
 }
 
@@ -214,22 +303,90 @@ fn apply(text: &str, m: &Mutation) -> String {
             }
             format!("{}{s}{}", &text[..k], &text[k..])
         }
+        Mutation::Nest(i, n, xml) => {
+            let mut k = i % (text.len() + 1);
+            while !text.is_char_boundary(k) {
+                k -= 1;
+            }
+            let (open, close) = if xml { ("<x>", "</x>") } else { ("[", "]") };
+            format!(
+                "{}{}{}{}",
+                &text[..k],
+                open.repeat(n),
+                close.repeat(n),
+                &text[k..]
+            )
+        }
     }
 }
 
 fn check_loaded(r: Result<jointly::Loaded, jointly::LoadError>) {
     match r {
         Ok(l) => {
-            assert!(
-                l.model.home.iter().all(|v| v.is_finite()),
-                "home not finite"
-            );
-            let _ = l.model.chain.fk(&l.model.home);
+            count_parse(true);
+            let m = &l.model;
+            assert!(m.home.iter().all(|v| v.is_finite()), "home not finite");
+            // Bounded magnitudes (MAX_MAGNITUDE) keep the kinematics finite.
+            let f = m.chain.fk(&m.home).expect("fk of home");
+            assert!(f.is_finite(), "fk of home not finite: {f:?}");
+            let j = m.chain.jacobian(&m.home).expect("jacobian of home");
+            assert!(j.iter().all(|v| v.is_finite()), "jacobian not finite");
+            for ja in m.chain.joints() {
+                assert!((ja.axis.norm() - 1.0).abs() < 1e-12, "axis {:?}", ja.axis);
+            }
         }
         Err(e) => {
+            count_parse(false);
             let s = e.to_string();
             assert!(!s.contains('\n'), "multi-line error: {s}");
             assert!(!s.is_empty());
+        }
+    }
+}
+
+/// A CSV result: one-line error, or finite bounded values and unit
+/// quaternions.
+fn check_csv<T>(r: Result<T, jointly::eval::csv::CsvError>, ok: impl Fn(&T)) {
+    match r {
+        Ok(v) => {
+            count_parse(true);
+            ok(&v);
+        }
+        Err(e) => {
+            count_parse(false);
+            let s = e.to_string();
+            assert!(!s.contains('\n') && !s.is_empty(), "error: {s:?}");
+        }
+    }
+}
+
+fn check_trajectory(t: &jointly::eval::trajectory::Trajectory) {
+    use jointly::eval::csv::{MAX_COORDINATE, MIN_TIME_STEP};
+    assert!(!t.t.is_empty());
+    assert!(t.t.windows(2).all(|w| w[1] - w[0] >= MIN_TIME_STEP));
+    for p in &t.positions {
+        assert!(
+            p.iter().all(|v| v.is_finite() && v.abs() <= MAX_COORDINATE),
+            "{p:?}"
+        );
+    }
+    for q in t.orientations.iter().flatten() {
+        let n: f64 = q.iter().map(|v| v * v).sum();
+        assert!((n - 1.0).abs() < 1e-12, "quaternion {q:?}");
+    }
+}
+
+fn check_targets(ts: &Vec<Target>) {
+    assert!(!ts.is_empty());
+    for t in ts {
+        assert!(t.is_finite(), "{t:?}");
+        assert!(
+            t.position
+                .iter()
+                .all(|v| v.abs() <= jointly::eval::csv::MAX_COORDINATE)
+        );
+        if let Some(r) = t.orientation {
+            assert!((r * r.transpose() - nalgebra::Matrix3::identity()).norm() < 1e-9);
         }
     }
 }
@@ -239,34 +396,48 @@ proptest! {
 
     #[test]
     fn mutated_urdfs_never_panic(src in 0usize..64, muts in prop::collection::vec(mutation(), 1..4)) {
-        let s = &SOURCES[src % SOURCES.len()];
-        let mut text = s.urdf.to_string();
+        let (urdf, tip) = &URDFS[src % URDFS.len()];
+        let mut text = urdf.to_string();
         for m in &muts {
             if text.is_empty() { break; }
             text = apply(&text, m);
         }
         let start = Instant::now();
-        let opts = LoadOptions { tip: Some(s.tip.clone()), ..Default::default() };
+        let opts = LoadOptions { tip: Some(tip.clone()), ..Default::default() };
         check_loaded(load_urdf_str(&text, "fuzz.urdf", &opts));
-        let _ = jointly::urdf::read_urdf_str(&text, "fuzz.urdf");
+        if let Err(e) = jointly::urdf::read_urdf_str(&text, "fuzz.urdf") {
+            prop_assert!(!e.to_string().contains('\n'));
+        }
         prop_assert!(start.elapsed() < CASE_BUDGET, "took {:?}", start.elapsed());
     }
 
     #[test]
-    fn mutated_csv_files_never_panic(muts in prop::collection::vec(mutation(), 1..4)) {
-        let mut text = String::from("t,x,y,z,qw,qx,qy,qz\n0,0.1,0.2,0.3,1,0,0,0\n0.5,0.1,-0.2,0.3,0.7,0.7,0,0\n1,1e-3,2,3,0,0,0,1\n");
+    fn mutated_csv_files_never_panic(muts in prop::collection::vec(mutation(), 1..4), header in any::<bool>()) {
+        let body = "0,0.1,0.2,0.3,1,0,0,0\n# comment\n0.5,0.1,-0.2,0.3,0.7,0.7,0,0\n\n1,1e-3,2,3,0,0,0,1\n";
+        let mut text = if header { format!("t,x,y,z,qw,qx,qy,qz\n{body}") } else { body.to_string() };
         for m in &muts {
             if text.is_empty() { break; }
             text = apply(&text, m);
         }
-        for r in [
-            jointly::eval::csv::parse_trajectory("fuzz.csv", &text).map(|t| t.t.len()),
-            jointly::eval::csv::parse_joint_table("fuzz.csv", &text).map(|t| t.t.len()),
-        ] {
-            if let Err(e) = r {
-                prop_assert!(!e.to_string().contains('\n'));
-            }
+        let start = Instant::now();
+        check_csv(jointly::eval::csv::parse_trajectory("fuzz.csv", &text), check_trajectory);
+        if let Err(e) = jointly::eval::csv::parse_joint_table("fuzz.csv", &text) {
+            prop_assert!(!e.to_string().contains('\n'));
         }
+        prop_assert!(start.elapsed() < CASE_BUDGET, "took {:?}", start.elapsed());
+    }
+
+    #[test]
+    fn mutated_target_csv_files_never_panic(muts in prop::collection::vec(mutation(), 1..4), header in any::<bool>(), position_only in any::<bool>()) {
+        let body = "0.3,0,0.5,1,0,0,0\n0.2,-0.1,0.4\n# c\n0.1,0.1,0.1,0.5,0.5,0.5,0.5\n";
+        let mut text = if header { format!("x,y,z,qw,qx,qy,qz\n{}", body.replace("0.2,-0.1,0.4\n", "")) } else { body.to_string() };
+        for m in &muts {
+            if text.is_empty() { break; }
+            text = apply(&text, m);
+        }
+        let start = Instant::now();
+        check_csv(jointly::eval::csv::parse_targets("fuzz.csv", &text, position_only), check_targets);
+        prop_assert!(start.elapsed() < CASE_BUDGET, "took {:?}", start.elapsed());
     }
 
     #[test]

@@ -1,7 +1,9 @@
 //! Runs the bad-input corpus `tests/bad_inputs/cases.toml` (repo root) through
 //! the `jointly` binary: each case's exit code, exactly one stderr line
 //! `jointly: …` naming the culprit (exit 1) or a clap usage error (exit 2),
-//! and never a panic.
+//! never a panic, an abort (101, 134) or a signal, and no NaN, inf or null
+//! in anything printed on stdout or written to `{out}` (each case gets its
+//! own `{out}` directory).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::path::PathBuf;
@@ -28,7 +30,35 @@ fn corpus_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/bad_inputs")
 }
 
+/// Words that mean a non-finite number leaked into an output.
+const NON_FINITE: &[&str] = &["NaN", "nan", "inf", "Infinity", "infinity", "null"];
+
+/// The first non-finite word in `text`, if any.
+fn non_finite_word(text: &str) -> Option<&str> {
+    text.split(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+        .find(|w| NON_FINITE.contains(w))
+}
+
+/// Every text output file under `dir` (CSV, JSON, Markdown, SVG).
+fn output_files(dir: &std::path::Path, found: &mut Vec<PathBuf>) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            output_files(&p, found);
+        } else if p
+            .extension()
+            .is_some_and(|x| ["csv", "json", "md", "txt"].iter().any(|t| x == *t))
+        {
+            found.push(p);
+        }
+    }
+}
+
 fn run(case: &Case, out: &std::path::Path) -> Result<(), String> {
+    let out = &out.join(&case.name);
     let dir = corpus_dir();
     let dir = dir.to_string_lossy();
     let args: Vec<String> = case
@@ -55,6 +85,22 @@ fn run(case: &Case, out: &std::path::Path) -> Result<(), String> {
     for text in [&stderr, &stdout] {
         if text.contains("panicked") || text.contains("RUST_BACKTRACE") {
             return fail("panicked");
+        }
+    }
+    match o.status.code() {
+        None => return fail("killed by a signal (a stack overflow aborts with SIGABRT)"),
+        Some(c @ (101 | 134)) => return fail(&format!("exit {c}: a panic or an abort")),
+        _ => {}
+    }
+    if let Some(w) = non_finite_word(&stdout) {
+        return fail(&format!("stdout contains `{w}`"));
+    }
+    let mut files = Vec::new();
+    output_files(out, &mut files);
+    for f in files {
+        let text = std::fs::read_to_string(&f).unwrap_or_default();
+        if let Some(w) = non_finite_word(&text) {
+            return fail(&format!("{} contains `{w}`", f.display()));
         }
     }
     if o.status.code() != Some(case.exit) {
@@ -107,5 +153,17 @@ fn every_bad_input_fails_cleanly_and_names_the_culprit() {
         failures.len(),
         manifest.case.len(),
         failures.join("\n")
+    );
+}
+
+#[test]
+fn the_non_finite_check_finds_what_json_and_csv_print() {
+    assert_eq!(non_finite_word(r#"{"position":[null,0.0]}"#), Some("null"));
+    assert_eq!(non_finite_word("t,x\n0,NaN\n"), Some("NaN"));
+    assert_eq!(non_finite_word("0,-inf,1"), Some("inf"));
+    assert_eq!(non_finite_word("x = infinity"), Some("infinity"));
+    assert_eq!(
+        non_finite_word("limits unlimited, info: 1e308 nullable inference"),
+        None
     );
 }

@@ -324,8 +324,8 @@ pub fn parse_trajectory(file: &str, text: &str) -> Result<Trajectory, CsvError> 
                 return Err(CsvError::TimeStep {
                     file: file.to_string(),
                     line: row.line,
-                    t: row.texts[0].clone(),
-                    previous: table.rows[k - 1].texts[0].clone(),
+                    t: shown(&row.texts[0]),
+                    previous: shown(&table.rows[k - 1].texts[0]),
                     step: time - previous,
                 });
             }
@@ -471,7 +471,7 @@ pub fn parse_joint_table(file: &str, text: &str) -> Result<JointTable, CsvError>
         return Err(CsvError::Header {
             file: file.to_string(),
             line: hline,
-            found: header.iter().collect::<Vec<_>>().join(","),
+            found: shown(&header.iter().collect::<Vec<_>>().join(",")),
             expected: "`t,<joint names>`".to_string(),
         });
     }
@@ -592,6 +592,9 @@ impl<'a> Records<'a> {
                 continue;
             }
             let line = self.record.position().map_or(0, |p| self.line(p.byte()));
+            if self.record.iter().any(|f| f.contains(['\n', '\r'])) {
+                return Err(multi_line(self.file, line));
+            }
             return Ok(Some((line, self.record.clone())));
         }
     }
@@ -658,7 +661,7 @@ impl<'a> Table<'a> {
                 return Err(CsvError::Header {
                     file: file.to_string(),
                     line: first_line,
-                    found: first.iter().collect::<Vec<_>>().join(","),
+                    found: shown(&first.iter().collect::<Vec<_>>().join(",")),
                     expected: layouts
                         .iter()
                         .map(|l| format!("`{}`", l.join(",")))
@@ -695,7 +698,7 @@ impl<'a> Table<'a> {
             line: row.line,
             column: i + 1,
             name: row.names[i].to_string(),
-            text: row.texts[i].clone(),
+            text: shown(&row.texts[i]),
             max,
             unit,
         }
@@ -770,10 +773,33 @@ fn numbers<S: AsRef<str>>(
                 line,
                 column: i + 1,
                 name: names[i].as_ref().to_string(),
-                text: text.to_string(),
+                text: shown(text),
             }),
         })
         .collect()
+}
+
+/// A quoted field that runs over line ends: almost always an unbalanced `"`.
+fn multi_line(file: &str, line: usize) -> CsvError {
+    CsvError::Syntax {
+        file: file.to_string(),
+        line,
+        message: "a quoted field runs over several lines (an unbalanced `\"`?)".into(),
+    }
+}
+
+/// A field as quoted in a message: control characters escaped, at most 40
+/// characters.
+fn shown(text: &str) -> String {
+    let mut out: String = text
+        .chars()
+        .take(40)
+        .flat_map(char::escape_default)
+        .collect();
+    if text.chars().count() > 40 {
+        out.push('…');
+    }
+    out
 }
 
 fn push_row<'a>(out: &mut String, values: impl Iterator<Item = &'a f64>) {
@@ -950,6 +976,18 @@ mod tests {
             "g.csv:1: 4 fields, expected 3 (x,y,z) or 7 (x,y,z,qw,qx,qy,qz)"
         );
         assert!(targets_err("").contains("g.csv: empty file"));
+        // An unbalanced quote: one line naming where the field starts.
+        assert_eq!(
+            targets_err("0.1,0.2,0.3\n\"0.1,0.2,0.3\n0.1,0.2,0.3\n"),
+            "g.csv:2: malformed CSV: a quoted field runs over several lines (an unbalanced `\"`?)"
+        );
+        let long = format!("0.1,{},0.3\n", "9".repeat(400) + "x");
+        assert!(
+            targets_err(&long).contains("`99999999"),
+            "{}",
+            targets_err(&long)
+        );
+        assert!(targets_err(&long).len() < 120, "{}", targets_err(&long));
         // Without a header, position and pose rows mix; with one they do not.
         let mixed = parse_targets("g.csv", "0.1,0.2,0.3\n0.1,0.2,0.3,1,0,0,0\n", false).unwrap();
         assert!(mixed[0].first().orientation.is_none() && mixed[1].first().orientation.is_some());

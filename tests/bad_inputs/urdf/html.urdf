@@ -1,0 +1,2 @@
+<!DOCTYPE html>
+<html><body><p>not a robot</p></body></html>
