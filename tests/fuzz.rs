@@ -23,9 +23,9 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, LazyLock};
 use std::time::{Duration, Instant};
 
-use jointly::solver::{Pinv, Report, Settings, Target};
+use jointly::solver::{Goal, LimitHandling, PgMode, Pinv, Report, Settings, Target};
 use jointly::urdf::{LoadOptions, load_model_str, load_urdf_str, shipped, shipped_names};
-use jointly::{Model, SolverKind};
+use jointly::{Model, SolverConfig, SolverKind};
 use proptest::prelude::*;
 
 const CASE_BUDGET: Duration = Duration::from_secs(1);
@@ -87,7 +87,7 @@ static SOURCES: LazyLock<Vec<Source>> = LazyLock::new(|| {
             let tip = jointly::load(name, &LoadOptions::default())
                 .unwrap()
                 .model
-                .chain
+                .chain()
                 .tip()
                 .to_string();
             Source {
@@ -325,13 +325,13 @@ fn check_loaded(r: Result<jointly::Loaded, jointly::LoadError>) {
         Ok(l) => {
             count_parse(true);
             let m = &l.model;
-            assert!(m.home.iter().all(|v| v.is_finite()), "home not finite");
+            assert!(m.home().iter().all(|v| v.is_finite()), "home not finite");
             // Bounded magnitudes (MAX_MAGNITUDE) keep the kinematics finite.
-            let f = m.chain.fk(&m.home).expect("fk of home");
+            let f = m.chain().fk(m.home()).expect("fk of home");
             assert!(f.is_finite(), "fk of home not finite: {f:?}");
-            let j = m.chain.jacobian(&m.home).expect("jacobian of home");
+            let j = m.chain().jacobian(m.home()).expect("jacobian of home");
             assert!(j.iter().all(|v| v.is_finite()), "jacobian not finite");
-            for ja in m.chain.joints() {
+            for ja in m.chain().joints() {
                 assert!((ja.axis.norm() - 1.0).abs() < 1e-12, "axis {:?}", ja.axis);
             }
         }
@@ -346,7 +346,7 @@ fn check_loaded(r: Result<jointly::Loaded, jointly::LoadError>) {
 
 /// A CSV result: one-line error, or finite bounded values and unit
 /// quaternions.
-fn check_csv<T>(r: Result<T, jointly::eval::csv::CsvError>, ok: impl Fn(&T)) {
+fn check_csv<T>(r: Result<T, jointly_eval::csv::CsvError>, ok: impl Fn(&T)) {
     match r {
         Ok(v) => {
             count_parse(true);
@@ -360,8 +360,8 @@ fn check_csv<T>(r: Result<T, jointly::eval::csv::CsvError>, ok: impl Fn(&T)) {
     }
 }
 
-fn check_trajectory(t: &jointly::eval::trajectory::Trajectory) {
-    use jointly::eval::csv::{MAX_COORDINATE, MIN_TIME_STEP};
+fn check_trajectory(t: &jointly_eval::trajectory::Trajectory) {
+    use jointly_eval::csv::{MAX_COORDINATE, MIN_TIME_STEP};
     assert!(!t.t.is_empty());
     assert!(t.t.windows(2).all(|w| w[1] - w[0] >= MIN_TIME_STEP));
     for p in &t.positions {
@@ -380,12 +380,13 @@ fn check_targets(ts: &Vec<Target>) {
     assert!(!ts.is_empty());
     for t in ts {
         assert!(t.is_finite(), "{t:?}");
+        let g = t.first();
         assert!(
-            t.position
+            g.position
                 .iter()
-                .all(|v| v.abs() <= jointly::eval::csv::MAX_COORDINATE)
+                .all(|v| v.abs() <= jointly_eval::csv::MAX_COORDINATE)
         );
-        if let Some(r) = t.orientation {
+        if let Some(r) = g.orientation {
             assert!((r * r.transpose() - nalgebra::Matrix3::identity()).norm() < 1e-9);
         }
     }
@@ -420,8 +421,8 @@ proptest! {
             text = apply(&text, m);
         }
         let start = Instant::now();
-        check_csv(jointly::eval::csv::parse_trajectory("fuzz.csv", &text), check_trajectory);
-        if let Err(e) = jointly::eval::csv::parse_joint_table("fuzz.csv", &text) {
+        check_csv(jointly_eval::csv::parse_trajectory("fuzz.csv", &text), check_trajectory);
+        if let Err(e) = jointly_eval::csv::parse_joint_table("fuzz.csv", &text) {
             prop_assert!(!e.to_string().contains('\n'));
         }
         prop_assert!(start.elapsed() < CASE_BUDGET, "took {:?}", start.elapsed());
@@ -436,7 +437,7 @@ proptest! {
             text = apply(&text, m);
         }
         let start = Instant::now();
-        check_csv(jointly::eval::csv::parse_targets("fuzz.csv", &text, position_only), check_targets);
+        check_csv(jointly_eval::csv::parse_targets("fuzz.csv", &text, position_only), check_targets);
         prop_assert!(start.elapsed() < CASE_BUDGET, "took {:?}", start.elapsed());
     }
 
@@ -484,10 +485,10 @@ struct SolveCase {
     target: [f64; 7],
     pose: bool,
     mask: [bool; 6],
-    settings: Settings,
+    config: SolverConfig,
 }
 
-fn settings() -> impl Strategy<Value = Settings> {
+fn settings() -> impl Strategy<Value = SolverConfig> {
     (
         (tolerance(), tolerance(), tolerance(), tolerance()),
         (0usize..150, 0usize..40, prop::option::of(0u64..100_000)),
@@ -517,21 +518,39 @@ fn settings() -> impl Strategy<Value = Settings> {
                     },
                     _ => Pinv::Fixed { damping: p1 },
                 };
-                Settings::default()
+                let settings = Settings::default()
                     .with_task_tolerance(tt)
                     .with_orientation_tolerance(ot)
-                    .with_joint_tolerance(jt)
-                    .with_constraint_tolerance(ct)
                     .with_max_iterations(mi)
                     .with_stall_iterations(si)
-                    .with_gain(gain)
-                    .with_regularization(reg)
-                    .with_dt(dt)
+                    // 0.01 stands for "no time step" (a one-shot solve).
+                    .with_dt((dt != 0.01).then_some(dt))
                     .with_max_step(ms)
                     .with_respect_limits(lim)
-                    .with_pinv(pinv)
                     // Every case is bounded: at most 150 iterations and 0.1 s.
-                    .with_deadline_us(Some(dl.unwrap_or(100_000).min(100_000)))
+                    .with_deadline_us(Some(dl.unwrap_or(100_000).min(100_000)));
+                let mut config = SolverConfig::with_settings(settings);
+                let d = &mut config.methods.differential;
+                d.pinv = pinv;
+                d.gain = gain;
+                d.joint_tolerance = jt;
+                d.pg_mode = if ct < 1e-4 {
+                    PgMode::ExactGradient
+                } else {
+                    PgMode::Paper
+                };
+                let p = &mut config.methods.priority;
+                p.pinv = pinv;
+                p.constraint_tolerance = ct;
+                p.regularization = reg;
+                p.limits = if lim {
+                    LimitHandling::Sns
+                } else {
+                    LimitHandling::Clamp
+                };
+                config.qp.damping = reg;
+                config.qp.constraint_tolerance = ct;
+                config
             },
         )
 }
@@ -539,7 +558,7 @@ fn settings() -> impl Strategy<Value = Settings> {
 fn solve_case() -> impl Strategy<Value = SolveCase> {
     (
         0usize..64,
-        0usize..SolverKind::ALL.len(),
+        0usize..SolverKind::all().len(),
         prop::collection::vec(wild(), 16),
         prop_oneof![8 => Just(0i8), 1 => -2i8..3],
         prop::array::uniform7(wild()),
@@ -548,7 +567,7 @@ fn solve_case() -> impl Strategy<Value = SolveCase> {
         settings(),
     )
         .prop_map(
-            |(model, solver, q, q_len_delta, target, pose, mask, settings)| SolveCase {
+            |(model, solver, q, q_len_delta, target, pose, mask, config)| SolveCase {
                 model,
                 solver,
                 q,
@@ -556,7 +575,7 @@ fn solve_case() -> impl Strategy<Value = SolveCase> {
                 target,
                 pose,
                 mask,
-                settings,
+                config,
             },
         )
 }
@@ -580,29 +599,38 @@ proptest! {
     #[test]
     fn random_solver_inputs_never_panic_nan_or_hang(c in solve_case()) {
         let model = &MODELS[c.model % MODELS.len()];
-        let kind = SolverKind::ALL[c.solver];
+        let kind = SolverKind::all()[c.solver];
         let n = model.dof();
         // Mostly near home, sometimes wild values, sometimes the wrong length.
         let len = (n as i64 + i64::from(c.q_len_delta)).max(0) as usize;
         let mut q: Vec<f64> = (0..len)
             .map(|i| {
                 let w = c.q[i % c.q.len()];
-                let h = model.home.get(i).copied().unwrap_or(0.0);
+                let h = model.home().get(i).copied().unwrap_or(0.0);
                 if w.is_finite() && w.abs() <= 4.0 { h + 0.25 * w } else { w }
             })
             .collect();
-        let home = model.chain.fk(&model.home).unwrap().translation;
+        let home = model.chain().fk(model.home()).unwrap().translation;
         let t = c.target;
         let p = |k: usize| if t[k].is_finite() && t[k].abs() <= 4.0 { home[k] + 0.1 * t[k] } else { t[k] };
-        let target = if c.pose {
-            Target::pose([p(0), p(1), p(2)], [t[3], t[4], t[5], t[6]])
+        let goal = if c.pose {
+            Goal::pose([p(0), p(1), p(2)], [t[3], t[4], t[5], t[6]])
         } else {
-            Target::position([p(0), p(1), p(2)])
+            Goal::position([p(0), p(1), p(2)])
         }
         .with_mask(c.mask);
+        let target = Target::single(goal);
         let q_was_valid = q.len() == n && q.iter().all(|v| v.is_finite());
         let start = Instant::now();
-        let mut solver = kind.build(Arc::clone(model), c.settings);
+        let mut solver = match kind.build_with(Arc::clone(model), &c.config) {
+            Ok(s) => s,
+            Err(e) => {
+                // Invalid settings are refused when the solver is built.
+                count(&REJECTED);
+                prop_assert!(!e.to_string().is_empty() && !e.to_string().contains('\n'));
+                return Ok(());
+            }
+        };
         let result = solver.solve(&mut q, &target);
         let took = start.elapsed();
         prop_assert!(took < CASE_BUDGET, "{kind}: took {took:?}");
@@ -613,7 +641,7 @@ proptest! {
                 }
                 count(&SOLVED);
                 if let Err(e) = no_nan(&report, &q) {
-                    return Err(TestCaseError::fail(format!("{kind} on {}: {e}", model.name)));
+                    return Err(TestCaseError::fail(format!("{kind} on {}: {e}", model.name())));
                 }
             }
             Err(e) => {
@@ -626,10 +654,10 @@ proptest! {
             }
         }
         // One step too.
-        let mut q2 = model.home.clone();
+        let mut q2 = model.home().to_vec();
         if let Ok(info) = solver.step(&mut q2, &target) {
             prop_assert!(!info.position_error.is_nan() || !target.is_finite());
-            prop_assert!(q2.iter().all(|v| !v.is_nan()), "{kind}: step made q NaN: {q2:?} {:?}", c.settings);
+            prop_assert!(q2.iter().all(|v| !v.is_nan()), "{kind}: step made q NaN: {q2:?} {:?}", c.config);
         }
     }
 }
