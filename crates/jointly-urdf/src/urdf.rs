@@ -18,7 +18,8 @@
 //! - a missing `<axis>` is the URDF default `1 0 0`; a missing `<origin>`
 //!   (or attribute) is zero;
 //! - `<origin quat_xyzw="x y z w">` is read for `version="1.1"` and later
-//!   (not together with `rpy`), ignored before, as urdfdom does;
+//!   (not together with `rpy`), ignored before, as urdfdom does (with a
+//!   [`Warning::Ignored`] naming the joint and line);
 //! - a missing `<limit>` (or `lower`/`upper`) reads as `lower = upper = 0`
 //!   before URDF 1.2: continuous joints are always unlimited; a revolute or
 //!   prismatic joint with `lower = upper = 0` gets a warning and is treated
@@ -513,6 +514,20 @@ impl<'a> Parser<'a> {
             _ => return Ok(()), // calibration, dynamics, safety_controller, ...
         };
         let parsed = self.parse_joint_child(e, tag, name, pos)?;
+        if tag == Tag::Origin
+            && !self.v11
+            && e.try_get_attribute("quat_xyzw").ok().flatten().is_some()
+        {
+            let joint = self.joint.as_ref().map_or("?", |raw| raw.name.as_str());
+            self.warnings.push(Warning::Ignored {
+                file: self.file.to_string(),
+                line: Some(line_of(self.text, pos)),
+                message: format!(
+                    "joint '{joint}': <origin quat_xyzw> is URDF 1.1 and the robot has no \
+                     version=\"1.1\": ignored (as urdfdom does), the rpy is used"
+                ),
+            });
+        }
         let Some(raw) = self.joint.as_mut() else {
             return Ok(());
         };

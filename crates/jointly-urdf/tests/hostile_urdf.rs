@@ -406,13 +406,19 @@ fn urdf_1_1_quaternion_origins_and_1_2_infinite_limits() {
         read_urdf_str(&r, "r.urdf").unwrap().robot,
     );
     assert!((a.joints[1].origin.rotation - b.joints[1].origin.rotation).norm() < 1e-15);
-    // Ignored before 1.1, as urdfdom does; both at once is an error.
+    // Ignored before 1.1, as urdfdom does, with a warning; both at once is
+    // an error.
     let old = q.replace(" version=\"1.1\"", "");
+    let r = read_urdf_str(&old, "o.urdf").unwrap();
     assert_eq!(
-        read_urdf_str(&old, "o.urdf").unwrap().robot.joints[1]
-            .origin
-            .rotation,
+        r.robot.joints[1].origin.rotation,
         nalgebra::Matrix3::identity()
+    );
+    let w: Vec<String> = r.warnings.iter().map(|w| w.to_string()).collect();
+    assert_eq!(w.len(), 2, "{w:?}"); // and "no <limit>"
+    assert_names(
+        &w[0],
+        &["o.urdf:12", "joint 'elbow'", "quat_xyzw", "ignored"],
     );
     let both = q.replace("quat_xyzw", "rpy=\"0 0 0\" quat_xyzw");
     assert_names(
