@@ -6,7 +6,7 @@
 //! label, factory); the other modules take and return plain data (slices, arrays, maps):
 //! * [`trajectory`]: circle / square paths in the frontal, sagittal and horizontal
 //!   planes at constant or variable speed;
-//! * [`csv`]: trajectory and joint-table CSV files;
+//! * [`csv`]: the one CSV reader (trajectories, targets, joint tables) and the writers;
 //! * [`metrics`]: `I#`, `E3D`, `Eθ`, `S_M` and their aggregation over planes;
 //! * `plot` (feature `plots`): SVG + PNG line charts and path projections;
 //! * [`rng`]: a small deterministic RNG (SplitMix64).

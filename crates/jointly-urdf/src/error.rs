@@ -128,7 +128,11 @@ pub enum LoadErrorKind {
     },
     /// A joint or link name that does not exist, with the closest known
     /// names (edit distance, up to 3).
-    #[error("{context} '{name}'{}", crate::names::suffix(closest))]
+    #[error(
+        "{context} '{}'{}",
+        crate::names::shown(name),
+        crate::names::suffix(closest)
+    )]
     UnknownName {
         /// What was looked for, e.g. `unknown joint`, `unknown tip link`,
         /// `joint 'j1' refers to unknown child link`.

@@ -22,9 +22,18 @@ pub(crate) fn closest<'a>(
             continue;
         }
         let lc = c.to_lowercase();
-        let contained = lower.chars().count().min(lc.chars().count()) >= 3
-            && (lc.contains(&lower) || lower.contains(&lc));
-        let d = levenshtein(&target, &lc, &mut row);
+        let n = lc.chars().count();
+        let contained = target.len().min(n) >= 3 && (lc.contains(&lower) || lower.contains(&lc));
+        // The distance is at least the difference in length: skip the
+        // quadratic computation when that alone rules the name out (a
+        // 50 000-character name against a robot's links took 0.2 s).
+        let d = if contained {
+            target.len().abs_diff(n)
+        } else if target.len().abs_diff(n) > limit {
+            continue;
+        } else {
+            levenshtein(&target, &lc, &mut row)
+        };
         if d <= limit || contained {
             scored.push((d, c));
         }
@@ -38,12 +47,26 @@ pub(crate) fn closest<'a>(
         .collect()
 }
 
+/// A name as quoted in a message: at most 80 characters (then `…`), control
+/// characters escaped.
+pub(crate) fn shown(name: &str) -> String {
+    let mut out: String = name
+        .chars()
+        .take(80)
+        .flat_map(char::escape_default)
+        .collect();
+    if name.chars().nth(80).is_some() {
+        out.push('…');
+    }
+    out
+}
+
 /// ` (closest: 'a', 'b')`, or nothing when there is no candidate.
 pub(crate) fn suffix(closest: &[String]) -> String {
     if closest.is_empty() {
         return String::new();
     }
-    let list: Vec<String> = closest.iter().map(|c| format!("'{c}'")).collect();
+    let list: Vec<String> = closest.iter().map(|c| format!("'{}'", shown(c))).collect();
     format!(" (closest: {})", list.join(", "))
 }
 
@@ -103,5 +126,25 @@ mod tests {
         assert!(closest("zzzzzzzz", links).is_empty());
         assert_eq!(suffix(&closest("base", links)), " (closest: 'base_link')");
         assert_eq!(suffix(&[]), "");
+        // Containment is scored by the difference in length.
+        assert_eq!(
+            closest("hand", ["right_hand", "hand_link"]),
+            vec!["hand_link", "right_hand"]
+        );
+    }
+
+    #[test]
+    fn a_huge_name_is_fast_and_shown_shortened() {
+        let huge = "[".repeat(60_000);
+        let links: Vec<String> = (0..300).map(|i| format!("link_{i}")).collect();
+        let start = std::time::Instant::now();
+        assert!(closest(&huge, links.iter().map(String::as_str)).is_empty());
+        // (The full distance took ~0.2 s in release; a debug build of the
+        // length filter takes a few milliseconds.)
+        assert!(start.elapsed().as_secs_f64() < 1.0, "{:?}", start.elapsed());
+        let s = shown(&huge);
+        assert_eq!(s.chars().count(), 81);
+        assert!(s.ends_with('…'));
+        assert_eq!(shown("a\nb"), "a\\nb");
     }
 }

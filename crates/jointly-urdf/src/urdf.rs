@@ -827,7 +827,11 @@ fn numbers<const N: usize>(text: &str) -> Result<[f64; N], String> {
             } else {
                 ""
             };
-            return Err(format!("'{token}' is not a number in \"{text}\"{hint}"));
+            return Err(format!(
+                "'{}' is not a number in \"{}\"{hint}",
+                names::shown(token),
+                names::shown(text)
+            ));
         };
         if count < N {
             out[count] = x;
@@ -835,7 +839,10 @@ fn numbers<const N: usize>(text: &str) -> Result<[f64; N], String> {
         count += 1;
     }
     if count != N {
-        return Err(format!("\"{text}\" has {count} numbers, expected {N}"));
+        return Err(format!(
+            "\"{}\" has {count} numbers, expected {N}",
+            names::shown(text)
+        ));
     }
     Ok(out)
 }

@@ -459,3 +459,32 @@ fn robots_read_here_cut_chains() {
     let f = chain.fk(&[std::f64::consts::FRAC_PI_2, 0.0]).unwrap();
     assert!((f.translation - nalgebra::Vector3::new(0.0, 0.5, 0.0)).norm() < 1e-12);
 }
+
+#[test]
+fn regression_a_huge_unknown_name_is_reported_fast_and_shortened() {
+    // Found by the fuzz campaign: 29 263 `[` inserted into a parent link
+    // name took 0.2 s (release) to find the closest links, and the whole
+    // name went into the message.
+    let huge = format!("upper{}", "[".repeat(60_000));
+    let text = urdf_with("", "").replace(
+        "<parent link=\"upper\"/>",
+        &format!("<parent link=\"{huge}\"/>"),
+    );
+    let start = Instant::now();
+    let e = err(&text).to_string();
+    assert!(
+        start.elapsed() < Duration::from_millis(500),
+        "{:?}",
+        start.elapsed()
+    );
+    assert!(e.len() < 300, "{} characters", e.len());
+    assert_names(
+        &e,
+        &[
+            "r.urdf:10:",
+            "unknown parent link 'upper[[[",
+            "…'",
+            "(closest: 'upper')",
+        ],
+    );
+}
