@@ -61,6 +61,7 @@ fn regression_loading_100k_joints_is_linear_not_quadratic() {
     assert!(t10k < Duration::from_millis(500), "10k joints: {t10k:?}");
     assert!(t100k < Duration::from_secs(5), "100k joints: {t100k:?}");
     // Linear, not quadratic: 10x the joints costs far less than 100x the
-    // time (quadratic gave 70x from 1k to 10k).
-    assert!(t100k < t10k * 30, "10k {t10k:?} -> 100k {t100k:?}");
+    // time (quadratic gave 70x from 1k to 10k). Instructions grow 10.0x
+    // (callgrind); wall time 10-20x (caches, and the shared machine).
+    assert!(t100k < t10k * 50, "10k {t10k:?} -> 100k {t100k:?}");
 }
