@@ -124,6 +124,9 @@ pub struct Chain {
     /// Identifies the chain (and its clones) for constraint sets and
     /// kinematic states built on it.
     id: u64,
+    /// Variable index by joint name ([`Chain::variable_index`] in O(1): a
+    /// scan made name loops over long chains quadratic).
+    variable_by_name: std::collections::HashMap<String, usize>,
 }
 
 /// Source of [`Chain::id`].
@@ -276,7 +279,13 @@ impl Chain {
         // their (root) source in eliminate mode.
         let mut variables = Vec::new();
         let names: Vec<String> = joints.iter().map(|cj| cj.name.clone()).collect();
-        let position = |name: &str| names.iter().position(|n| n == name);
+        // A map, not a scan: a scan per joint made long chains quadratic.
+        let positions: std::collections::HashMap<&str, usize> = names
+            .iter()
+            .enumerate()
+            .map(|(i, n)| (n.as_str(), i))
+            .collect();
+        let position = |name: &str| positions.get(name).copied();
         let mut mapping = Vec::with_capacity(joints.len());
         for cj in &joints {
             let mut mult = 1.0;
@@ -313,14 +322,23 @@ impl Chain {
                 variables.push(i);
             }
         }
+        let mut variable_of = vec![0; joints.len()];
+        for (v, &ji) in variables.iter().enumerate() {
+            variable_of[ji] = v;
+        }
         for (i, (source, mult, off)) in mapping.into_iter().enumerate() {
             let src_joint = position(&source).unwrap_or(i);
-            let var = variables.iter().position(|&v| v == src_joint).unwrap_or(0);
+            let var = variable_of[src_joint];
             joints[i].variable = var;
             joints[i].multiplier = mult;
             joints[i].offset = off;
         }
         let variable_limits = variables.iter().map(|&ji| joints[ji].limits).collect();
+        let variable_by_name = variables
+            .iter()
+            .enumerate()
+            .map(|(v, &ji)| (joints[ji].name.clone(), v))
+            .collect();
         for cj in &joints {
             if let Some(m) = &cj.mimic
                 && mimic_mode == MimicMode::Constraint
@@ -348,6 +366,7 @@ impl Chain {
             mimic_mode,
             warnings,
             id: NEXT_CHAIN_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
+            variable_by_name,
         })
     }
 
@@ -392,9 +411,7 @@ impl Chain {
     }
     /// Index of the variable named `name`.
     pub fn variable_index(&self, name: &str) -> Option<usize> {
-        self.variables
-            .iter()
-            .position(|&i| self.joints[i].name == name)
+        self.variable_by_name.get(name).copied()
     }
     /// Limits of each variable.
     pub fn limits(&self) -> &[Limits] {

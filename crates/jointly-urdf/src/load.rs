@@ -92,8 +92,7 @@ pub fn load_with(
         let is_toml = path
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| LoadError::new(spec, LoadErrorKind::Io(e.to_string())))?;
+        let text = crate::limits::read_text(path, spec)?;
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         return if is_toml {
             load_model_str_with(&text, spec, &dir, options, kinds)
@@ -149,7 +148,7 @@ pub fn load_urdf_str(text: &str, file: &str, options: &LoadOptions) -> Result<Lo
         &raw,
         text,
         file,
-        &urdf,
+        urdf,
         options,
         file,
         &ConstraintKinds::builtin(),
@@ -189,7 +188,7 @@ pub fn load_model_str_with(
         }
         Ok(UrdfSource::File(p))
     })?;
-    finish(&raw, text, file, &urdf, options, file, kinds)
+    finish(&raw, text, file, urdf, options, file, kinds)
 }
 
 enum UrdfSource {
@@ -242,7 +241,7 @@ fn load_shipped(
         &raw,
         m.toml,
         &file,
-        &urdf,
+        urdf,
         options,
         &format!("{} (shipped)", m.name),
         kinds,
@@ -253,7 +252,7 @@ fn finish(
     raw: &RawModel,
     text: &str,
     file: &str,
-    urdf: &UrdfRobot,
+    urdf: UrdfRobot,
     options: &LoadOptions,
     source: &str,
     kinds: &ConstraintKinds,
@@ -261,7 +260,7 @@ fn finish(
     let model = Builder {
         text,
         file,
-        urdf,
+        urdf: &urdf,
         options,
         kinds,
     }
@@ -269,19 +268,23 @@ fn finish(
     let warnings = model.warnings().to_vec();
     Ok(Loaded {
         model,
-        robot: urdf.robot.clone(),
+        // Moved, not cloned: a copy of a 100k-joint robot was a tenth of
+        // the load.
+        robot: urdf.robot,
         source: source.to_string(),
         warnings,
         experiment: raw.experiment(),
     })
 }
 
-/// Links that are no joint's parent (candidate tips).
+/// Links that are no joint's parent (candidate tips), in file order.
 pub fn leaf_links(robot: &Robot) -> Vec<String> {
+    let parents: std::collections::HashSet<&str> =
+        robot.joints.iter().map(|j| j.parent.as_str()).collect();
     robot
         .links
         .iter()
-        .filter(|l| !robot.joints.iter().any(|j| &j.parent == *l))
+        .filter(|l| !parents.contains(l.as_str()))
         .cloned()
         .collect()
 }
