@@ -31,11 +31,19 @@ const TREE: &str = r#"<?xml version="1.0"?>
 </robot>
 "#;
 
+/// A directory holding `two.urdf`, written once per test process (tests
+/// run in parallel and read it; rewriting it under a reader was flaky).
 fn dir() -> PathBuf {
-    let d = std::env::temp_dir().join(format!("jointly-tasks-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    std::fs::write(d.join("two.urdf"), TREE).unwrap();
-    d
+    static DIR: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    DIR.get_or_init(|| {
+        let d = std::env::temp_dir().join(format!("jointly-tasks-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        let tmp = d.join("two.urdf.tmp");
+        std::fs::write(&tmp, TREE).unwrap();
+        std::fs::rename(&tmp, d.join("two.urdf")).unwrap();
+        d
+    })
+    .clone()
 }
 
 fn load(body: &str) -> Result<jointly_urdf::Loaded, jointly_urdf::LoadError> {
