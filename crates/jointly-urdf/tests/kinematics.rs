@@ -17,7 +17,7 @@ fn close(a: f64, b: f64, tol: f64) -> bool {
 #[test]
 fn planar_arm_golden_position_and_jacobian() {
     let l = load_tip("planar2.urdf", None, "tip").unwrap();
-    let chain = &l.model.chain;
+    let chain = l.model.chain();
     assert_eq!(chain.dof(), 2);
     assert_eq!(chain.base(), "base");
     // (q1, q2) -> tip (x, y) and the planar Jacobian columns by hand:
@@ -75,7 +75,7 @@ fn o(xyz: [f64; 3], rpy: [f64; 3]) -> Frame {
 #[test]
 fn runs_of_fixed_joints_equal_hand_composed_origins() {
     let l = load_tip("fixed_runs.urdf", None, "tool").unwrap();
-    let chain = &l.model.chain;
+    let chain = l.model.chain();
     assert_eq!(chain.dof(), 2);
     assert_eq!(chain.variable_names().collect::<Vec<_>>(), ["a1", "a2"]);
     let q = [0.7, -1.1];
@@ -132,7 +132,7 @@ fn runs_of_fixed_joints_equal_hand_composed_origins() {
 #[test]
 fn continuous_prismatic_missing_limit_and_missing_axis() {
     let l = load_tip("kinds.urdf", None, "tip").unwrap();
-    let chain = &l.model.chain;
+    let chain = l.model.chain();
     let names: Vec<&str> = chain.variable_names().collect();
     assert_eq!(names, ["spin", "slide", "nolimit", "noaxis"]);
     let j = chain.joints();
@@ -149,7 +149,10 @@ fn continuous_prismatic_missing_limit_and_missing_axis() {
     assert_eq!(j[3].axis, Vector3::x()); // URDF default axis
     assert_eq!(chain.limits()[3].velocity, 1.5);
     assert_eq!(l.warnings.len(), 1, "{:?}", l.warnings);
-    assert_names(&l.warnings[0], &["'nolimit'", "no <limit>", "unlimited"]);
+    assert_names(
+        &l.warnings[0].to_string(),
+        &["'nolimit'", "no <limit>", "unlimited"],
+    );
     // The floating joint off the chain is kept (unsupported only on a chain).
     assert!(matches!(
         l.robot.joint("float").unwrap().kind,
@@ -171,20 +174,20 @@ fn two_arm_tree_tips_on_both_arms() {
     let left = load_tip("two_arm.urdf", None, "left_hand").unwrap();
     let right = load_tip("two_arm.urdf", Some("torso"), "right_hand").unwrap();
     assert_eq!(
-        left.model.chain.variable_names().collect::<Vec<_>>(),
+        left.model.chain().variable_names().collect::<Vec<_>>(),
         ["left_shoulder", "left_elbow"]
     );
     assert_eq!(
-        right.model.chain.variable_names().collect::<Vec<_>>(),
+        right.model.chain().variable_names().collect::<Vec<_>>(),
         ["right_shoulder", "right_elbow"]
     );
-    let pl = left.model.chain.fk(&[0.0, 0.0]).unwrap().translation;
-    let pr = right.model.chain.fk(&[0.0, 0.0]).unwrap().translation;
+    let pl = left.model.chain().fk(&[0.0, 0.0]).unwrap().translation;
+    let pr = right.model.chain().fk(&[0.0, 0.0]).unwrap().translation;
     assert!((pl - Vector3::new(0.0, 0.2, -0.05)).norm() < 1e-12);
     assert!((pr - Vector3::new(0.0, -0.2, -0.05)).norm() < 1e-12);
     // A chain inside one arm.
     let fore = load_tip("two_arm.urdf", Some("left_upper"), "left_hand").unwrap();
-    assert_eq!(fore.model.chain.dof(), 1);
+    assert_eq!(fore.model.chain().dof(), 1);
     // Across arms: the tip is not below the base.
     let e = load_tip("two_arm.urdf", Some("left_hand"), "right_hand")
         .unwrap_err()

@@ -38,15 +38,19 @@ fn constraint_mode_makes_linear_constraints_in_order() {
     let l = load_mode(MimicMode::Constraint);
     let m = &l.model;
     assert_eq!(m.dof(), 4);
-    let names: Vec<&str> = m.constraints.iter().map(|c| c.name()).collect();
+    let names: Vec<&str> = m.constraints().iter().map(|c| c.name()).collect();
     assert_eq!(names, ["j2", "j3"]);
-    let d: Vec<String> = m.constraints.iter().map(|c| c.describe(&m.chain)).collect();
+    let d: Vec<String> = m
+        .constraints()
+        .iter()
+        .map(|c| c.describe(m.chain()))
+        .collect();
     assert_eq!(d[0], "j2 = 2·j1 + 0.1");
     assert_eq!(d[1], "j3 = -0.5·j2");
     // Home (zeros) projected onto the mimic constraints.
     let expected = [0.0, 0.1, -0.05, 0.0];
-    for (h, e) in m.home.iter().zip(expected) {
-        assert!((h - e).abs() < 1e-12, "{:?}", m.home);
+    for (h, e) in m.home().iter().zip(expected) {
+        assert!((h - e).abs() < 1e-12, "{:?}", m.home());
     }
 }
 
@@ -54,19 +58,22 @@ fn constraint_mode_makes_linear_constraints_in_order() {
 fn both_modes_same_fk_and_eliminated_jacobian_is_full_times_coupling() {
     let full = load_mode(MimicMode::Constraint).model;
     let red = load_mode(MimicMode::Eliminate).model;
-    assert_eq!(red.chain.variable_names().collect::<Vec<_>>(), ["j1", "j4"]);
-    assert!(red.constraints.is_empty());
+    assert_eq!(
+        red.chain().variable_names().collect::<Vec<_>>(),
+        ["j1", "j4"]
+    );
+    assert!(red.constraints().is_empty());
     // value = mult · source + offset, resolved through the mimic of a mimic.
     let coupling = DMatrix::from_row_slice(4, 2, &[1.0, 0.0, 2.0, 0.0, -1.0, 0.0, 0.0, 1.0]);
     for (a, b) in [(0.0, 0.0), (0.3, 0.1), (-0.7, 0.15), (0.9, 0.02)] {
         let qf = [a, 2.0 * a + 0.1, -0.5 * (2.0 * a + 0.1), b];
         let qr = [a, b];
-        let ff = full.chain.fk(&qf).unwrap();
-        let fr = red.chain.fk(&qr).unwrap();
+        let ff = full.chain().fk(&qf).unwrap();
+        let fr = red.chain().fk(&qr).unwrap();
         assert!((ff.translation - fr.translation).norm() < 1e-12);
         assert!((ff.rotation - fr.rotation).norm() < 1e-12);
-        let jf = full.chain.jacobian(&qf).unwrap();
-        let jr = red.chain.jacobian(&qr).unwrap();
+        let jf = full.chain().jacobian(&qf).unwrap();
+        let jr = red.chain().jacobian(&qr).unwrap();
         let jf = DMatrix::from_column_slice(6, 4, jf.as_slice());
         let jr = DMatrix::from_column_slice(6, 2, jr.as_slice());
         assert!((jf * &coupling - jr).norm() < 1e-12);
@@ -78,7 +85,7 @@ fn contradictory_mimic_limits_warn_naming_joint_multiplier_and_ranges() {
     let l = load_tip("contradictory_mimic.urdf", None, "finger").unwrap();
     assert_eq!(l.warnings.len(), 1, "{:?}", l.warnings);
     assert_names(
-        &l.warnings[0],
+        &l.warnings[0].to_string(),
         &[
             "'inner_finger_joint'",
             "-1",
@@ -88,7 +95,7 @@ fn contradictory_mimic_limits_warn_naming_joint_multiplier_and_ranges() {
             "[0, 0.8757]",
         ],
     );
-    assert_eq!(l.model.warnings, l.warnings);
+    assert_eq!(l.model.warnings(), l.warnings.as_slice());
 }
 
 #[test]

@@ -32,10 +32,14 @@ const MIRROR: &str = "[[constraint]]\nkind = \"mirror\"\njoint = \"prot_v\"\nof 
 fn coupled_model_loads_with_constraints_and_projected_home() {
     let l = load(&fixture("coupled.toml"), &LoadOptions::default()).unwrap();
     let m = &l.model;
-    assert_eq!(m.name, "coupled");
-    assert_eq!(m.task, TaskKind::Position);
+    assert_eq!(m.name(), "coupled");
+    assert_eq!(m.task_kind(), TaskKind::Position);
     assert_eq!(m.dof(), 7);
-    let d: Vec<String> = m.constraints.iter().map(|c| c.describe(&m.chain)).collect();
+    let d: Vec<String> = m
+        .constraints()
+        .iter()
+        .map(|c| c.describe(m.chain()))
+        .collect();
     assert_eq!(d[0], "prot_v = -prot (mirror)");
     assert_eq!(
         d[1],
@@ -43,15 +47,15 @@ fn coupled_model_loads_with_constraints_and_projected_home() {
     );
     assert_eq!(d[2], "wrist = -1·abd - 1·flex");
     // Home: the listed values kept, dependent joints projected.
-    let v = |n: &str| m.home[m.chain.variable_index(n).unwrap()];
+    let v = |n: &str| m.home()[m.chain().variable_index(n).unwrap()];
     assert_eq!(v("abd"), 0.3);
     assert_eq!(v("flex"), 0.2);
     assert!((v("prot_v") + 0.1).abs() < 1e-12);
     assert!((v("wrist") + 0.5).abs() < 1e-12);
     assert!(v("elev") > 0.0);
-    let mut s = m.chain.state();
-    m.chain.update(&mut s, &m.home).unwrap();
-    assert!(m.constraints.max_abs_residual(&m.chain, &s) < 1e-10);
+    let mut s = m.chain().state();
+    m.chain().update(&mut s, m.home()).unwrap();
+    assert!(m.constraints().max_abs_residual(m.chain(), &s) < 1e-10);
     assert!(l.warnings.is_empty(), "{:?}", l.warnings);
     assert!(l.source.ends_with("coupled.toml"));
 }
@@ -66,9 +70,9 @@ fn options_override_the_file() {
     };
     let text = format!("{HEAD}{MIRROR}");
     let l = load_model_str(&text, "m.toml", &fixtures_dir(), &options).unwrap();
-    assert_eq!(l.model.chain.tip(), "elbow");
-    assert_eq!(l.model.task, TaskKind::Pose);
-    assert_eq!(l.model.chain.mimic_mode(), MimicMode::Eliminate);
+    assert_eq!(l.model.chain().tip(), "elbow");
+    assert_eq!(l.model.task_kind(), TaskKind::Pose);
+    assert_eq!(l.model.chain().mimic_mode(), MimicMode::Eliminate);
 }
 
 #[test]

@@ -18,7 +18,9 @@ fn robotiq_contradiction_is_flagged_when_shipped() {
     if shipped_names().contains(&"robotiq-2f85") {
         let l = load("robotiq-2f85", &LoadOptions::default()).unwrap();
         assert!(
-            l.warnings.iter().any(|w| w.contains("inner_finger")),
+            l.warnings
+                .iter()
+                .any(|w| w.to_string().contains("inner_finger")),
             "{:?}",
             l.warnings
         );
