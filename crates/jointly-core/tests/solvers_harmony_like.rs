@@ -5,10 +5,8 @@
 use std::sync::Arc;
 
 use jointly_core::constraint::{Elevation, Input, JointEquality, Mirror, Polynomial, Units};
-use jointly_core::solver::{DiffIk, Method, Settings, Solver, Target};
-use jointly_core::{
-    ConstraintSet, Frame, Joint, JointKind, Limits, MimicMode, Model, Robot, TaskKind,
-};
+use jointly_core::solver::{Method, MethodSettings, Settings, Target};
+use jointly_core::{ConstraintSet, Frame, Joint, JointKind, Limits, MimicMode, Model, Robot};
 
 fn deg(lo: f64, hi: f64) -> Limits {
     Limits::position(lo.to_radians(), hi.to_radians())
@@ -94,14 +92,25 @@ fn harmony_like() -> Model {
     let items: Vec<Box<dyn JointEquality>> = vec![Box::new(shr), Box::new(mirror)];
     let set = ConstraintSet::new(&chain, items).expect("set");
     let home = vec![0.0, 0.0, 0.0, 0.3, 0.0, 0.5, -1.4, 0.0];
-    Model::new("harmony-like", chain, set, TaskKind::Position, Some(home)).expect("model")
+    Model::builder(chain)
+        .name("harmony-like")
+        .constraint_set(set)
+        .home(home)
+        .build()
+        .expect("model")
 }
 
 fn track(method: Method) -> (Vec<usize>, f64, f64) {
     let model = Arc::new(harmony_like());
-    let mut solver = DiffIk::new(Arc::clone(&model), method, Settings::default());
-    let mut q = model.home.clone();
-    let start = model.chain.fk(&q).expect("fk").translation;
+    let mut solver = method
+        .build(
+            Arc::clone(&model),
+            &MethodSettings::default(),
+            Settings::default(),
+        )
+        .expect("solver");
+    let mut q = model.home().to_vec();
+    let start = model.chain().fk(&q).expect("fk").translation;
     let n = 200;
     let r = 0.075;
     let mut iters = Vec::new();
@@ -122,7 +131,7 @@ fn track(method: Method) -> (Vec<usize>, f64, f64) {
 #[test]
 fn all_methods_track_a_frontal_circle() {
     let mut worst = Vec::new();
-    for m in [Method::Jik, Method::Pg, Method::Cpg, Method::Priority] {
+    for m in Method::ALL {
         let (it, e, c) = track(m);
         worst.push(c);
         let mut sorted = it.clone();

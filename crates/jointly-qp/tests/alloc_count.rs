@@ -107,7 +107,7 @@ fn allocations_per_solve() {
 #[test]
 fn regression_parallel_tests_qp_solver_step_allocations_are_measured() {
     use jointly_core::solver::{Settings, Solver, Target};
-    use jointly_core::{ConstraintSet, Frame, Joint, JointKind, MimicMode, Model, Robot, TaskKind};
+    use jointly_core::{ConstraintSet, Frame, Joint, JointKind, MimicMode, Model, Robot};
     use std::sync::Arc;
     let o = |x: f64| Frame::from_xyz_rpy([x, 0.0, 0.0], [0.0; 3]);
     let mut r = Robot::new("arm").with_link("l0");
@@ -133,10 +133,20 @@ fn regression_parallel_tests_qp_solver_step_allocations_are_measured() {
         jointly_core::constraint::Linear::new(&chain, "j1", &[("j3", -1.0)], 0.0).expect("lin");
     let set = ConstraintSet::new(&chain, vec![Box::new(lin)]).expect("set");
     let model = Arc::new(
-        Model::new("arm", chain, set, TaskKind::Position, Some(vec![0.1; 8])).expect("model"),
+        Model::builder(chain)
+            .name("arm")
+            .constraint_set(set)
+            .home(vec![0.1; 8])
+            .build()
+            .expect("model"),
     );
-    let mut s = jointly_qp::qp_solver(Arc::clone(&model), Settings::default().with_dt(0.05));
-    let mut q = model.home.clone();
+    let mut s = jointly_qp::qp_solver(
+        Arc::clone(&model),
+        jointly_qp::QpSettings::default(),
+        Settings::default().with_dt(Some(0.05)),
+    )
+    .expect("solver");
+    let mut q = model.home().to_vec();
     let t = Target::position([0.5, 0.3, 0.4]);
     s.step(&mut q, &t).expect("first step builds the solver");
     let steps = 50;

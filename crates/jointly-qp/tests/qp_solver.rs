@@ -6,9 +6,8 @@ use std::sync::Arc;
 
 use jointly_core::constraint::{JointEquality, Linear};
 use jointly_core::solver::{Settings, Solver, Status, Target};
-use jointly_core::{
-    ConstraintSet, Frame, Joint, JointKind, Limits, MimicMode, Model, Robot, TaskKind,
-};
+use jointly_core::{ConstraintSet, Frame, Joint, JointKind, Limits, MimicMode, Model, Robot};
+use jointly_qp::{QpIk, QpSettings};
 use proptest::prelude::*;
 
 /// A 4-joint planar arm (links 0.4 m) with limits ±1.2 rad and 2 rad/s, and
@@ -58,7 +57,17 @@ fn arm(coupled: bool, lock: Option<f64>) -> Arc<Model> {
         }
         h
     });
-    Arc::new(Model::new("arm", chain, set, TaskKind::Position, home).expect("model"))
+    let mut builder = Model::builder(chain).name("arm").constraint_set(set);
+    if let Some(h) = home {
+        builder = builder.home(h);
+    }
+    Arc::new(builder.build().expect("model"))
+}
+
+/// The QP solver with a time step of 0.05 s (velocity limits 2 rad/s × dt).
+fn qp(model: &Arc<Model>) -> QpIk {
+    let settings = Settings::default().with_dt(Some(0.05));
+    jointly_qp::qp_solver(Arc::clone(model), QpSettings::default(), settings).expect("solver")
 }
 
 proptest! {
@@ -66,12 +75,12 @@ proptest! {
     #[test]
     fn joint_limits_hold_at_every_step(x in -1.6f64..1.6, y in -1.6f64..1.6, coupled in any::<bool>()) {
         let model = arm(coupled, None);
-        let mut s = jointly_qp::qp_solver(Arc::clone(&model), Settings::default().with_dt(0.05));
-        let mut q = model.home.clone();
+        let mut s = qp(&model);
+        let mut q = model.home().to_vec();
         let t = Target::position([x, y, 0.0]);
         for _ in 0..40 {
             s.step(&mut q, &t).expect("step");
-            for (v, l) in q.iter().zip(model.chain.limits()) {
+            for (v, l) in q.iter().zip(model.chain().limits()) {
                 prop_assert!(*v >= l.lower && *v <= l.upper, "{v} outside [{}, {}]", l.lower, l.upper);
             }
             if coupled {
@@ -85,8 +94,8 @@ proptest! {
 fn a_target_needing_a_joint_past_its_limit_ends_at_the_limit() {
     // Only j1 can turn the arm; a target behind the base needs j1 ≈ π.
     let model = arm(false, None);
-    let mut s = jointly_qp::qp_solver(Arc::clone(&model), Settings::default().with_dt(0.05));
-    let mut q = model.home.clone();
+    let mut s = qp(&model);
+    let mut q = model.home().to_vec();
     let rep = s
         .solve(&mut q, &Target::position([-1.5, 0.1, 0.0]))
         .expect("solve");
@@ -101,8 +110,8 @@ fn a_target_needing_a_joint_past_its_limit_ends_at_the_limit() {
 #[test]
 fn hard_coupling_holds_and_tracks() {
     let model = arm(true, None);
-    let mut s = jointly_qp::qp_solver(Arc::clone(&model), Settings::default().with_dt(0.05));
-    let mut q = model.home.clone();
+    let mut s = qp(&model);
+    let mut q = model.home().to_vec();
     let rep = s
         .solve(&mut q, &Target::position([1.0, 0.6, 0.0]))
         .expect("solve");
@@ -115,7 +124,7 @@ fn hard_coupling_holds_and_tracks() {
 fn infeasible_lock_past_a_limit_names_the_rows() {
     // j2 locked at 1.5 rad but limited to 1.2: C dθ = −c cannot meet the box.
     let model = arm(false, Some(1.5));
-    let mut s = jointly_qp::qp_solver(Arc::clone(&model), Settings::default().with_dt(0.05));
+    let mut s = qp(&model);
     let mut q = vec![0.1, 1.15, 0.1, 0.1];
     let rep = s
         .solve(&mut q, &Target::position([1.0, 0.5, 0.0]))
