@@ -18,8 +18,8 @@ const _: () = assert_send_sync::<Settings>();
 /// Every number a tracking run produces, as bits: per point the status,
 /// iterations, errors, residuals and q.
 fn track_bits(model: &Arc<Model>, kind: SolverKind, points: &[[f64; 3]]) -> Vec<u64> {
-    let mut solver = kind.build(Arc::clone(model), Settings::default());
-    let mut q = model.home.clone();
+    let mut solver = kind.build(Arc::clone(model), Settings::default()).unwrap();
+    let mut q = model.home().to_vec();
     let mut bits = Vec::new();
     for p in points {
         let r = solver.solve(&mut q, &Target::position(*p)).unwrap();
@@ -47,7 +47,7 @@ fn harmony() -> (Arc<Model>, Vec<[f64; 3]>) {
 #[test]
 fn same_inputs_give_bit_identical_outputs() {
     let (model, points) = harmony();
-    for kind in SolverKind::ALL {
+    for kind in SolverKind::all() {
         let a = track_bits(&model, kind, &points);
         let b = track_bits(&model, kind, &points);
         assert_eq!(a, b, "{kind} differs between runs");
@@ -64,15 +64,16 @@ fn same_inputs_give_bit_identical_outputs() {
 #[test]
 fn model_shared_read_only_across_threads() {
     let (model, points) = harmony();
-    let single: Vec<Vec<u64>> = SolverKind::ALL
+    let all = SolverKind::all();
+    let single: Vec<Vec<u64>> = all
         .iter()
         .map(|&k| track_bits(&model, k, &points))
         .collect();
     // One solver per thread, all on the same Arc<Model>, twice each.
     let threaded: Vec<Vec<u64>> = std::thread::scope(|s| {
-        let handles: Vec<_> = SolverKind::ALL
+        let handles: Vec<_> = all
             .iter()
-            .chain(SolverKind::ALL.iter())
+            .chain(all.iter())
             .map(|&k| {
                 let model = &model;
                 let points = &points;
@@ -81,8 +82,8 @@ fn model_shared_read_only_across_threads() {
             .collect();
         handles.into_iter().map(|h| h.join().unwrap()).collect()
     });
-    let n = SolverKind::ALL.len();
-    for (i, kind) in SolverKind::ALL.iter().enumerate() {
+    let n = all.len();
+    for (i, kind) in all.iter().enumerate() {
         assert_eq!(single[i], threaded[i], "{kind}: thread differs");
         assert_eq!(single[i], threaded[n + i], "{kind}: second thread differs");
     }
@@ -100,7 +101,7 @@ fn every_crate_forbids_unsafe_code() {
         "crates/jointly-qp/src/lib.rs",
         "crates/jointly-eval/src/lib.rs",
         "crates/jointly-cli/src/main.rs",
-        "models/harmony/src/lib.rs",
+        "models/src/lib.rs",
     ] {
         let text = std::fs::read_to_string(root.join(file)).unwrap();
         assert!(

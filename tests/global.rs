@@ -7,26 +7,36 @@
 use std::sync::Arc;
 
 use jointly::solver::{
-    GlobalReport, GlobalSolver, Seeds, Settings, Status, Target, random_reachable_targets,
-    solve_batch, solve_sequential,
+    Budget, GlobalReport, GlobalSettings, GlobalSolver, Goal, Seeds, Settings, Status, Target,
+    random_reachable_targets, solve_batch, solve_sequential,
 };
-use jointly::{Model, TaskKind};
+use jointly::{LoadOptions, Model, TaskKind};
 
-fn shipped(name: &str) -> Arc<Model> {
-    Arc::new(
-        jointly::load(name, &Default::default())
-            .expect("shipped")
-            .model,
-    )
+/// A shipped model with the given task kind (random targets follow the
+/// model's task: pose goals for pose models).
+fn shipped(name: &str, task: TaskKind) -> Arc<Model> {
+    let options = LoadOptions {
+        task: Some(task),
+        ..Default::default()
+    };
+    Arc::new(jointly::load(name, &options).expect("shipped").model)
+}
+
+/// Global settings with a time budget per target (µs).
+fn budget(us: u64) -> GlobalSettings {
+    GlobalSettings {
+        budget: Budget::Time(us),
+        ..GlobalSettings::default()
+    }
 }
 
 /// FK at the answer against the target, the limits and the constraints.
 fn check_answer(model: &Model, target: &Target, r: &GlobalReport, tol: f64) {
-    for (v, l) in r.q.iter().zip(model.chain.limits()) {
+    for (v, l) in r.q.iter().zip(model.chain().limits()) {
         assert!(
             l.contains(*v),
             "{}: q {v} outside [{}, {}]",
-            model.name,
+            model.name(),
             l.lower,
             l.upper
         );
@@ -34,30 +44,31 @@ fn check_answer(model: &Model, target: &Target, r: &GlobalReport, tol: f64) {
     if !r.success {
         return;
     }
-    let f = model.chain.fk(&r.q).unwrap();
-    let dp = (f.translation - target.position).norm();
+    let f = model.chain().fk(&r.q).unwrap();
+    let goal = target.first();
+    let dp = (f.translation - goal.position).norm();
     assert!(
         dp < tol,
         "{}: position error {dp} at a reported success",
-        model.name
+        model.name()
     );
     assert!((dp - r.position_error).abs() < 1e-12);
-    if let Some(rt) = target.orientation {
+    if let Some(rt) = goal.orientation {
         let rel = rt * f.rotation.transpose();
         let angle = (0.5 * (rel.trace() - 1.0)).clamp(-1.0, 1.0).acos();
         assert!(
             angle < tol,
             "{}: orientation error {angle} at a reported success",
-            model.name
+            model.name()
         );
     }
-    let mut state = model.chain.state();
-    model.chain.update(&mut state, &r.q).unwrap();
-    let c = model.constraints.max_abs_residual(&model.chain, &state);
+    let mut state = model.chain().state();
+    model.chain().update(&mut state, &r.q).unwrap();
+    let c = model.constraints().max_abs_residual(model.chain(), &state);
     assert!(
         c < 1e-9,
         "{}: constraint residual {c} at a reported success",
-        model.name
+        model.name()
     );
 }
 
@@ -68,11 +79,18 @@ fn success_rate(rs: &[GlobalReport]) -> f64 {
 #[test]
 fn full_pose_on_panda_and_iiwa14_checked_by_fk() {
     for name in ["panda", "iiwa14"] {
-        let model = shipped(name);
-        let targets = random_reachable_targets(&model, 300, TaskKind::Pose, 7).unwrap();
+        let model = shipped(name, TaskKind::Pose);
+        let targets = random_reachable_targets(&model, 300, 7).unwrap();
         // generous budget: this test checks answers, not speed (tests run in parallel)
-        let settings = Settings::default().with_deadline_us(Some(50_000));
-        let rs = solve_batch(&model, &targets, Seeds::MidRange, settings).unwrap();
+        let rs = solve_batch(
+            &model,
+            &targets,
+            Seeds::MidRange,
+            budget(50_000),
+            Settings::default(),
+            &|| {},
+        )
+        .unwrap();
         for (t, r) in targets.iter().zip(&rs) {
             check_answer(&model, t, r, 1e-5);
         }
@@ -83,14 +101,16 @@ fn full_pose_on_panda_and_iiwa14_checked_by_fk() {
 
 #[test]
 fn position_only_targets() {
-    let model = shipped("panda");
-    let targets = random_reachable_targets(&model, 100, TaskKind::Position, 3).unwrap();
-    assert!(targets.iter().all(|t| t.orientation.is_none()));
+    let model = shipped("panda", TaskKind::Position);
+    let targets = random_reachable_targets(&model, 100, 3).unwrap();
+    assert!(targets.iter().all(|t| t.first().orientation.is_none()));
     let rs = solve_sequential(
         &model,
         &targets,
         Seeds::Home,
-        Settings::default().with_deadline_us(Some(50_000)),
+        budget(50_000),
+        Settings::default(),
+        &|| {},
     )
     .unwrap();
     for (t, r) in targets.iter().zip(&rs) {
@@ -103,11 +123,18 @@ fn position_only_targets() {
 #[test]
 fn coupled_models_keep_their_constraints() {
     for name in ["dobot-magician", "harmony"] {
-        let model = shipped(name);
-        assert!(!model.constraints.is_empty(), "{name} has constraints");
-        let targets = random_reachable_targets(&model, 100, TaskKind::Position, 11).unwrap();
-        let settings = Settings::default().with_deadline_us(Some(50_000));
-        let rs = solve_batch(&model, &targets, Seeds::MidRange, settings).unwrap();
+        let model = shipped(name, TaskKind::Position);
+        assert!(!model.constraints().is_empty(), "{name} has constraints");
+        let targets = random_reachable_targets(&model, 100, 11).unwrap();
+        let rs = solve_batch(
+            &model,
+            &targets,
+            Seeds::MidRange,
+            budget(50_000),
+            Settings::default(),
+            &|| {},
+        )
+        .unwrap();
         for (t, r) in targets.iter().zip(&rs) {
             check_answer(&model, t, r, 1e-5);
             if r.success {
@@ -125,23 +152,31 @@ fn coupled_models_keep_their_constraints() {
 
 #[test]
 fn batch_equals_sequential_bit_for_bit() {
-    let model = shipped("panda");
-    let mut targets = random_reachable_targets(&model, 200, TaskKind::Pose, 5).unwrap();
-    // a few unreachable ones: they end on the restart cap, not the clock
+    let model = shipped("panda", TaskKind::Pose);
+    let mut targets = random_reachable_targets(&model, 200, 5).unwrap();
+    // a few unreachable ones (position rows only): they end on the restart
+    // cap, not the clock
     for k in 0..3 {
-        targets.insert(k * 50, Target::position([3.0, 0.0, f64::from(k as u8)]));
+        let goal = Goal::pose([3.0, 0.0, f64::from(k as u8)], [1.0, 0.0, 0.0, 0.0])
+            .with_mask([true, true, true, false, false, false]);
+        targets.insert(k * 50, Target::single(goal));
     }
     // no clock in the stopping rule: only the restart cap ends a search
-    let settings = Settings::default()
-        .with_deadline_us(Some(u64::MAX))
-        .with_max_restarts(20)
-        .with_rng_seed(99);
+    let global = GlobalSettings {
+        max_restarts: 20,
+        rng_seed: 99,
+        ..budget(u64::MAX)
+    };
+    let settings = Settings::default();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(2)
         .build()
         .unwrap();
-    let par = pool.install(|| solve_batch(&model, &targets, Seeds::MidRange, settings).unwrap());
-    let seq = solve_sequential(&model, &targets, Seeds::MidRange, settings).unwrap();
+    let par = pool.install(|| {
+        solve_batch(&model, &targets, Seeds::MidRange, global, settings, &|| {}).unwrap()
+    });
+    let seq =
+        solve_sequential(&model, &targets, Seeds::MidRange, global, settings, &|| {}).unwrap();
     assert_eq!(par.len(), seq.len());
     for (i, (a, b)) in par.iter().zip(&seq).enumerate() {
         let qa: Vec<u64> = a.q.iter().map(|v| v.to_bits()).collect();
@@ -160,7 +195,12 @@ fn batch_equals_sequential_bit_for_bit() {
         &model,
         &targets[..1],
         Seeds::MidRange,
-        settings.with_rng_seed(100),
+        GlobalSettings {
+            rng_seed: 100,
+            ..global
+        },
+        settings,
+        &|| {},
     )
     .unwrap();
     assert_ne!(other[0].q, seq[0].q);
@@ -168,13 +208,15 @@ fn batch_equals_sequential_bit_for_bit() {
 
 #[test]
 fn same_rng_seed_same_answer() {
-    let model = shipped("panda");
-    let targets = random_reachable_targets(&model, 20, TaskKind::Pose, 8).unwrap();
-    let s = Settings::default()
-        .with_deadline_us(Some(u64::MAX))
-        .with_max_restarts(50);
-    let a = solve_sequential(&model, &targets, Seeds::Home, s).unwrap();
-    let b = solve_sequential(&model, &targets, Seeds::Home, s).unwrap();
+    let model = shipped("panda", TaskKind::Pose);
+    let targets = random_reachable_targets(&model, 20, 8).unwrap();
+    let g = GlobalSettings {
+        max_restarts: 50,
+        ..budget(u64::MAX)
+    };
+    let s = Settings::default();
+    let a = solve_sequential(&model, &targets, Seeds::Home, g, s, &|| {}).unwrap();
+    let b = solve_sequential(&model, &targets, Seeds::Home, g, s, &|| {}).unwrap();
     assert_eq!(
         a.iter().map(|r| r.q.clone()).collect::<Vec<_>>(),
         b.iter().map(|r| r.q.clone()).collect::<Vec<_>>()
@@ -183,20 +225,13 @@ fn same_rng_seed_same_answer() {
 
 #[test]
 fn bad_seeds_are_errors() {
-    let model = shipped("panda");
-    let targets = random_reachable_targets(&model, 2, TaskKind::Pose, 1).unwrap();
+    let model = shipped("panda", TaskKind::Pose);
+    let targets = random_reachable_targets(&model, 2, 1).unwrap();
     let short = vec![0.0; 3];
-    assert!(solve_batch(&model, &targets, Seeds::Same(&short), Settings::default()).is_err());
-    let one = vec![model.home.clone()];
-    assert!(
-        solve_batch(
-            &model,
-            &targets,
-            Seeds::PerTarget(&one),
-            Settings::default()
-        )
-        .is_err()
-    );
+    let (g, s) = (GlobalSettings::default(), Settings::default());
+    assert!(solve_batch(&model, &targets, Seeds::Same(&short), g, s, &|| {}).is_err());
+    let one = vec![model.home().to_vec()];
+    assert!(solve_batch(&model, &targets, Seeds::PerTarget(&one), g, s, &|| {}).is_err());
 }
 
 /// Regression (2026-12-14): `IkSolver` cloned the model's `Arc` on every
@@ -210,15 +245,32 @@ fn bad_seeds_are_errors() {
 /// sampling finds it).
 #[test]
 fn two_threads_do_not_share_a_written_cache_line() {
-    use jointly::solver::{DiffIk, Method, Solver};
+    use jointly::solver::{Method, MethodSettings, Solver};
     use std::sync::atomic::{AtomicBool, Ordering};
-    let model = shipped("harmony");
-    let mut diff: Vec<DiffIk> = [Method::Jik, Method::Pg, Method::Cpg, Method::Priority]
+    let model = shipped("harmony", TaskKind::Position);
+    let mut diff: Vec<Box<dyn Solver>> = Method::ALL
         .into_iter()
-        .map(|m| DiffIk::new(Arc::clone(&model), m, Settings::default()))
+        .map(|m| {
+            m.build(
+                Arc::clone(&model),
+                &MethodSettings::default(),
+                Settings::default(),
+            )
+            .unwrap()
+        })
         .collect();
-    let mut qp = jointly::qp::qp_solver(Arc::clone(&model), Settings::default());
-    let mut global = GlobalSolver::new(Arc::clone(&model), Settings::default());
+    let mut qp = jointly::qp::qp_solver(
+        Arc::clone(&model),
+        jointly::qp::QpSettings::default(),
+        Settings::default(),
+    )
+    .unwrap();
+    let mut global = GlobalSolver::new(
+        Arc::clone(&model),
+        GlobalSettings::default(),
+        Settings::default(),
+    )
+    .unwrap();
     let stop = Arc::new(AtomicBool::new(false));
     let watcher = {
         let (model, stop) = (Arc::clone(&model), Arc::clone(&stop));
@@ -235,19 +287,19 @@ fn two_threads_do_not_share_a_written_cache_line() {
     };
     // the watcher holds one handle; the main thread's `model` one more
     let expected = Arc::strong_count(&model);
-    let targets = random_reachable_targets(&model, 200, TaskKind::Position, 3).unwrap();
+    let targets = random_reachable_targets(&model, 200, 3).unwrap();
     let mut report = jointly::solver::Report::for_model(&model);
     let mut global_report = GlobalReport::default();
     for t in &targets {
         for s in diff.iter_mut() {
-            let mut q = model.home.clone();
+            let mut q = model.home().to_vec();
             s.solve_into(&mut q, t, &mut report).unwrap();
             s.step(&mut q, t).unwrap();
         }
-        let mut q = model.home.clone();
+        let mut q = model.home().to_vec();
         qp.solve_into(&mut q, t, &mut report).unwrap();
         global
-            .solve_into(&model.home, t, 1, &mut global_report)
+            .solve_into(model.home(), t, 1, &mut global_report)
             .unwrap();
     }
     stop.store(true, Ordering::Relaxed);

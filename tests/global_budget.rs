@@ -5,21 +5,33 @@
 
 use std::sync::Arc;
 
-use jointly::solver::{GlobalSolver, Settings, Status, Target};
+use jointly::solver::{GlobalSettings, GlobalSolver, Settings, Status, Target};
+use jointly::{LoadOptions, TaskKind};
 
 #[test]
 fn unreachable_ends_within_the_budget() {
-    let model = Arc::new(
-        jointly::load("iiwa14", &Default::default())
-            .expect("shipped")
-            .model,
-    );
-    let mut solver = GlobalSolver::new(Arc::clone(&model), Settings::default());
-    let seed = model.home.clone();
-    for target in [
-        Target::position([5.0, 0.0, 0.0]),
-        Target::pose([0.0, 0.0, 3.0], [1.0, 0.0, 0.0, 0.0]),
+    // iiwa14 for a position target and for a pose target (each target on the
+    // model with its task kind)
+    for (task, target) in [
+        (TaskKind::Position, Target::position([5.0, 0.0, 0.0])),
+        (
+            TaskKind::Pose,
+            Target::pose([0.0, 0.0, 3.0], [1.0, 0.0, 0.0, 0.0]),
+        ),
     ] {
+        let options = LoadOptions {
+            task: Some(task),
+            ..Default::default()
+        };
+        let model = Arc::new(jointly::load("iiwa14", &options).expect("shipped").model);
+        // the default budget: 5 ms per target
+        let mut solver = GlobalSolver::new(
+            Arc::clone(&model),
+            GlobalSettings::default(),
+            Settings::default(),
+        )
+        .unwrap();
+        let seed = model.home().to_vec();
         // The budget is wall-clock time and the machine may preempt a run
         // after the solver's last check (a time slice is ms here): the
         // budget must hold, to 20%, on at least one of up to 30 runs.
@@ -32,7 +44,7 @@ fn unreachable_ends_within_the_budget() {
             assert_eq!(r.status, Status::Unreachable);
             assert!(!r.success);
             assert!(r.restarts > 0);
-            for (v, l) in r.q.iter().zip(model.chain.limits()) {
+            for (v, l) in r.q.iter().zip(model.chain().limits()) {
                 assert!(l.contains(*v), "q {v} outside [{}, {}]", l.lower, l.upper);
             }
             best = best.min(r.time.as_secs_f64());

@@ -4,10 +4,11 @@
 
 use std::sync::Arc;
 
-use jointly::SolverKind;
 use jointly::eval::experiment::{Experiment, ExperimentSpec, run_all};
 use jointly::eval::output::{TableRow, table_rows};
+use jointly::qp::QpKind;
 use jointly::solver::Settings;
+use jointly::{SolverConfig, SolverKind};
 
 fn rows() -> Vec<TableRow> {
     let model = Arc::new(
@@ -15,10 +16,15 @@ fn rows() -> Vec<TableRow> {
             .expect("shipped")
             .model,
     );
+    let config = SolverConfig::default();
+    let solvers: Vec<_> = SolverKind::all()
+        .into_iter()
+        .map(|k| k.spec(&config))
+        .collect();
     let results = run_all(
         &model,
         &Experiment::ALL,
-        &SolverKind::ALL,
+        &solvers,
         Settings::default(),
         &ExperimentSpec::default(),
         &mut || {},
@@ -55,7 +61,7 @@ fn table_i_has_the_papers_shape_and_our_solvers_dominate_cpg() {
             "{e}: {cpg:?}"
         );
         assert!(cpg.iterations_median <= 6.0, "{e}: {cpg:?}");
-        for s in [SolverKind::Priority, SolverKind::Qp] {
+        for s in [SolverKind::Priority, SolverKind::Qp(QpKind::Qp)] {
             let r = row(&rows, e, s);
             assert!(
                 r.e_theta1_deg <= 1e-4 && r.e_theta2_deg <= 1e-4,

@@ -11,7 +11,8 @@ use std::sync::Arc;
 use jointly::constraint::{Elevation, Input, Polynomial, Units};
 use jointly::solver::{Pinv, Report, Settings, Status, Target};
 use jointly::{
-    ConstraintSet, Frame, Joint, JointKind, MimicMode, Model, Robot, SolverKind, TaskKind,
+    ConstraintSet, Frame, Joint, JointKind, MimicMode, Model, Robot, SolverConfig, SolverKind,
+    Task, TaskKind,
 };
 
 /// A serial arm along x: joint i sits at the end of link i-1, axes given.
@@ -43,17 +44,25 @@ fn arm(name: &str, lengths: &[f64], kinds: &[JointKind], axes: &[[f64; 3]]) -> R
 
 fn model(robot: &Robot, task: TaskKind) -> Arc<Model> {
     let chain = robot.chain(None, "tip", MimicMode::Constraint).unwrap();
-    Arc::new(Model::new(&robot.name, chain, ConstraintSet::empty(), task, None).unwrap())
+    Arc::new(
+        Model::builder(chain)
+            .name(&robot.name)
+            .task(Task::link_task(task, "tip").unwrap())
+            .build()
+            .unwrap(),
+    )
 }
 
 const Z: [f64; 3] = [0.0, 0.0, 1.0];
 const Y: [f64; 3] = [0.0, 1.0, 0.0];
 const X: [f64; 3] = [1.0, 0.0, 0.0];
 
-fn settings() -> Settings {
-    Settings::default()
-        .with_max_iterations(300)
-        .with_deadline_us(Some(2_000_000))
+fn settings() -> SolverConfig {
+    SolverConfig::with_settings(
+        Settings::default()
+            .with_max_iterations(300)
+            .with_deadline_us(Some(2_000_000)),
+    )
 }
 
 fn meaningful(s: &Status) -> bool {
@@ -74,11 +83,13 @@ fn run_all(
     model: &Arc<Model>,
     seed: &[f64],
     target: &Target,
-    settings: Settings,
+    config: SolverConfig,
 ) -> Vec<(SolverKind, Report, Vec<f64>)> {
     let mut out = Vec::new();
-    for kind in SolverKind::ALL {
-        let mut solver = kind.build(Arc::clone(model), settings);
+    for kind in SolverKind::all() {
+        let mut solver = kind
+            .build_with(Arc::clone(model), &config)
+            .unwrap_or_else(|e| panic!("{what}/{kind}: {e}"));
         let mut q = seed.to_vec();
         let r = solver
             .solve(&mut q, target)
@@ -95,7 +106,7 @@ fn run_all(
         assert!(q.iter().all(|v| v.is_finite()), "{what}/{kind}: q {q:?}");
         if r.status.is_converged() {
             assert!(
-                r.position_error < settings.task_tolerance,
+                r.position_error < config.settings.task_tolerance,
                 "{what}/{kind}: {r:?}"
             );
         }
@@ -230,17 +241,21 @@ fn a_one_millimetre_finger_and_a_ten_metre_crane() {
     let m = model(&finger, TaskKind::Position);
     // The adaptive DLS thresholds are absolute (metres): scale them to the
     // finger, or the damping swamps its 1e-3 m singular values.
-    let s = settings().with_task_tolerance(1e-8).with_pinv(Pinv::Dls {
+    let mut s = settings();
+    s.settings = s.settings.with_task_tolerance(1e-8);
+    let pinv = Pinv::Dls {
         max_damping: 5e-5,
         threshold: 2e-5,
-    });
-    let home = m.chain.fk(&[0.2, 0.3, 0.2]).unwrap().translation;
+    };
+    s.methods.differential.pinv = pinv;
+    s.methods.priority.pinv = pinv;
+    let home = m.chain().fk(&[0.2, 0.3, 0.2]).unwrap().translation;
     let runs = run_all(
         "finger",
         &m,
         &[0.2, 0.3, 0.2],
         &Target::position([home.x - 1e-4, home.y + 1e-4, 0.0]),
-        s,
+        s.clone(),
     );
     assert!(converged(&runs, SolverKind::Priority) && converged(&runs, SolverKind::Jik));
     run_all(
@@ -248,7 +263,7 @@ fn a_one_millimetre_finger_and_a_ten_metre_crane() {
         &m,
         &[0.2, 0.3, 0.2],
         &Target::position([2e-3, 0.0, 0.0]),
-        s,
+        s.clone(),
     );
     run_all(
         "finger far",
@@ -288,16 +303,7 @@ fn a_one_millimetre_finger_and_a_ten_metre_crane() {
                 .with_origin(Frame::from_xyz_rpy([2.5, 0.0, 0.0], [0.0; 3])),
         );
     let chain = crane.chain(None, "hook", MimicMode::Constraint).unwrap();
-    let m = Arc::new(
-        Model::new(
-            "crane",
-            chain,
-            ConstraintSet::empty(),
-            TaskKind::Position,
-            None,
-        )
-        .unwrap(),
-    );
+    let m = Arc::new(Model::builder(chain).name("crane").build().unwrap());
     let seed = [0.0, -0.5, 1.0, 0.2];
     let runs = run_all(
         "crane",
@@ -322,14 +328,14 @@ fn a_one_millimetre_finger_and_a_ten_metre_crane() {
         settings(),
     );
     // Both in one suite: their scales differ by 10^4.
-    let reach = m.chain.fk(&seed).unwrap().translation.norm();
+    let reach = m.chain().fk(&seed).unwrap().translation.norm();
     let tiny = finger_reach(&finger);
     assert!(reach / tiny > 1e3, "{reach} vs {tiny}");
 }
 
 fn finger_reach(r: &Robot) -> f64 {
     let m = model(r, TaskKind::Position);
-    m.chain.fk(&[0.0; 3]).unwrap().translation.norm()
+    m.chain().fk(&[0.0; 3]).unwrap().translation.norm()
 }
 
 #[test]
@@ -404,13 +410,19 @@ fn shoulder() -> Arc<Model> {
     let poly =
         Polynomial::new(&chain, "scap", &[0.0, 0.085, 0.0036], Units::Degrees, input).unwrap();
     let set = ConstraintSet::new(&chain, vec![Box::new(poly)]).unwrap();
-    Arc::new(Model::new("shoulder", chain, set, TaskKind::Position, None).unwrap())
+    Arc::new(
+        Model::builder(chain)
+            .name("shoulder")
+            .constraint_set(set)
+            .build()
+            .unwrap(),
+    )
 }
 
 #[test]
 fn elevation_inputs_at_zero_and_one_eighty_degrees() {
     let m = shoulder();
-    let fk = |q: &[f64]| m.chain.fk(q).unwrap().translation;
+    let fk = |q: &[f64]| m.chain().fk(q).unwrap().translation;
     // q = 0: arm straight down, β = 0 exactly (acos at 1: infinite slope).
     let scap_at = |beta_deg: f64| (0.085 * beta_deg + 0.0036 * beta_deg * beta_deg).to_radians();
     let down = [0.0, 0.0, 0.0];
@@ -435,7 +447,7 @@ fn elevation_inputs_at_zero_and_one_eighty_degrees() {
     // The shipped Harmony model at its zero posture (arm down) too.
     let h = Arc::new(jointly::load("harmony", &Default::default()).unwrap().model);
     let zero = vec![0.0; h.dof()];
-    let p = h.chain.fk(&zero).unwrap().translation;
+    let p = h.chain().fk(&zero).unwrap().translation;
     run_all(
         "harmony zero",
         &h,
@@ -448,18 +460,18 @@ fn elevation_inputs_at_zero_and_one_eighty_degrees() {
 #[test]
 fn deadline_returns_the_best_iterate_with_status_deadline() {
     let m = Arc::new(jointly::load("harmony", &Default::default()).unwrap().model);
-    let seed = m.home.clone();
-    let p = m.chain.fk(&seed).unwrap().translation;
-    let at_seed = |t: &Target| (t.position - p).norm();
+    let seed = m.home().to_vec();
+    let p = m.chain().fk(&seed).unwrap().translation;
+    let at_seed = |t: &Target| (t.first().position - p).norm();
     // Out of reach, and no stall or iteration exit: only the deadline ends it.
     let target = Target::position([p.x + 3.0, p.y, p.z]);
-    for kind in SolverKind::ALL {
+    for kind in SolverKind::all() {
         for us in [0_u64, 300, 3_000] {
             let s = Settings::default()
                 .with_max_iterations(usize::MAX)
                 .with_stall_iterations(usize::MAX)
                 .with_deadline_us(Some(us));
-            let mut solver = kind.build(Arc::clone(&m), s);
+            let mut solver = kind.build(Arc::clone(&m), s).unwrap();
             let mut q = seed.clone();
             let r = solver.solve(&mut q, &target).unwrap();
             assert_eq!(r.status, Status::Deadline, "{kind} {us} µs: {r:?}");

@@ -4,10 +4,11 @@
 
 use std::sync::Arc;
 
-use jointly::SolverKind;
 use jointly::eval::runner::track;
 use jointly::eval::trajectory::{Plane, Shape, TrajectorySpec, generate};
+use jointly::qp::QpKind;
 use jointly::solver::Settings;
+use jointly::{LoadOptions, SolverConfig, SolverKind, TaskKind};
 
 /// (name, circle diameter in m: grippers only move millimetres)
 const MODELS: [(&str, f64); 8] = [
@@ -32,9 +33,9 @@ fn every_shipped_name_is_listed_and_loads() {
         let m = &loaded.model;
         assert!(m.dof() > 0, "{name}");
         assert!(
-            m.constraints.max_abs_residual(&m.chain, &{
-                let mut s = m.chain.state();
-                m.chain.update(&mut s, &m.home).expect("home");
+            m.constraints().max_abs_residual(m.chain(), &{
+                let mut s = m.chain().state();
+                m.chain().update(&mut s, m.home()).expect("home");
                 s
             }) < 1e-9,
             "{name}: home not on the constraints"
@@ -46,10 +47,10 @@ fn every_shipped_name_is_listed_and_loads() {
 fn robotiq_limit_contradiction_is_flagged() {
     let loaded = jointly::load("robotiq-2f85", &Default::default()).expect("load");
     assert!(
-        loaded
-            .warnings
-            .iter()
-            .any(|w| w.contains("left_inner_finger_joint") && w.contains("-1")),
+        loaded.warnings.iter().any(|w| {
+            let w = w.to_string();
+            w.contains("left_inner_finger_joint") && w.contains("-1")
+        }),
         "{:?}",
         loaded.warnings
     );
@@ -57,15 +58,27 @@ fn robotiq_limit_contradiction_is_flagged() {
 
 #[test]
 fn every_model_tracks_a_circle_with_its_constraints_held() {
+    // position tasks (panda and iiwa14 ship with pose tasks): the circle
+    // gives positions only
+    let options = LoadOptions {
+        task: Some(TaskKind::Position),
+        ..Default::default()
+    };
     for (name, size) in MODELS {
-        let model = Arc::new(jointly::load(name, &Default::default()).expect(name).model);
-        let start = model.chain.fk(&model.home).expect("fk").translation.into();
+        let model = Arc::new(jointly::load(name, &options).expect(name).model);
+        let start = model
+            .chain()
+            .fk(model.home())
+            .expect("fk")
+            .translation
+            .into();
         let mut spec = TrajectorySpec::new(Shape::Circle, Plane::Frontal, start);
         spec.size = size;
         spec.points = 101;
         let traj = generate(&spec).expect("trajectory");
-        for solver in [SolverKind::Priority, SolverKind::Qp] {
-            let run = track(&model, solver, Settings::default(), &traj, &mut || {}).expect(name);
+        for solver in [SolverKind::Priority, SolverKind::Qp(QpKind::Qp)] {
+            let spec = solver.spec(&SolverConfig::default());
+            let run = track(&model, &spec, Settings::default(), &traj, &mut || {}).expect(name);
             let m = run.metrics();
             for (c, v) in &m.constraint_errors_deg {
                 assert!(*v < 1e-6, "{name} {solver}: constraint {c} error {v}");
@@ -81,7 +94,7 @@ fn every_model_tracks_a_circle_with_its_constraints_held() {
                 continue;
             }
             for row in &run.data.q {
-                for (v, lim) in row.iter().zip(model.chain.limits()) {
+                for (v, lim) in row.iter().zip(model.chain().limits()) {
                     assert!(
                         v.is_finite() && *v >= lim.lower - 1e-12 && *v <= lim.upper + 1e-12,
                         "{name} {solver}: limit"

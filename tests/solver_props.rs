@@ -5,8 +5,12 @@
 use std::sync::Arc;
 
 use jointly::core::constraint::{Input, JointEquality, Linear, Polynomial, Units};
-use jointly::core::solver::{DiffIk, Method, Settings, Solver, Status, Target};
-use jointly::core::{ConstraintSet, Frame, Joint, JointKind, MimicMode, Model, Robot, TaskKind};
+use jointly::core::solver::{
+    DiffIk, DiffMethod, DiffSettings, Method, MethodSettings, PgMode, PriorityIk, PrioritySettings,
+    Settings, Solver, Status, Target,
+};
+use jointly::core::{ConstraintSet, Frame, Joint, JointKind, MimicMode, Model, Robot};
+use jointly::qp::{QpSettings, qp_solver};
 use nalgebra::DMatrix;
 use proptest::prelude::*;
 
@@ -47,7 +51,11 @@ fn random_model(n: usize, params: &[f64]) -> Model {
     .expect("poly");
     let items: Vec<Box<dyn JointEquality>> = vec![Box::new(lin), Box::new(poly)];
     let set = ConstraintSet::new(&chain, items).expect("set");
-    Model::new("random", chain, set, TaskKind::Position, None).expect("model")
+    Model::builder(chain)
+        .name("random")
+        .constraint_set(set)
+        .build()
+        .expect("model")
 }
 
 /// The model of `n` joints, the goal posture (`q` projected onto the
@@ -57,14 +65,14 @@ fn setup(n: usize, params: &[f64], q: &[f64], noise: &[f64]) -> Case {
     let model = Arc::new(random_model(n, params));
     let mut goal = q[..n].to_vec();
     model
-        .constraints
-        .project(&model.chain, &mut goal, 1e-13)
+        .constraints()
+        .project(model.chain(), &mut goal, 1e-13)
         .expect("project");
-    let target = Target::position(model.chain.fk(&goal).expect("fk").translation.into());
+    let target = Target::position(model.chain().fk(&goal).expect("fk").translation.into());
     let mut seed: Vec<f64> = goal.iter().zip(noise).map(|(g, e)| g + e).collect();
     model
-        .constraints
-        .project(&model.chain, &mut seed, 1e-13)
+        .constraints()
+        .project(model.chain(), &mut seed, 1e-13)
         .expect("project");
     Case {
         model,
@@ -85,16 +93,16 @@ struct Case {
 /// The position rows J_p of the tip Jacobian and the constraint rows C at q.
 fn task_and_constraint_rows(model: &Model, q: &[f64]) -> (DMatrix<f64>, DMatrix<f64>) {
     let n = model.dof();
-    let j = model.chain.jacobian(q).expect("jacobian");
+    let j = model.chain().jacobian(q).expect("jacobian");
     let jp = DMatrix::from_fn(3, n, |r, c| j[(r, c)]);
-    let mut state = model.chain.state();
-    model.chain.update(&mut state, q).expect("fk");
-    let p = model.constraints.len();
+    let mut state = model.chain().state();
+    model.chain().update(&mut state, q).expect("fk");
+    let p = model.constraints().len();
     let mut res = vec![0.0; p];
     let mut rows = vec![0.0; p * n];
     model
-        .constraints
-        .jacobian_into(&model.chain, &state, &mut res, &mut rows);
+        .constraints()
+        .jacobian_into(model.chain(), &state, &mut res, &mut rows);
     (jp, DMatrix::from_row_slice(p, n, &rows))
 }
 
@@ -146,7 +154,8 @@ proptest! {
         prop_assume!(projected_sigma_min(&model, &goal) > 0.03);
         prop_assume!(projected_sigma_min(&model, &seed) > 0.03);
         // priority: task < 1e-6, |c| < 1e-9
-        let mut s = DiffIk::new(Arc::clone(&model), Method::Priority, strict());
+        let mut s = PriorityIk::new(Arc::clone(&model), PrioritySettings::default(), strict())
+            .expect("solver");
         let mut qp = seed.clone();
         let rep = s.solve(&mut qp, &target).expect("solve");
         prop_assume!(rep.status != Status::Unreachable); // a rare singular draw
@@ -154,7 +163,7 @@ proptest! {
         prop_assert!(rep.position_error < 1e-6);
         prop_assert!(rep.constraint_errors.max_abs() < 1e-9);
         // qp: the same, with hard equalities (limits off: the random chain has none)
-        let mut s = jointly::qp::qp_solver(Arc::clone(&model), strict());
+        let mut s = qp_solver(Arc::clone(&model), QpSettings::default(), strict()).expect("solver");
         let mut qq = seed.clone();
         let rep = s.solve(&mut qq, &target).expect("solve");
         prop_assert!(rep.status.is_converged(), "{:?}", rep);
@@ -171,8 +180,8 @@ proptest! {
         // 0.91 per iteration (regression
         // `cpg_exact_gradient_needs_c_well_conditioned_in_the_task_null_space`).
         prop_assume!(constraint_sigma_min_in_task_null_space(&model, &seed) >= 0.3);
-        let settings = strict().with_pg_mode(jointly::core::solver::PgMode::ExactGradient);
-        let mut s = DiffIk::new(Arc::clone(&model), Method::Cpg, settings);
+        let exact = DiffSettings::default().with_pg_mode(PgMode::ExactGradient);
+        let mut s = DiffIk::new(Arc::clone(&model), DiffMethod::Cpg, exact, strict()).expect("solver");
         let mut qc = seed.clone();
         let rep = s.solve(&mut qc, &target).expect("solve");
         prop_assert!(rep.status.is_converged(), "{:?}", rep);
@@ -195,7 +204,7 @@ proptest! {
         // `pg_has_no_leverage_where_c_is_ill_conditioned_in_the_task_null_space`).
         prop_assume!(constraint_sigma_min_in_task_null_space(&model, &seed) >= 0.3);
         // Track 20 intermediate targets so the drift of J-IK accumulates.
-        let start = model.chain.fk(&seed).expect("fk").translation;
+        let start = model.chain().fk(&seed).expect("fk").translation;
         let mut errs = [0.0f64; 2];
         // Exact-gradient PG descends H = ½Σc² inside the task's null space,
         // so it must end below J-IK in ‖c‖₂ = √(2H), the quantity it
@@ -205,13 +214,13 @@ proptest! {
         // The paper's perturbation treats θ̄ as constant and is not a
         // descent direction on every chain; it is checked on the Harmony
         // model, where the paper used it.)
-        let pg = strict().with_pg_mode(jointly::core::solver::PgMode::ExactGradient);
-        for (k, (m, settings)) in [(Method::Jik, strict()), (Method::Pg, pg)].into_iter().enumerate() {
-            let mut s = DiffIk::new(Arc::clone(&model), m, settings);
+        let exact = DiffSettings::default().with_pg_mode(PgMode::ExactGradient);
+        for (k, (m, rule)) in [(DiffMethod::Jik, DiffSettings::default()), (DiffMethod::Pg, exact)].into_iter().enumerate() {
+            let mut s = DiffIk::new(Arc::clone(&model), m, rule, strict()).expect("solver");
             let mut qq = seed.clone();
             for i in 1..=20 {
                 let a = i as f64 / 20.0;
-                let p = start * (1.0 - a) + target.position * a;
+                let p = start * (1.0 - a) + target.first().position * a;
                 let rep = s.solve(&mut qq, &Target::position(p.into())).expect("solve");
                 errs[k] = errs[k].max(norm(rep.constraint_errors.values()));
             }
@@ -242,14 +251,26 @@ fn planar() -> Arc<Model> {
     let chain = r.chain(None, "tip", MimicMode::Constraint).expect("chain");
     let lin = Linear::new(&chain, "j3", &[("j2", 1.0)], 0.0).expect("lin");
     let set = ConstraintSet::new(&chain, vec![Box::new(lin)]).expect("set");
-    Arc::new(Model::new("planar", chain, set, TaskKind::Position, None).expect("model"))
+    Arc::new(
+        Model::builder(chain)
+            .name("planar")
+            .constraint_set(set)
+            .build()
+            .expect("model"),
+    )
 }
 
 #[test]
 fn unreachable_target_ten_metres_away_is_reported_without_nan() {
     let model = planar();
     for m in [Method::Jik, Method::Pg, Method::Cpg, Method::Priority] {
-        let mut s = DiffIk::new(Arc::clone(&model), m, Settings::default());
+        let mut s = m
+            .build(
+                Arc::clone(&model),
+                &MethodSettings::default(),
+                Settings::default(),
+            )
+            .expect("solver");
         let mut q = vec![0.1, 0.2, 0.2];
         let rep = s
             .solve(&mut q, &Target::position([10.0, 1.0, 0.0]))
@@ -275,7 +296,13 @@ fn unreachable_target_ten_metres_away_is_reported_without_nan() {
 fn singular_stretched_arm_target_on_the_boundary_stays_finite() {
     let model = planar();
     for m in [Method::Jik, Method::Pg, Method::Cpg, Method::Priority] {
-        let mut s = DiffIk::new(Arc::clone(&model), m, Settings::default());
+        let mut s = m
+            .build(
+                Arc::clone(&model),
+                &MethodSettings::default(),
+                Settings::default(),
+            )
+            .expect("solver");
         // start fully stretched (singular), target exactly at full reach in
         // another direction and one just beyond it
         for target in [[0.0, 1.5, 0.0], [0.0, 1.5001, 0.0], [1.5, 0.0, 0.0]] {
@@ -295,7 +322,13 @@ fn singular_stretched_arm_target_on_the_boundary_stays_finite() {
 #[test]
 fn non_finite_inputs_are_errors_not_nan() {
     let model = planar();
-    let mut s = DiffIk::new(Arc::clone(&model), Method::Pg, Settings::default());
+    let mut s = DiffIk::new(
+        Arc::clone(&model),
+        DiffMethod::Pg,
+        DiffSettings::default(),
+        Settings::default(),
+    )
+    .expect("solver");
     let mut q = vec![f64::NAN, 0.0, 0.0];
     assert!(s.solve(&mut q, &Target::position([1.0, 0.0, 0.0])).is_err());
     let mut q = vec![0.0, 0.0];
@@ -310,8 +343,14 @@ fn non_finite_inputs_are_errors_not_nan() {
 #[test]
 fn exact_gradient_mode_also_converges() {
     let model = planar();
-    let settings = Settings::default().with_pg_mode(jointly::core::solver::PgMode::ExactGradient);
-    let mut s = DiffIk::new(Arc::clone(&model), Method::Cpg, settings);
+    let exact = DiffSettings::default().with_pg_mode(PgMode::ExactGradient);
+    let mut s = DiffIk::new(
+        Arc::clone(&model),
+        DiffMethod::Cpg,
+        exact,
+        Settings::default(),
+    )
+    .expect("solver");
     let mut q = vec![0.3, 0.4, 0.4];
     let rep = s
         .solve(&mut q, &Target::position([0.9, 0.7, 0.0]))
@@ -410,10 +449,9 @@ fn cpg_exact_gradient_needs_c_well_conditioned_in_the_task_null_space() {
     } = setup(8, &CPG_SLOW_PARAMS, &CPG_SLOW_Q, &CPG_SLOW_NOISE);
     let sigma = constraint_sigma_min_in_task_null_space(&model, &seed);
     assert!(sigma > 0.1 && sigma < 0.3, "σ_min(C·N_J) = {sigma}");
-    let settings = strict()
-        .with_pg_mode(jointly::core::solver::PgMode::ExactGradient)
-        .with_max_iterations(400);
-    let mut s = DiffIk::new(Arc::clone(&model), Method::Cpg, settings);
+    let exact = DiffSettings::default().with_pg_mode(PgMode::ExactGradient);
+    let settings = strict().with_max_iterations(400);
+    let mut s = DiffIk::new(Arc::clone(&model), DiffMethod::Cpg, exact, settings).expect("solver");
     let mut qc = seed.clone();
     let rep = s.solve(&mut qc, &target).expect("solve");
     assert!(rep.status.is_converged(), "{rep:?}");
@@ -433,16 +471,19 @@ fn pg_lowers_the_norm_of_c_not_necessarily_its_largest_component() {
         target,
         ..
     } = setup(6, &PG_NORM_PARAMS, &PG_NORM_Q, &PG_NORM_NOISE);
-    let start = model.chain.fk(&seed).expect("fk").translation;
-    let pg = strict().with_pg_mode(jointly::core::solver::PgMode::ExactGradient);
+    let start = model.chain().fk(&seed).expect("fk").translation;
+    let exact = DiffSettings::default().with_pg_mode(PgMode::ExactGradient);
     let mut last = Vec::new();
-    for (m, settings) in [(Method::Jik, strict()), (Method::Pg, pg)] {
-        let mut s = DiffIk::new(Arc::clone(&model), m, settings);
+    for (m, rule) in [
+        (DiffMethod::Jik, DiffSettings::default()),
+        (DiffMethod::Pg, exact),
+    ] {
+        let mut s = DiffIk::new(Arc::clone(&model), m, rule, strict()).expect("solver");
         let mut qq = seed.clone();
         let mut rep = None;
         for i in 1..=20 {
             let a = i as f64 / 20.0;
-            let p = start * (1.0 - a) + target.position * a;
+            let p = start * (1.0 - a) + target.first().position * a;
             rep = Some(
                 s.solve(&mut qq, &Target::position(p.into()))
                     .expect("solve"),
@@ -476,12 +517,18 @@ fn priority_is_linear_near_a_singular_goal_with_a_regular_seed() {
     );
     assert!(projected_sigma_min(&model, &seed) > 0.03);
     assert!(projected_sigma_min(&model, &goal) < 0.01);
-    let mut s = DiffIk::new(Arc::clone(&model), Method::Priority, strict());
+    let mut s =
+        PriorityIk::new(Arc::clone(&model), PrioritySettings::default(), strict()).expect("solver");
     let mut qp = seed.clone();
     let rep = s.solve(&mut qp, &target).expect("solve");
     assert_eq!(rep.status, Status::MaxIterations, "{rep:?}");
     assert!(rep.position_error < 1e-6, "{rep:?}");
-    let mut s = DiffIk::new(model, Method::Priority, strict().with_max_iterations(1000));
+    let mut s = PriorityIk::new(
+        model,
+        PrioritySettings::default(),
+        strict().with_max_iterations(1000),
+    )
+    .expect("solver");
     let mut qp = seed;
     let rep = s.solve(&mut qp, &target).expect("solve");
     assert!(rep.status.is_converged(), "{rep:?}");
