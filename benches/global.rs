@@ -15,10 +15,9 @@ use std::hint::black_box;
 use std::sync::Arc;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use jointly::TaskKind;
 use jointly::solver::{
-    GlobalReport, GlobalSolver, Seeds, Settings, mid_range, random_reachable_targets, solve_batch,
-    stream_seed,
+    GlobalReport, GlobalSettings, GlobalSolver, Seeds, Settings, mid_range,
+    random_reachable_targets, solve_batch, stream_seed,
 };
 
 const N: usize = 1000;
@@ -46,10 +45,11 @@ fn global(c: &mut Criterion) {
                 .expect("shipped")
                 .model,
         );
-        let targets = random_reachable_targets(&model, N, TaskKind::Pose, 1).expect("targets");
+        // both ship with a pose task: the targets are full poses
+        let targets = random_reachable_targets(&model, N, 1).expect("targets");
         let seed = mid_range(&model);
-        let settings = Settings::default();
-        let mut solver = GlobalSolver::new(Arc::clone(&model), settings);
+        let (global, settings) = (GlobalSettings::default(), Settings::default());
+        let mut solver = GlobalSolver::new(Arc::clone(&model), global, settings).expect("solver");
         let rs: Vec<GlobalReport> = targets
             .iter()
             .enumerate()
@@ -71,7 +71,7 @@ fn global(c: &mut Criterion) {
                 black_box(report.success);
             })
         });
-        let batch = random_reachable_targets(&model, BATCH, TaskKind::Pose, 2).expect("targets");
+        let batch = random_reachable_targets(&model, BATCH, 2).expect("targets");
         let mut group = c.benchmark_group(format!("batch pose/{name}"));
         group.throughput(Throughput::Elements(BATCH as u64));
         group.sample_size(10);
@@ -84,7 +84,8 @@ fn global(c: &mut Criterion) {
                 b.iter(|| {
                     pool.install(|| {
                         black_box(
-                            solve_batch(&model, &batch, Seeds::MidRange, settings).expect("batch"),
+                            solve_batch(&model, &batch, Seeds::MidRange, global, settings, &|| {})
+                                .expect("batch"),
                         )
                     })
                 })

@@ -12,10 +12,10 @@ fn kinematics(c: &mut Criterion) {
         let model = jointly::load(name, &Default::default())
             .expect("shipped")
             .model;
-        let chain = &model.chain;
+        let chain = model.chain();
         let mut state = chain.state();
         let mut jac = vec![0.0; 6 * chain.dof()];
-        let q = model.home.clone();
+        let q = model.home().to_vec();
         c.bench_function(&format!("fk+jacobian/{name}/{}dof", chain.dof()), |b| {
             b.iter(|| {
                 chain.update(&mut state, black_box(&q)).expect("fk");
@@ -27,11 +27,11 @@ fn kinematics(c: &mut Criterion) {
     let model = jointly::load("harmony", &Default::default())
         .expect("shipped")
         .model;
-    let chain = &model.chain;
+    let chain = model.chain();
     let mut state = chain.state();
-    chain.update(&mut state, &model.home).expect("fk");
+    chain.update(&mut state, model.home()).expect("fk");
     let shr = model
-        .constraints
+        .constraints()
         .iter()
         .find(|c| c.kind() == "polynomial")
         .expect("SHR");

@@ -11,6 +11,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use jointly::SolverKind;
 use jointly::eval::experiment::{Experiment, ExperimentSpec, trajectory};
 use jointly::eval::trajectory::Plane;
+use jointly::qp::QpKind;
 use jointly::solver::{Report, Settings, Target};
 
 fn solvers(c: &mut Criterion) {
@@ -27,8 +28,10 @@ fn solvers(c: &mut Criterion) {
     )
     .expect("trajectory");
     // postures along the circle (solved once by priority) and the next target
-    let mut warm = SolverKind::Priority.build(Arc::clone(&model), Settings::default());
-    let mut q = model.home.clone();
+    let mut warm = SolverKind::Priority
+        .build(Arc::clone(&model), Settings::default())
+        .expect("solver");
+    let mut q = model.home().to_vec();
     let mut postures = Vec::new();
     for p in &traj.positions {
         postures.push(q.clone());
@@ -40,8 +43,14 @@ fn solvers(c: &mut Criterion) {
         .map(|p| Target::position(*p))
         .collect();
     let dt = traj.t[1] - traj.t[0];
-    for kind in [SolverKind::Pg, SolverKind::Priority, SolverKind::Qp] {
-        let mut s = kind.build(Arc::clone(&model), Settings::default().with_dt(dt));
+    // the trajectory's time step, as when tracking (velocity limits apply)
+    let settings = Settings::default().with_dt(Some(dt));
+    for kind in [
+        SolverKind::Pg,
+        SolverKind::Priority,
+        SolverKind::Qp(QpKind::Qp),
+    ] {
+        let mut s = kind.build(Arc::clone(&model), settings).expect("solver");
         let mut k = 1;
         let mut qq = postures[1].clone();
         c.bench_function(&format!("step/{kind}/harmony"), |b| {
@@ -57,9 +66,9 @@ fn solvers(c: &mut Criterion) {
         SolverKind::Pg,
         SolverKind::Cpg,
         SolverKind::Priority,
-        SolverKind::Qp,
+        SolverKind::Qp(QpKind::Qp),
     ] {
-        let mut s = kind.build(Arc::clone(&model), Settings::default().with_dt(dt));
+        let mut s = kind.build(Arc::clone(&model), settings).expect("solver");
         let mut report = Report::for_model(&model);
         let mut k = 1;
         let mut qq = postures[1].clone();

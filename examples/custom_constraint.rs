@@ -8,6 +8,7 @@
 use std::sync::Arc;
 
 use jointly::JointEquality;
+use jointly::qp::QpKind;
 use jointly::solver::{Settings, Target};
 use jointly::{Chain, KinematicState, Model, SolverKind};
 
@@ -52,28 +53,30 @@ impl JointEquality for ElbowFollowsShoulder {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let shipped = jointly::load("harmony", &Default::default())?.model;
-    let chain = shipped.chain.clone();
+    let chain = shipped.chain().clone();
     let elbow = chain.require_variable("right_elbow_flexion")?;
     let flexion = chain.require_variable("right_shoulder_flexion")?;
-    // Our constraint next to the shipped ones, validated together.
-    let ours: Vec<Box<dyn JointEquality>> = vec![Box::new(ElbowFollowsShoulder {
-        elbow,
-        sources: [flexion],
-    })];
-    let all = shipped.constraints.extended(&chain, ours)?;
-    for c in all.iter() {
-        println!("{:10} {}", c.kind(), c.describe(&chain));
+    // Our constraint next to the shipped ones (which already hold the URDF
+    // mimics), validated together, with the shipped tasks and home.
+    let mut builder = Model::builder(chain)
+        .name("harmony+custom")
+        .without_mimic_constraints()
+        .constraint_set(shipped.constraints().clone())
+        .constraint(ElbowFollowsShoulder {
+            elbow,
+            sources: [flexion],
+        })
+        .home(shipped.home().to_vec());
+    for task in shipped.tasks() {
+        builder = builder.task(task.clone());
     }
-    let model = Arc::new(Model::new(
-        "harmony+custom",
-        chain,
-        all,
-        shipped.task,
-        Some(shipped.home.clone()),
-    )?);
-    let mut q = model.home.clone();
-    let home = model.chain.fk(&q)?.translation;
-    let mut solver = SolverKind::Qp.build(Arc::clone(&model), Settings::default());
+    let model = Arc::new(builder.build()?);
+    for c in model.constraints().iter() {
+        println!("{:10} {}", c.kind(), c.describe(model.chain()));
+    }
+    let mut q = model.home().to_vec();
+    let home = model.chain().fk(&q)?.translation;
+    let mut solver = SolverKind::Qp(QpKind::Qp).build(Arc::clone(&model), Settings::default())?;
     let report = solver.solve(
         &mut q,
         &Target::position([home.x + 0.03, home.y, home.z + 0.02]),

@@ -11,17 +11,17 @@ use jointly::solver::{Report, Settings, Target};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let model = Arc::new(jointly::load("harmony", &Default::default())?.model);
-    let home = model.chain.fk(&model.home)?.translation;
+    let home = model.chain().fk(model.home())?.translation;
     println!(
         "{}: {} joints, hand at {:.3?}",
-        model.name,
+        model.name(),
         model.dof(),
         home
     );
 
     // One solve: constraints first, the hand target in their null space.
-    let mut q = model.home.clone();
-    let mut solver = SolverKind::Priority.build(Arc::clone(&model), Settings::default());
+    let mut q = model.home().to_vec();
+    let mut solver = SolverKind::Priority.build(Arc::clone(&model), Settings::default())?;
     let target = Target::position([home.x, home.y - 0.05, home.z + 0.05]);
     let report = solver.solve(&mut q, &target)?;
     println!(
