@@ -22,10 +22,9 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use jointly_core::TaskKind;
 use jointly_core::solver::{
-    GlobalReport, GlobalSolver, Settings, SplitMix64, Target, mid_range, random_reachable_targets,
-    sample_within_limits, stream_seed,
+    GlobalReport, GlobalSettings, GlobalSolver, Settings, SplitMix64, Target, mid_range,
+    random_reachable_targets, sample_within_limits, stream_seed,
 };
 use k::prelude::*;
 
@@ -34,10 +33,11 @@ const N: usize = 1000;
 const BUDGET: Duration = Duration::from_micros(5000);
 
 fn k_target(t: &Target) -> k::Isometry3<f64> {
-    let r = t.orientation.expect("pose target");
+    let g = t.first();
+    let r = g.orientation.expect("pose target");
     let q = nalgebra::UnitQuaternion::from_matrix(&r);
     k::Isometry3::from_parts(
-        k::Translation3::new(t.position.x, t.position.y, t.position.z),
+        k::Translation3::new(g.position.x, g.position.y, g.position.z),
         k::UnitQuaternion::from_quaternion(k::nalgebra::Quaternion::new(q.w, q.i, q.j, q.k)),
     )
 }
@@ -100,8 +100,9 @@ fn global_vs_k(c: &mut Criterion) {
                 .expect("shipped")
                 .model,
         );
-        assert_eq!(model.chain.tip(), tip);
-        let targets = random_reachable_targets(&model, N, TaskKind::Pose, 1).expect("targets");
+        assert_eq!(model.chain().tip(), tip);
+        // both ship with a pose task: the targets are full poses
+        let targets = random_reachable_targets(&model, N, 1).expect("targets");
         let kt: Vec<k::Isometry3<f64>> = targets.iter().map(k_target).collect();
         let seed = mid_range(&model);
         let chain = k::Chain::<f64>::from_urdf_file(format!("{ROOT}/{urdf}")).expect("k loads");
@@ -111,20 +112,21 @@ fn global_vs_k(c: &mut Criterion) {
         let mut kik = KIk {
             chain: kchain,
             solver: k::JacobianIkSolver::new(1e-5, 1e-5, 0.5, 100),
-            limits: model.chain.limits().to_vec(),
+            limits: model.chain().limits().to_vec(),
             q: vec![0.0; model.dof()],
         };
         // same FK first
         kik.chain.set_joint_positions_clamped(&seed);
         kik.chain.update_transforms();
         let kp = kik.chain.end_transform().translation.vector;
-        let jp = model.chain.fk(&seed).unwrap().translation;
+        let jp = model.chain().fk(&seed).unwrap().translation;
         assert!(
             (kp.x - jp.x).abs() + (kp.y - jp.y).abs() + (kp.z - jp.z).abs() < 1e-9,
             "{name}: same FK"
         );
 
-        let mut solver = GlobalSolver::new(Arc::clone(&model), Settings::default());
+        let mut solver = GlobalSolver::new(Arc::clone(&model), GlobalSettings::default(), Settings::default())
+            .expect("solver");
         let mut report = GlobalReport::default();
         let (mut tj, mut oj) = (Vec::with_capacity(N), 0);
         for (i, t) in targets.iter().enumerate() {

@@ -10,7 +10,7 @@ use std::hint::black_box;
 use std::sync::Arc;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use jointly_core::solver::{DiffIk, Method, Report, Settings, Solver, Target};
+use jointly_core::solver::{DiffIk, DiffMethod, DiffSettings, Report, Settings, Solver, Target};
 use k::prelude::*;
 
 const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models");
@@ -31,9 +31,9 @@ fn fk_jacobian(c: &mut Criterion) {
             ..Default::default()
         };
         let model = jointly_urdf::load(&format!("{ROOT}/{urdf}"), &opts).expect("jointly loads").model;
-        let chain = &model.chain;
+        let chain = model.chain();
         // a posture inside the limits: home nudged
-        let q: Vec<f64> = model.home.iter().map(|v| v + 0.05).collect();
+        let q: Vec<f64> = model.home().iter().map(|v| v + 0.05).collect();
         let kc = k_chain(urdf, tip);
         assert_eq!(kc.dof(), chain.dof(), "{name}: same chain");
         // same answer first
@@ -77,7 +77,7 @@ fn ik(c: &mut Criterion) {
     let kc = k_chain("panda/panda.urdf", "panda_link8");
     let seed: Vec<f64> = vec![0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
     let goal: Vec<f64> = vec![0.2, -0.6, 0.1, -2.0, 0.1, 1.4, 0.7];
-    let tip = model.chain.fk(&goal).expect("fk");
+    let tip = model.chain().fk(&goal).expect("fk");
     let target = Target::position(tip.translation.into());
     let kt = k::Isometry3::from_parts(
         k::Translation3::new(tip.translation.x, tip.translation.y, tip.translation.z),
@@ -91,7 +91,8 @@ fn ik(c: &mut Criterion) {
     };
     // k: 1e-5 m tolerance (as jointly), its default multiplier
     let ksolver = k::JacobianIkSolver::new(1e-5, 1e-3, 0.5, 100);
-    let mut js = DiffIk::new(Arc::clone(&model), Method::Jik, Settings::default().with_task_tolerance(1e-5));
+    let settings = Settings::default().with_task_tolerance(1e-5);
+    let mut js = DiffIk::new(Arc::clone(&model), DiffMethod::Jik, DiffSettings::default(), settings).expect("solver");
     let mut report = Report::for_model(&model);
     // both succeed
     kc.set_joint_positions(&seed).expect("seed");
