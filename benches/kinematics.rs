@@ -14,7 +14,7 @@ fn kinematics(c: &mut Criterion) {
             .model;
         let chain = model.chain();
         let mut state = chain.state();
-        let mut jac = vec![0.0; 6 * chain.dof()];
+        let mut jac = jointly::nalgebra::Matrix6xX::zeros(chain.dof());
         let q = model.home().to_vec();
         c.bench_function(&format!("fk+jacobian/{name}/{}dof", chain.dof()), |b| {
             b.iter(|| {

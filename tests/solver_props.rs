@@ -7,7 +7,7 @@ use std::sync::Arc;
 use jointly::core::constraint::{Input, JointEquality, Linear, Polynomial, Units};
 use jointly::core::solver::{
     DiffIk, DiffMethod, DiffSettings, Method, MethodSettings, PgMode, PriorityIk, PrioritySettings,
-    Settings, Solver, Status, Target,
+    RowMatrix, Settings, Solver, Status, Target,
 };
 use jointly::core::{ConstraintSet, Frame, Joint, JointKind, MimicMode, Model, Robot};
 use jointly::qp::{QpSettings, qp_solver};
@@ -99,11 +99,11 @@ fn task_and_constraint_rows(model: &Model, q: &[f64]) -> (DMatrix<f64>, DMatrix<
     model.chain().update(&mut state, q).expect("fk");
     let p = model.constraints().len();
     let mut res = vec![0.0; p];
-    let mut rows = vec![0.0; p * n];
+    let mut rows = RowMatrix::zeros(p, n);
     model
         .constraints()
         .jacobian_into(model.chain(), &state, &mut res, &mut rows);
-    (jp, DMatrix::from_row_slice(p, n, &rows))
+    (jp, DMatrix::from_row_slice(p, n, rows.view().as_slice()))
 }
 
 /// Smallest singular value of `a` restricted to the null space of `b`.
@@ -517,18 +517,19 @@ fn priority_is_linear_near_a_singular_goal_with_a_regular_seed() {
     );
     assert!(projected_sigma_min(&model, &seed) > 0.03);
     assert!(projected_sigma_min(&model, &goal) < 0.01);
-    let mut s =
-        PriorityIk::new(Arc::clone(&model), PrioritySettings::default(), strict()).expect("solver");
+    // the adaptive damping alone, as it was when this draw was found (the
+    // default now caps it at the task error: `error_scaled_damping`)
+    let adaptive = PrioritySettings {
+        error_scaled_damping: false,
+        ..PrioritySettings::default()
+    };
+    let mut s = PriorityIk::new(Arc::clone(&model), adaptive, strict()).expect("solver");
     let mut qp = seed.clone();
     let rep = s.solve(&mut qp, &target).expect("solve");
     assert_eq!(rep.status, Status::MaxIterations, "{rep:?}");
     assert!(rep.position_error < 1e-6, "{rep:?}");
-    let mut s = PriorityIk::new(
-        model,
-        PrioritySettings::default(),
-        strict().with_max_iterations(1000),
-    )
-    .expect("solver");
+    let mut s =
+        PriorityIk::new(model, adaptive, strict().with_max_iterations(1000)).expect("solver");
     let mut qp = seed;
     let rep = s.solve(&mut qp, &target).expect("solve");
     assert!(rep.status.is_converged(), "{rep:?}");

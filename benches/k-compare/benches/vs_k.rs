@@ -48,7 +48,7 @@ fn fk_jacobian(c: &mut Criterion) {
         }
         let mut group = c.benchmark_group(format!("fk+jacobian/{name}"));
         let mut state = chain.state();
-        let mut jac = vec![0.0; 6 * chain.dof()];
+        let mut jac = nalgebra::Matrix6xX::zeros(chain.dof());
         group.bench_function("jointly", |b| {
             b.iter(|| {
                 chain.update(&mut state, black_box(&q)).expect("fk");

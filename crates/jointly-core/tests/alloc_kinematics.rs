@@ -12,6 +12,7 @@ mod counting_alloc;
 
 use common::{ArmSpec, build_all, random_constraints};
 use counting_alloc::allocations;
+use jointly_core::solver::RowMatrix;
 use jointly_core::{ConstraintSet, LinkId, MimicMode};
 use proptest::strategy::{Strategy, ValueTree};
 use proptest::test_runner::TestRunner;
@@ -40,9 +41,9 @@ fn kinematics_and_constraints_allocate_nothing_after_construction() {
         let set = ConstraintSet::new(&chain, build_all(&chain, &specs)).unwrap();
         let n = chain.dof();
         let mut state = chain.state();
-        let mut jac = vec![0.0; 6 * n];
+        let mut jac = nalgebra::Matrix6xX::zeros(n);
         let mut res = vec![0.0; set.len()];
-        let mut rows = vec![0.0; set.len() * n];
+        let mut rows = RowMatrix::zeros(set.len(), n);
         let qs: Vec<Vec<f64>> = (0..20)
             .map(|k| (0..n).map(|i| ((k * n + i) as f64 * 0.37).sin()).collect())
             .collect();
@@ -57,7 +58,7 @@ fn kinematics_and_constraints_allocate_nothing_after_construction() {
             chain.link_jacobian_into(&state, tip_link, &point, &mut jac);
             set.jacobian_into(&chain, &state, &mut res, &mut rows);
             set.residuals_into(&chain, &state, &mut res);
-            sink += jac[0] + rows.first().copied().unwrap_or(0.0) + res[0];
+            sink += jac[0] + rows.view().as_slice().first().copied().unwrap_or(0.0) + res[0];
         }
         let count = allocations() - before;
         std::hint::black_box(sink);

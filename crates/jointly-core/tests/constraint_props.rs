@@ -7,6 +7,7 @@
 mod common;
 
 use common::{ConstraintSpec, build_all, constrained_case, random_constraints};
+use jointly_core::solver::RowMatrix;
 use jointly_core::{ConstraintSet, MimicMode};
 use proptest::prelude::*;
 
@@ -123,7 +124,8 @@ proptest! {
         let mut state = chain.state();
         chain.update(&mut state, &q).unwrap();
         let mut res = vec![f64::NAN; set.len()];
-        let mut rows = vec![f64::NAN; set.len() * n];
+        let mut rows = RowMatrix::zeros(set.len(), n);
+        rows.data_mut().fill(f64::NAN);
         set.jacobian_into(&chain, &state, &mut res, &mut rows);
         let mut res2 = vec![f64::NAN; set.len()];
         set.residuals_into(&chain, &state, &mut res2);
@@ -131,7 +133,7 @@ proptest! {
         let mut g = vec![0.0; n];
         for (k, c) in set.iter().enumerate() {
             c.residual_gradient(&chain, &state, &mut g);
-            prop_assert_eq!(&rows[k * n..(k + 1) * n], &g[..]);
+            prop_assert_eq!(rows.view().row(k), &g[..]);
             prop_assert_eq!(c.dependent(), specs[k].dep());
         }
     }

@@ -46,11 +46,11 @@ proptest! {
         let j = chain.jacobian(&q).unwrap();
         let mut state = chain.state();
         chain.update(&mut state, &q).unwrap();
-        let mut into = vec![f64::NAN; 6 * chain.dof()];
+        let mut into = nalgebra::Matrix6xX::from_element(chain.dof(), f64::NAN);
         chain.tip_jacobian_into(&state, &mut into);
-        prop_assert_eq!(j.as_slice(), &into[..]);
+        prop_assert_eq!(j.as_slice(), into.as_slice());
         let fd = fd_frame_jacobian(&q, H, |x| fk(&chain, x));
-        let err = max_diff(&into, &fd);
+        let err = max_diff(into.as_slice(), &fd);
         prop_assert!(err <= FD_TOL, "max |J - FD| = {err:e}\nJ = {j}\nFD = {}",
             DMatrix::from_column_slice(6, chain.dof(), &fd));
     }
@@ -136,7 +136,7 @@ proptest! {
         let p = Vector3::from(point);
         let mut state = chain.state();
         chain.update(&mut state, &q).unwrap();
-        let mut jac = vec![f64::NAN; 6 * chain.dof()];
+        let mut jac = nalgebra::Matrix6xX::from_element(chain.dof(), f64::NAN);
         chain.link_jacobian_into(&state, link, &p, &mut jac);
         let mut s = chain.state();
         let fd = fd_frame_jacobian(&q, H, |x| {
@@ -144,7 +144,7 @@ proptest! {
             let f = chain.link_frame(&s, link);
             Frame::new(f.rotation, f.transform_point(&p))
         });
-        let err = max_diff(&jac, &fd);
+        let err = max_diff(jac.as_slice(), &fd);
         prop_assert!(err <= FD_TOL, "link {} point {p:?}: max |J - FD| = {err:e}",
             chain.links()[link.0].name);
     }
