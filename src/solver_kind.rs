@@ -50,9 +50,6 @@ impl SolverKind {
     pub const Cpg: SolverKind = SolverKind::Core(Method::Cpg);
     /// Task priority with saturation in the null space.
     pub const Priority: SolverKind = SolverKind::Core(Method::Priority);
-    /// The QP with hard couplings.
-    #[cfg(feature = "qp")]
-    pub const Qp: SolverKind = SolverKind::Qp(jointly_qp::QpKind::Qp);
 
     /// Every built-in solver, in Table I order (the paper's rows first).
     pub fn all() -> Vec<SolverKind> {

@@ -50,7 +50,7 @@ pub fn run(args: &SolveArgs) -> Result<(), CliError> {
     let target = parse_target(&args.target)?;
     let mut q = match &args.seed {
         Some(s) => {
-            parse_q(Some(s), &model.chain()).map_err(|e| CliError(e.0.replace("--q", "--seed")))?
+            parse_q(Some(s), model.chain()).map_err(|e| CliError(e.0.replace("--q", "--seed")))?
         }
         None => model.home().to_vec(),
     };

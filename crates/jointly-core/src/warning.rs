@@ -71,6 +71,10 @@ pub enum Warning {
         source: String,
         /// The multiplier.
         multiplier: f64,
+        /// The offset.
+        offset: f64,
+        /// The source's limits.
+        source_range: Range,
         /// The mimic joint's own limits.
         own: Range,
         /// The source's limits mapped through multiplier and offset.
@@ -162,13 +166,27 @@ impl fmt::Display for Warning {
                 joint,
                 source,
                 multiplier,
+                offset,
+                source_range,
                 own,
                 implied,
-            } => write!(
-                f,
-                "mimic joint '{joint}' = {multiplier}·'{source}': its limits {own} contradict the \
-                 range its source gives it, {implied}"
-            ),
+            } => {
+                let c = crate::format::compact;
+                let unit = if own.angular { "rad" } else { "m" };
+                write!(
+                    f,
+                    "mimic joint '{joint}' = {}·'{source}' + {}: the source range [{}, {}] {unit} \
+                     maps to [{}, {}] {unit}, outside the joint's own limits [{}, {}] {unit}",
+                    c(*multiplier),
+                    c(*offset),
+                    c(source_range.lower),
+                    c(source_range.upper),
+                    c(implied.lower),
+                    c(implied.upper),
+                    c(own.lower),
+                    c(own.upper)
+                )
+            }
             Self::MimicSourceOffChain {
                 joint,
                 source,

@@ -940,6 +940,12 @@ fn mimic_range_warnings(robot: &Robot, warnings: &mut Vec<Warning>) {
                 joint: j.name.clone(),
                 source: m.joint.clone(),
                 multiplier: m.multiplier,
+                offset: m.offset,
+                source_range: Range {
+                    lower: src.limits.lower,
+                    upper: src.limits.upper,
+                    angular: src.kind.is_angular(),
+                },
                 own: Range {
                     lower: j.limits.lower,
                     upper: j.limits.upper,

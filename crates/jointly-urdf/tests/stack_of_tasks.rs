@@ -31,9 +31,7 @@ fn talos_two_hands() -> Arc<Model> {
     for elbow in ["arm_left_4_joint", "arm_right_4_joint"] {
         home[chain.variable_index(elbow).unwrap()] = -0.8;
     }
-    for shoulder in ["arm_left_2_joint"] {
-        home[chain.variable_index(shoulder).unwrap()] = 0.3;
-    }
+    home[chain.variable_index("arm_left_2_joint").unwrap()] = 0.3;
     home[chain.variable_index("arm_right_2_joint").unwrap()] = -0.3;
     Arc::new(
         Model::builder(chain)

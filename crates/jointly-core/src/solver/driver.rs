@@ -3,13 +3,21 @@
 //! solver is this loop plus a [`StepRule`] that turns the evaluated
 //! workspace into a joint step.
 //!
-//! ## The best iterate
-//! Iterates are compared lexicographically: first how far the couplings are
-//! beyond the method's tolerance (0 within it), then the link tasks level by
-//! level (each normalised by the tolerances, 0 within them). So an iterate
-//! that holds the couplings and is closer to the target wins, whatever the
-//! size of residuals below the tolerance — the out-of-reach optimum is not
-//! lost to a seed that happens to hold the couplings exactly.
+//! ## The best iterate, and progress
+//! The iterate returned when a solve does not converge is the best one,
+//! compared lexicographically: first how far the couplings are beyond a
+//! *holding band* (the method's tolerance ×10, at least 1e-6 rad or m: a
+//! residual below it is physically held), then the link tasks level by level
+//! (each normalised by the tolerances, 0 within them). So an iterate that
+//! holds the couplings and is closer to the target wins, whatever its
+//! residual below the band — an out-of-reach optimum, or a QP iterate whose
+//! residual hovers at 3e-10, is not lost to a seed that holds the couplings
+//! exactly.
+//!
+//! Progress (for the stall test) is measured separately, by the sum of the
+//! normalised task errors and the normalised residual: a method whose
+//! couplings converge slowly (CPG) progresses through iterates outside the
+//! band and is not mistaken for stalled.
 //!
 //! ## How a solve ends
 //! `Converged` when every link task is within tolerance and the couplings
@@ -80,6 +88,9 @@ pub struct IkSolver<R> {
     best_q: Vec<f64>,
     merit: Vec<f64>,
     best: Vec<f64>,
+    /// The progress measure of the evaluated iterate and the best so far.
+    progress: f64,
+    best_progress: f64,
     q_min: Vec<f64>,
     q_max: Vec<f64>,
     v_max: Vec<f64>,
@@ -87,6 +98,10 @@ pub struct IkSolver<R> {
 
 /// Relative change below which two merit components count as equal.
 const SAME: f64 = 1e-9;
+/// The holding band: residuals below max(BAND × tolerance, BAND_FLOOR) count
+/// as held when choosing the best iterate.
+const BAND: f64 = 10.0;
+const BAND_FLOOR: f64 = 1e-6;
 /// Relative improvement of the best iterate that counts as progress.
 const PROGRESS: f64 = 1e-4;
 /// A step whose ∞-norm is below this (rad or m) does not move.
@@ -113,6 +128,8 @@ impl<R: StepRule> IkSolver<R> {
             best_q: vec![0.0; n],
             merit: vec![0.0; levels],
             best: vec![f64::INFINITY; levels],
+            progress: 0.0,
+            best_progress: f64::INFINITY,
             q_min: limits.iter().map(|l| l.lower).collect(),
             q_max: limits.iter().map(|l| l.upper).collect(),
             v_max: limits.iter().map(|l| l.velocity).collect(),
@@ -180,18 +197,23 @@ impl<R: StepRule> IkSolver<R> {
                 .is_none_or(|tol| self.ws.max_residual() < tol)
     }
 
-    /// The lexicographic merit of the evaluated iterate (module docs).
+    /// The lexicographic merit and the progress measure of the evaluated
+    /// iterate (module docs).
     fn compute_merit(&mut self) {
         let s = &self.settings;
         self.merit.fill(0.0);
+        self.progress = 0.0;
         if let Some(tol) = self.rule.constraint_tolerance() {
-            let r = self.ws.max_residual() / tol;
-            self.merit[0] = if r < 1.0 { 0.0 } else { r };
+            let r = self.ws.max_residual();
+            let band = (BAND * tol).max(BAND_FLOOR);
+            self.merit[0] = if r <= band { 0.0 } else { r / tol };
+            self.progress += r / tol;
         }
         let links = self.model.link_task_indices();
         for (k, &ti) in links.iter().enumerate() {
             let e = &self.ws.link_errors[k];
             let m = e.position / s.task_tolerance + e.orientation / s.orientation_tolerance;
+            self.progress += m;
             if m >= 1.0 || !self.task_ok(k) {
                 let level = self.model.tasks()[ti].priority();
                 if let Some(slot) = self.merit.get_mut(level) {
@@ -201,23 +223,18 @@ impl<R: StepRule> IkSolver<R> {
         }
     }
 
-    /// `Some(progress)` when the current merit beats the best one, with
-    /// `progress` true for a meaningful improvement.
-    fn better(&self) -> Option<bool> {
+    /// True when the current merit beats the best one (lexicographically).
+    fn better(&self) -> bool {
         for (m, b) in self.merit.iter().zip(&self.best) {
             if !b.is_finite() {
-                return Some(true);
+                return true;
             }
             if (m - b).abs() <= SAME * m.abs().max(*b) {
                 continue;
             }
-            return if m < b {
-                Some(*m < *b * (1.0 - PROGRESS) || !b.is_finite())
-            } else {
-                None
-            };
+            return m < b;
         }
-        None
+        false
     }
 
     /// The box of the next step: joint limits (when respected), velocity
@@ -360,6 +377,7 @@ impl<R: StepRule> Solver for IkSolver<R> {
         let mut stalled = 0;
         let mut iterations = 0;
         self.best.fill(f64::INFINITY);
+        self.best_progress = f64::INFINITY;
         self.best_q.copy_from_slice(q);
         let status = loop {
             self.ws
@@ -368,18 +386,16 @@ impl<R: StepRule> Solver for IkSolver<R> {
                 break Status::Converged;
             }
             self.compute_merit();
-            match self.better() {
-                Some(progress) => {
-                    if progress {
-                        stalled = 0;
-                    } else {
-                        stalled += 1;
-                    }
-                    self.best.copy_from_slice(&self.merit);
-                    self.best_q.copy_from_slice(q);
-                }
-                None => stalled += 1,
+            if self.better() {
+                self.best.copy_from_slice(&self.merit);
+                self.best_q.copy_from_slice(q);
             }
+            if self.progress < self.best_progress * (1.0 - PROGRESS) {
+                stalled = 0;
+            } else {
+                stalled += 1;
+            }
+            self.best_progress = self.best_progress.min(self.progress);
             if iterations >= self.settings.max_iterations {
                 break Status::MaxIterations;
             }

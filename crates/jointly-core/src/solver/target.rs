@@ -224,20 +224,22 @@ impl Target {
     /// [`SolveError::TargetMismatch`] naming the task and saying how to fix
     /// it, or [`SolveError::NonFiniteInput`] for a non-finite goal.
     pub fn check(&self, model: &Model) -> Result<(), SolveError> {
-        let tasks = model.link_tasks();
-        if self.len() != tasks.len() {
-            let names: Vec<&str> = tasks.iter().map(|t| t.name()).collect();
+        // No allocation on the success path: this runs on every step.
+        let links = model.link_task_indices();
+        if self.len() != links.len() {
+            let names: Vec<&str> = links.iter().map(|&i| model.tasks()[i].name()).collect();
             return Err(SolveError::TargetMismatch {
                 task: names.join(", "),
                 message: format!(
                     "the model has {} link task(s) ({}) but the target has {} goal(s): give one goal per task, in this order",
-                    tasks.len(),
+                    links.len(),
                     names.join(", "),
                     self.len()
                 ),
             });
         }
-        for (k, (task, goal)) in tasks.iter().zip(self.goals()).enumerate() {
+        for (k, (&ti, goal)) in links.iter().zip(self.goals()).enumerate() {
+            let task = &model.tasks()[ti];
             if !goal.is_finite() {
                 return Err(SolveError::NonFiniteInput {
                     what: "target",
