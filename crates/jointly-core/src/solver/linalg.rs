@@ -242,7 +242,8 @@ impl GramPinv {
     }
 
     /// Smallest singular value of the last factored matrix (NaN after a
-    /// fixed-damping factorisation, which does not compute it).
+    /// Cholesky factorisation: fixed damping, or the fast path that showed
+    /// every singular value above the threshold, neither computes it).
     pub fn sigma_min(&self) -> f64 {
         self.sigma_min
     }
@@ -287,6 +288,35 @@ impl GramPinv {
                 return;
             }
             self.fill_gram(a, r);
+        }
+        // Fast path: when every singular value is above the mode's threshold
+        // the answer is the undamped pseudo-inverse Aᵀ(AAᵀ)⁻¹, a Cholesky
+        // solve. σ_min > t exactly when AAᵀ − t²I is positive definite: one
+        // Cholesky tells, no eigen-decomposition needed.
+        let threshold = match mode {
+            Pinv::Dls { threshold, .. } => Some(threshold),
+            Pinv::Svd { threshold } => Some(threshold),
+            Pinv::Fixed { .. } => None,
+        };
+        if let Some(t) = threshold {
+            let scratch = &mut self.vecs[..r * r];
+            scratch.copy_from_slice(&self.gram[..r * r]);
+            let lmax_bound: f64 = (0..r).map(|i| scratch[i * r + i]).sum();
+            // margin: t² plus a relative 1e-9 of the trace, so that the
+            // plain solve stays well conditioned
+            let shift = t * t + 1e-9 * lmax_bound;
+            for i in 0..r {
+                scratch[i * r + i] -= shift;
+            }
+            if shift > 0.0 && cholesky_factor(scratch, r) {
+                if cholesky_factor(&mut self.gram[..r * r], r) {
+                    self.cholesky = true;
+                    self.damping = 0.0;
+                    self.sigma_min = f64::NAN;
+                    return;
+                }
+                self.fill_gram(a, r);
+            }
         }
         jacobi_eigen(&mut self.gram[..r * r], &mut self.vecs[..r * r], r);
         let mut lmin = f64::INFINITY;

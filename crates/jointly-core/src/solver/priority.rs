@@ -223,6 +223,9 @@ impl StepRule for Priority {
         }
         for k in 0..ws.levels() {
             let (rows, e) = ws.level(k);
+            if k + 1 == ws.levels() {
+                self.stack.last_level();
+            }
             if ws.level_is_objective(k) {
                 self.stack.cap_next_level(self.settings.objective_step);
             }

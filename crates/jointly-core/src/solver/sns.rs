@@ -53,6 +53,8 @@ pub(crate) struct Stack {
     last_saturated: Vec<(usize, bool)>,
     /// Largest ∞-norm of the next level's increment (∞: none).
     motion_cap: f64,
+    /// The next level is the last of the step.
+    last: bool,
 }
 
 /// A row that keeps less than this fraction of its norm after projection is
@@ -63,10 +65,14 @@ const RANK_TOL: f64 = 1e-10;
 /// orthogonality to rounding).
 fn deflate(v: &mut [f64], basis: &[f64]) {
     let n = v.len();
-    if n == 0 {
+    if n == 0 || basis.is_empty() {
         return;
     }
-    for _ in 0..2 {
+    // "Twice is enough" (Kahan, Parlett): a second pass only when the
+    // first removed most of the vector, where rounding can leave it
+    // visibly non-orthogonal.
+    let before = dot(v, v);
+    for pass in 0..2 {
         for b in basis.chunks_exact(n) {
             let c = dot(v, b);
             if c != 0.0 {
@@ -74,6 +80,9 @@ fn deflate(v: &mut [f64], basis: &[f64]) {
                     *x -= c * y;
                 }
             }
+        }
+        if pass == 0 && dot(v, v) > 0.25 * before {
+            break;
         }
     }
 }
@@ -160,12 +169,19 @@ impl Stack {
             v: vec![0.0; n],
             last_saturated: Vec::with_capacity(n),
             motion_cap: f64::INFINITY,
+            last: false,
         }
     }
 
     /// Starts a new step: no level solved yet.
     pub(crate) fn reset(&mut self) {
         self.rank = 0;
+    }
+
+    /// Marks the next level as the last one of this step: its rows need
+    /// not join the basis (then resets).
+    pub(crate) fn last_level(&mut self) {
+        self.last = true;
     }
 
     /// Caps the ∞-norm of the next level's increment (then resets).
@@ -375,7 +391,12 @@ impl Stack {
             self.motion_cap = f64::INFINITY;
         }
         // The levels below work in the null space of this level's rows
-        // (without saturation: each level saturates afresh).
+        // (without saturation: each level saturates afresh). The last
+        // level has none below it.
+        if self.last {
+            self.last = false;
+            return scale;
+        }
         for i in 0..r {
             self.v.copy_from_slice(self.proj.view().row(i));
             deflate(&mut self.v, &self.basis[..self.rank * n]);

@@ -117,6 +117,9 @@ impl StepRule for Levenberg {
             self.rhs = rhs;
         }
         for k in 0..ws.levels() {
+            if k + 1 == ws.levels() {
+                self.stack.last_level();
+            }
             let (rows, e) = ws.level(k);
             let energy = 0.5 * dot(e, e);
             let lambda = self.settings.error_damping * energy + self.settings.damping;
