@@ -1,5 +1,7 @@
 //! `jointly bench <model> [--targets FILE] [--n N] [--seed-q=q…] [--task pose|position]
-//! [--timeout-us U] [--threads K] [--json]`: global IK on many targets.
+//! [--timeout-us U] [--threads K] [--rng-seed N] [--json]`: global IK on many
+//! targets, on a thread pool of `--threads` workers (built by the core's
+//! `solve_batch_on_threads`; the CLI does not depend on rayon).
 //!
 //! Targets come from FILE (CSV rows `x,y,z,qw,qx,qy,qz` or `x,y,z`) or are N
 //! random reachable ones (q uniform within the limits, projected onto the
@@ -15,14 +17,14 @@ use std::time::Instant;
 use jointly::core::TaskKind;
 use jointly::core::solver::{
     Budget, GlobalReport, GlobalSettings, Seeds, Settings, mid_range, random_reachable_targets,
-    solve_batch,
+    solve_batch_on_threads,
 };
 use serde::Serialize;
 
-use crate::args::{BenchArgs, BenchTask};
-use crate::fk::parse_q;
+use crate::args::BenchArgs;
 use crate::progress::Progress;
-use crate::report::{self, CliError};
+use crate::report::{self, CliError, Outcome};
+use crate::solve::clamp_seed;
 
 #[derive(Serialize)]
 struct TimeJson {
@@ -44,6 +46,8 @@ struct SolutionJson<'a> {
 #[derive(Serialize)]
 struct BenchJson<'a> {
     n: usize,
+    /// Targets not solved within the tolerance and the budget.
+    failed: usize,
     success_rate: f64,
     time_us: TimeJson,
     solutions: Vec<SolutionJson<'a>>,
@@ -59,13 +63,10 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
 }
 
 /// Runs `jointly bench`.
-pub fn run(args: &BenchArgs) -> Result<(), CliError> {
-    let task = args.task.map(|t| match t {
-        BenchTask::Pose => TaskKind::Pose,
-        BenchTask::Position => TaskKind::Position,
-    });
-    let loaded = args.model.load_with_task(task)?;
+pub fn run(args: &BenchArgs) -> Result<Outcome, CliError> {
+    let loaded = args.model.load()?;
     let model = Arc::new(loaded.model);
+    report::warn_all(model.warnings());
     let task = model.task_kind();
     let (targets, source) = match &args.targets {
         Some(file) => (
@@ -75,57 +76,42 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
                 std::path::Path::new(file),
                 task == TaskKind::Position,
             )
-            .map_err(|e| CliError(e.to_string()))?,
+            .map_err(|e| CliError::new(e.to_string()))?,
             file.clone(),
         ),
-        None => {
-            if args.n == 0 {
-                return Err(CliError("--n must be at least 1".into()));
-            }
-            (
-                random_reachable_targets(&model, args.n, args.rng_seed)?,
-                format!("random reachable, rng seed {}", args.rng_seed),
-            )
-        }
+        None => (
+            random_reachable_targets(&model, args.n, args.rng_seed)?,
+            format!("random reachable, rng seed {}", args.rng_seed),
+        ),
     };
     let seed = match &args.seed_q {
-        Some(s) => {
-            parse_q(Some(s), model.chain()).map_err(|e| CliError(e.0.replace("--q", "--seed-q")))?
+        Some(v) => {
+            let mut q = report::posture("--seed-q", &v.0, model.chain())?;
+            report::warn_all(&clamp_seed(&model, &mut q));
+            q
         }
         None => mid_range(&model),
     };
-    if args.timeout_us == 0 {
-        return Err(CliError("--timeout-us must be at least 1".into()));
-    }
     let settings = Settings::default();
     let global = GlobalSettings {
         budget: Budget::Time(args.timeout_us),
         rng_seed: args.rng_seed,
         ..GlobalSettings::default()
     };
-    let mut pool = rayon::ThreadPoolBuilder::new();
-    if let Some(k) = args.threads {
-        if k == 0 {
-            return Err(CliError("--threads must be at least 1".into()));
-        }
-        pool = pool.num_threads(k);
-    }
-    let pool = pool
-        .build()
-        .map_err(|e| CliError(format!("cannot start the worker threads: {e}")))?;
-    let threads = pool.current_num_threads();
+    let threads = args.threads.unwrap_or_else(|| {
+        std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
+    });
     let progress = Progress::new(targets.len() as u64, "bench");
     let wall = Instant::now();
-    let results: Result<Vec<GlobalReport>, jointly::core::Error> = pool.install(|| {
-        solve_batch(
-            &model,
-            &targets,
-            Seeds::Same(&seed),
-            global,
-            settings,
-            &|| progress.inc(),
-        )
-    });
+    let results: Result<Vec<GlobalReport>, jointly::core::Error> = solve_batch_on_threads(
+        threads,
+        &model,
+        &targets,
+        Seeds::Same(&seed),
+        global,
+        settings,
+        &|| progress.inc(),
+    );
     let wall = wall.elapsed();
     progress.finish();
     let results = results?;
@@ -144,6 +130,7 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
     if args.json {
         let out = BenchJson {
             n,
+            failed: n - ok,
             success_rate,
             time_us: time,
             solutions: results
@@ -157,8 +144,9 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
                 })
                 .collect(),
         };
-        let text = serde_json::to_string(&out).map_err(|e| CliError(e.to_string()))?;
-        return report::print(&format!("{text}\n"));
+        let text = jointly::eval::output::to_json(&out, false)?;
+        report::print(&format!("{text}\n"))?;
+        return Ok(Outcome::Done);
     }
     let iters: Vec<usize> = results.iter().map(|r| r.iterations).collect();
     let restarts: Vec<usize> = results.iter().map(|r| r.restarts).collect();
@@ -202,5 +190,6 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
         wall.as_secs_f64(),
         n as f64 / wall.as_secs_f64().max(1e-12)
     );
-    report::print(&s)
+    report::print(&s)?;
+    Ok(Outcome::Done)
 }

@@ -1,5 +1,6 @@
-//! `jointly compare <model> [--solvers …] --out DIR`: every built-in
-//! trajectory in the three planes; a Table I-style Markdown table, CSVs and plots.
+//! `jointly compare <model> [--solver …] --out DIR`: every built-in
+//! trajectory in the three planes; a Table I-style Markdown table, CSVs and
+//! plots; exit 3 when some point did not converge.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -9,15 +10,17 @@ use jointly::eval::output::{compare_markdown, write_compare};
 
 use crate::args::CompareArgs;
 use crate::progress::Progress;
-use crate::report::{self, CliError};
+use crate::report::{self, CliError, Outcome};
+use crate::summary;
 
 /// Runs `jointly compare`.
-pub fn run(args: &CompareArgs) -> Result<(), CliError> {
+pub fn run(args: &CompareArgs) -> Result<Outcome, CliError> {
     let loaded = args.model.load()?;
     let model = Arc::new(loaded.model);
-    let config = args.settings.settings()?;
-    let spec = args.experiment.spec();
-    let solvers: Vec<_> = args.solvers.0.iter().map(|k| k.spec(&config)).collect();
+    report::warn_all(model.warnings());
+    let config = args.settings.config();
+    let spec = args.experiment.spec(loaded.experiment.size);
+    let solvers: Vec<_> = args.solver.0.iter().map(|k| k.spec(&config)).collect();
     let total = (Experiment::ALL.len() * 3 * solvers.len() * spec.points) as u64;
     let bar = Progress::new(total, "compare");
     let results = run_all(
@@ -27,19 +30,47 @@ pub fn run(args: &CompareArgs) -> Result<(), CliError> {
         config.settings,
         &spec,
         &mut || bar.inc(),
-    )
-    .map_err(|e| CliError(e.to_string()))?;
+    )?;
     bar.finish();
-    let table = format!(
-        "# {}: solver comparison\n{}",
+    let mut table = format!(
+        "# {}: solver comparison (size {} m, {} points per trajectory)\n{}",
         model.name(),
+        spec.size,
+        spec.points,
         compare_markdown(&results)
     );
-    write_compare(Path::new(&args.out), &model, &results, &table)
-        .map_err(|e| CliError(e.to_string()))?;
+    let mut failed = 0;
+    let mut lines = Vec::new();
+    for r in &results {
+        for (plane, _, run) in &r.runs {
+            let n = run.failed_points();
+            if n > 0 {
+                failed += n;
+                lines.push(format!(
+                    "{} {} {}: {}",
+                    r.solver.label(),
+                    r.experiment.as_str(),
+                    plane.as_str(),
+                    summary::convergence(&run.data)
+                ));
+            }
+        }
+    }
+    if !lines.is_empty() {
+        table.push_str("\nNot converged:\n\n");
+        for l in &lines {
+            table.push_str(&format!("* {l}\n"));
+        }
+        if let Some(note) = summary::shape_note(model.name(), "circle or square", spec.size, failed)
+        {
+            table.push_str(&format!("\n{note}\n"));
+        }
+    }
+    write_compare(Path::new(&args.out), &model, &results, &table)?;
     crate::view::write_viewers(&args.model, Path::new(&args.out))?;
     report::print(&format!(
         "{table}\nresults, CSVs, plots and 3-D viewers (index.html) in {}\n",
         args.out
-    ))
+    ))?;
+    Ok(Outcome::from_failures(failed))
 }

@@ -1,64 +1,41 @@
 //! `jointly fk <model> [--q a,b,…] [--json]`: the tip pose and the geometric
 //! Jacobian (rows vx vy vz wx wy wz at the tip origin, base axes).
+//!
+//! `--q` has one value per variable of q; with `--mimic eliminate` the
+//! eliminated mimic joints are not variables, but the output still lists
+//! every movable joint of the chain with its value (computed from its
+//! source). The Jacobian's columns are the variables.
 
 use std::fmt::Write;
 
-use jointly::core::Chain;
 use serde::Serialize;
 
 use crate::args::FkArgs;
-use crate::report::{self, CliError, num};
+use crate::report::{self, CliError, Outcome, num};
 
 /// The `--json` output, keys in this order.
 #[derive(Serialize)]
 struct FkJson<'a> {
-    joints: &'a [&'a str],
+    /// Every movable joint on the chain, base to tip.
+    joints: Vec<&'a str>,
+    /// The value of each joint in `joints` (rad or m).
+    q: &'a [f64],
+    /// The variables of q (what `--q` gives; the Jacobian's columns).
+    variables: Vec<&'a str>,
     position: [f64; 3],
     rotation: &'a [Vec<f64>],
     quaternion: [f64; 4],
     jacobian: &'a [Vec<f64>],
 }
 
-/// Parses `--q`: comma-separated finite numbers, one per variable of q.
-pub fn parse_q(text: Option<&str>, chain: &Chain) -> Result<Vec<f64>, CliError> {
-    let n = chain.dof();
-    let Some(text) = text else {
-        return Ok(vec![0.0; n]);
-    };
-    let names = || chain.variable_names().collect::<Vec<_>>().join(", ");
-    let items: Vec<&str> = if text.trim().is_empty() {
-        Vec::new()
-    } else {
-        text.split(',').map(str::trim).collect()
-    };
-    let mut q = Vec::with_capacity(items.len());
-    for (i, item) in items.iter().enumerate() {
-        let v: f64 = item
-            .parse()
-            .map_err(|_| CliError(format!("--q: item {} '{item}' is not a number", i + 1)))?;
-        if !v.is_finite() {
-            return Err(CliError(format!(
-                "--q: item {} '{item}' is not a finite number",
-                i + 1
-            )));
-        }
-        q.push(v);
-    }
-    if q.len() != n {
-        return Err(CliError(format!(
-            "--q has {} values, expected {n} (joints: {})",
-            q.len(),
-            names()
-        )));
-    }
-    Ok(q)
-}
-
 /// Runs `jointly fk`.
-pub fn run(args: &FkArgs) -> Result<(), CliError> {
+pub fn run(args: &FkArgs) -> Result<Outcome, CliError> {
     let loaded = args.model.load()?;
-    let chain = &loaded.model.chain();
-    let q = parse_q(args.q.as_deref(), chain)?;
+    let chain = loaded.model.chain();
+    let q = match &args.q {
+        Some(v) => report::posture("--q", &v.0, chain)?,
+        None => vec![0.0; chain.dof()],
+    };
     let mut state = chain.state();
     chain.update(&mut state, &q)?;
     let tip = *state.tip();
@@ -76,20 +53,23 @@ pub fn run(args: &FkArgs) -> Result<(), CliError> {
         .map(|r| (0..3).map(|c| tip.rotation[(r, c)]).collect())
         .collect();
     let pos = [tip.translation.x, tip.translation.y, tip.translation.z];
-    let names: Vec<&str> = chain.variable_names().collect();
-    for w in &loaded.warnings {
-        eprintln!("warning: {w}");
-    }
+    let variables: Vec<&str> = chain.variable_names().collect();
+    let joints: Vec<&str> = chain.joints().iter().map(|j| j.name.as_str()).collect();
+    let values = state.joint_values();
+    report::warn_all(loaded.model.warnings());
     if args.json {
         let v = FkJson {
-            joints: &names,
+            joints,
+            q: values,
+            variables,
             position: pos,
             rotation: &rot,
             quaternion: wxyz,
             jacobian: &rows,
         };
-        let text = serde_json::to_string(&v).map_err(|e| CliError(format!("JSON: {e}")))?;
-        return report::print(&format!("{text}\n"));
+        let text = jointly::eval::output::to_json(&v, false)?;
+        report::print(&format!("{text}\n"))?;
+        return Ok(Outcome::Done);
     }
     let mut out = String::new();
     let _ = writeln!(
@@ -100,12 +80,21 @@ pub fn run(args: &FkArgs) -> Result<(), CliError> {
         chain.tip()
     );
     let _ = writeln!(out, "q:");
-    let width = names.iter().map(|n| n.len()).max().unwrap_or(0);
-    for (v, name) in names.iter().enumerate() {
-        let j = chain.variable_joint(v);
-        let _ = writeln!(out, "  {name:width$}  {}", report::value(&j.kind, q[v]));
+    let width = joints.iter().map(|n| n.chars().count()).max().unwrap_or(0);
+    for (j, v) in chain.joints().iter().zip(values) {
+        let note = if chain.variable_index(&j.name).is_none() {
+            "  (eliminated mimic, from its source)"
+        } else {
+            ""
+        };
+        let _ = writeln!(
+            out,
+            "  {:width$}  {}{note}",
+            j.name,
+            report::value(&j.kind, *v)
+        );
     }
-    let _ = writeln!(out, "position: {}", report::vec3(&pos));
+    let _ = writeln!(out, "position (m): {}", report::vec3(&pos));
     let _ = writeln!(out, "quaternion (w, x, y, z): {}", report::vec3(&wxyz));
     let _ = writeln!(out, "rotation:");
     for r in &rot {
@@ -113,12 +102,13 @@ pub fn run(args: &FkArgs) -> Result<(), CliError> {
     }
     let _ = writeln!(
         out,
-        "jacobian (rows vx vy vz wx wy wz; columns {}):",
-        names.join(", ")
+        "jacobian (rows vx vy vz in m/rad, wx wy wz in rad/rad; columns {}):",
+        variables.join(", ")
     );
     for (label, r) in ["vx", "vy", "vz", "wx", "wy", "wz"].iter().zip(&rows) {
         let cells: Vec<String> = r.iter().map(|x| format!("{:>10}", num(*x))).collect();
         let _ = writeln!(out, "  {label} {}", cells.join(" "));
     }
-    report::print(&out)
+    report::print(&out)?;
+    Ok(Outcome::Done)
 }

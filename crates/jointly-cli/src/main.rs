@@ -1,11 +1,17 @@
 //! `jointly`: load, check and run coupled-joint robot models from the
 //! command line.
 //!
-//! Every error is printed as ONE line `jointly: <message>` on stderr with
-//! exit code 1; usage errors are clap's (exit code 2). One file per
-//! subcommand: `check.rs`, `fk.rs`, `solve.rs`, `track.rs`, `compare.rs`,
-//! `reproduce.rs`; shared arguments in `args.rs`, printing
-//! helpers in `report.rs`.
+//! Exit codes: 0 done (every solve converged), 1 error (one line
+//! `jointly: <message>` on stderr naming the file, line or item), 2 usage
+//! error (a bad argument, in clap's style `error: …`), 3 some solve did not
+//! converge (`solve`, `track`, `compare`, `reproduce`; `--allow-failures`
+//! gives 0). Never a panic, also when stdout or stderr cannot be written.
+//!
+//! One file per subcommand: `check.rs`, `fk.rs`, `solve.rs`, `track.rs`,
+//! `compare.rs`, `reproduce.rs`, `bench.rs`, `view.rs`; the arguments and their bounds
+//! in `args.rs`; the error type, the standard streams and the number
+//! formats in `report.rs`; the progress bar in `progress.rs`; what `track`
+//! and `compare` say about points that did not converge in `summary.rs`.
 #![forbid(unsafe_code)]
 
 mod args;
@@ -17,6 +23,7 @@ mod progress;
 mod report;
 mod reproduce;
 mod solve;
+mod summary;
 mod track;
 mod view;
 
@@ -25,21 +32,53 @@ use std::process::ExitCode;
 use clap::Parser;
 
 use args::{Cli, Command};
-use report::CliError;
+use report::{CliError, Outcome, eprint_line};
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
-    match run(&cli) {
-        Ok(()) => ExitCode::SUCCESS,
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
         Err(e) => {
-            eprintln!("jointly: {e}");
-            ExitCode::from(1)
+            // Help and version go to stdout (exit 0), usage errors to
+            // stderr (exit 2); a failed write is not a panic.
+            let _ = e.print();
+            return ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2));
+        }
+    };
+    match run(&cli) {
+        Ok(Outcome::Done) => ExitCode::SUCCESS,
+        Ok(Outcome::NotConverged) => {
+            if allow_failures(&cli) {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::from(3)
+            }
+        }
+        Err(e @ CliError::Usage(_)) => {
+            eprint_line(&format!(
+                "error: {e}\n\nFor more information, try '--help'."
+            ));
+            ExitCode::from(e.exit_code())
+        }
+        Err(e) => {
+            eprint_line(&format!("jointly: {e}"));
+            ExitCode::from(e.exit_code())
         }
     }
 }
 
+/// `--allow-failures` of the subcommands that have it.
+fn allow_failures(cli: &Cli) -> bool {
+    match &cli.command {
+        Command::Solve(a) => a.allow_failures,
+        Command::Track(a) => a.allow_failures,
+        Command::Compare(a) => a.allow_failures,
+        Command::Reproduce(a) => a.allow_failures,
+        Command::Check(_) | Command::Fk(_) | Command::Bench(_) | Command::View(_) => false,
+    }
+}
+
 /// Dispatches to the subcommand (add new subcommands here, one file each).
-fn run(cli: &Cli) -> Result<(), CliError> {
+fn run(cli: &Cli) -> Result<Outcome, CliError> {
     match &cli.command {
         Command::Check(a) => check::run(a),
         Command::Fk(a) => fk::run(a),

@@ -1,74 +1,156 @@
-//! Printing helpers and the CLI error type.
+//! The CLI's error type, its outcome, the standard streams and the number
+//! formats of its reports.
+//!
+//! * Errors are one line: `jointly: <message>` (exit 1), or a usage error
+//!   in clap's style `error: <message>` (exit 2) for a bad argument.
+//! * stdout: a closed pipe (`| head`) is not an error; a full disk
+//!   (`>/dev/full`) or a closed stdout (`>&-`) is (exit 1): output is never
+//!   lost silently.
+//! * stderr: warnings and errors never panic when stderr cannot be written
+//!   (`2>/dev/full`); they are then lost, the exit code still says what
+//!   happened.
 
 use std::fmt;
 use std::io::Write;
 
-use jointly::core::{JointKind, Limits};
+use jointly::core::format::compact;
+use jointly::core::{Chain, JointKind, Limits};
 
-/// An error of the CLI: one line, printed as `jointly: <message>`.
+/// An error of the CLI.
 #[derive(Debug)]
-pub struct CliError(pub String);
+pub enum CliError {
+    /// A bad command-line argument (exit 2), e.g. `--q` with the wrong
+    /// count for the model.
+    Usage(String),
+    /// Anything else (exit 1): a bad file, a model error, a failed write.
+    Failed(String),
+}
+
+impl CliError {
+    /// A usage error (exit 2).
+    pub fn usage(message: impl Into<String>) -> Self {
+        Self::Usage(message.into())
+    }
+    /// An error (exit 1).
+    pub fn new(message: impl Into<String>) -> Self {
+        Self::Failed(message.into())
+    }
+    /// The exit code: 2 for usage errors, 1 otherwise.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            Self::Usage(_) => 2,
+            Self::Failed(_) => 1,
+        }
+    }
+}
 
 impl fmt::Display for CliError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let one: Vec<&str> = self.0.split_whitespace().collect();
+        let (Self::Usage(m) | Self::Failed(m)) = self;
+        let one: Vec<&str> = m.split_whitespace().collect();
         f.write_str(&one.join(" "))
     }
 }
 
-impl From<jointly::urdf::LoadError> for CliError {
-    fn from(e: jointly::urdf::LoadError) -> Self {
-        Self(e.to_string())
+macro_rules! failed_from {
+    ($($t:ty),+) => {
+        $(impl From<$t> for CliError {
+            fn from(e: $t) -> Self {
+                Self::Failed(e.to_string())
+            }
+        })+
+    };
+}
+
+failed_from!(
+    jointly::urdf::LoadError,
+    jointly::core::Error,
+    jointly::core::ModelError,
+    jointly::core::SolveError,
+    jointly::eval::experiment::ExperimentError,
+    jointly::eval::files::FileError
+);
+
+/// How a command ended when it did not fail.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outcome {
+    /// Every solve converged (or the command solves nothing): exit 0.
+    Done,
+    /// Some solve did not converge: exit 3 (0 with `--allow-failures`).
+    NotConverged,
+}
+
+impl Outcome {
+    /// `Done` when `failed == 0`.
+    pub fn from_failures(failed: usize) -> Self {
+        if failed == 0 {
+            Self::Done
+        } else {
+            Self::NotConverged
+        }
     }
 }
 
-impl From<jointly::core::Error> for CliError {
-    fn from(e: jointly::core::Error) -> Self {
-        Self(e.to_string())
+/// True when fd 1 is the `/dev/null` that the Rust runtime opens (read and
+/// write) in place of a stdout that was closed at start (`>&-`); a
+/// redirect `>/dev/null` opens it write-only and is not reported. Linux
+/// only (elsewhere: false).
+fn stdout_was_closed() -> bool {
+    if !cfg!(target_os = "linux") {
+        return false;
     }
+    let Ok(link) = std::fs::read_link("/proc/self/fd/1") else {
+        return false;
+    };
+    if link != std::path::Path::new("/dev/null") {
+        return false;
+    }
+    let Ok(info) = std::fs::read_to_string("/proc/self/fdinfo/1") else {
+        return false;
+    };
+    info.lines()
+        .find_map(|l| l.strip_prefix("flags:"))
+        .and_then(|f| u32::from_str_radix(f.trim(), 8).ok())
+        .is_some_and(|flags| flags & 0o3 == 0o2)
 }
 
-impl From<jointly::core::ModelError> for CliError {
-    fn from(e: jointly::core::ModelError) -> Self {
-        Self(e.to_string())
-    }
-}
-
-impl From<jointly::core::SolveError> for CliError {
-    fn from(e: jointly::core::SolveError) -> Self {
-        Self(e.to_string())
-    }
-}
-
-impl From<jointly::eval::experiment::ExperimentError> for CliError {
-    fn from(e: jointly::eval::experiment::ExperimentError) -> Self {
-        Self(e.to_string())
-    }
-}
-
-impl From<std::io::Error> for CliError {
-    fn from(e: std::io::Error) -> Self {
-        Self(format!("cannot write the output: {e}"))
-    }
-}
-
-/// Writes `text` to stdout; a closed pipe (`| head`) is not an error.
+/// Writes `text` to stdout. A closed pipe (`| head`) is not an error.
+///
+/// # Errors
+/// stdout closed, or the write fails (a full disk).
 pub fn print(text: &str) -> Result<(), CliError> {
+    if stdout_was_closed() {
+        return Err(CliError::new(
+            "cannot write the output: standard output is closed",
+        ));
+    }
     let mut out = std::io::stdout().lock();
-    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Ok(()) => Ok(()),
         Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-        r => Ok(r?),
+        Err(e) => Err(CliError::new(format!("cannot write the output: {e}"))),
     }
 }
 
-/// A compact number: up to 6 decimals, trailing zeros removed.
-pub fn num(v: f64) -> String {
-    if v.is_infinite() {
-        return if v > 0.0 { "inf".into() } else { "-inf".into() };
+/// Writes one line to stderr; never fails (a full or closed stderr loses
+/// the line).
+pub fn eprint_line(line: &str) {
+    let mut err = std::io::stderr().lock();
+    let _ = writeln!(err, "{line}");
+    let _ = err.flush();
+}
+
+/// Writes `warning: <w>` lines to stderr.
+pub fn warn_all<W: fmt::Display>(warnings: &[W]) {
+    for w in warnings {
+        eprint_line(&format!("warning: {w}"));
     }
-    let s = format!("{v:.6}");
-    let s = s.trim_end_matches('0').trim_end_matches('.').to_string();
-    if s == "-0" { "0".into() } else { s }
+}
+
+/// A compact number (the core's [`compact`]: up to 6 decimals; callers
+/// never pass infinities, see [`limits`]).
+pub fn num(v: f64) -> String {
+    compact(v)
 }
 
 /// `[x, y, z]` with compact numbers.
@@ -77,23 +159,23 @@ pub fn vec3(v: &[f64]) -> String {
     format!("[{}]", parts.join(", "))
 }
 
-/// Position and velocity limits, degrees for angular joints.
+/// Position and velocity limits, degrees for angular joints; one-sided and
+/// missing bounds in words (never `inf`).
 pub fn limits(kind: &JointKind, l: &Limits) -> String {
     let (scale, unit, vunit) = if kind.is_angular() {
         (180.0 / std::f64::consts::PI, "°", "°/s")
     } else {
         (1.0, " m", " m/s")
     };
-    let mut s = if l.is_bounded() {
-        format!(
+    let mut s = match (l.lower.is_finite(), l.upper.is_finite()) {
+        (true, true) => format!(
             "[{}{unit}, {}{unit}]",
             num(l.lower * scale),
             num(l.upper * scale)
-        )
-    } else if l.lower.is_infinite() && l.upper.is_infinite() {
-        "unlimited".to_string()
-    } else {
-        format!("[{}, {}]", num(l.lower * scale), num(l.upper * scale))
+        ),
+        (false, false) => "unlimited".to_string(),
+        (true, false) => format!("≥ {}{unit}", num(l.lower * scale)),
+        (false, true) => format!("≤ {}{unit}", num(l.upper * scale)),
     };
     if l.velocity.is_finite() {
         s.push_str(&format!(", velocity {}{vunit}", num(l.velocity * scale)));
@@ -110,21 +192,43 @@ pub fn value(kind: &JointKind, v: f64) -> String {
     }
 }
 
-/// Parses a comma-separated list of finite numbers for `flag`; errors name
-/// the flag and the bad item.
-pub fn parse_list(flag: &str, text: &str) -> Result<Vec<f64>, CliError> {
+/// Parses a comma-separated list of finite numbers; errors name the bad
+/// item (1-based). An empty text is an empty list.
+///
+/// # Errors
+/// The first item that is not a finite number (a message for clap, which
+/// prefixes the flag and makes it a usage error).
+pub fn parse_list(text: &str) -> Result<Vec<f64>, String> {
+    if text.trim().is_empty() {
+        return Ok(Vec::new());
+    }
     let mut v = Vec::new();
     for (i, item) in text.split(',').map(str::trim).enumerate() {
         let x: f64 = item
             .parse()
-            .map_err(|_| CliError(format!("{flag}: item {} '{item}' is not a number", i + 1)))?;
+            .map_err(|_| format!("item {} '{item}' is not a number", i + 1))?;
         if !x.is_finite() {
-            return Err(CliError(format!(
-                "{flag}: item {} '{item}' is not a finite number",
-                i + 1
-            )));
+            return Err(format!("item {} '{item}' is not a finite number", i + 1));
         }
         v.push(x);
     }
     Ok(v)
+}
+
+/// Checks a posture given on the command line (`--q`, `--seed-q`): one
+/// value per variable of `chain`.
+///
+/// # Errors
+/// A usage error naming the flag, the counts and the variables.
+pub fn posture(flag: &str, values: &[f64], chain: &Chain) -> Result<Vec<f64>, CliError> {
+    let n = chain.dof();
+    if values.len() != n {
+        let names: Vec<&str> = chain.variable_names().collect();
+        return Err(CliError::usage(format!(
+            "{flag} has {} values, expected {n} (joints: {})",
+            values.len(),
+            names.join(", ")
+        )));
+    }
+    Ok(values.to_vec())
 }

@@ -1,5 +1,7 @@
 //! `jointly reproduce harmony [--json] [--out DIR]`: the paper's Table I for
 //! every solver, beside the paper's numbers; Fig. 4 plots with `--out`.
+//! Harmony converges at every point with every solver; a row that does not
+//! is reported under its block and the exit code is 3.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -7,19 +9,21 @@ use std::time::Instant;
 
 use jointly::SolverKind;
 use jointly::eval::experiment::{Experiment, run_all};
-use jointly::eval::output::{table_markdown, table_rows, write_compare};
+use jointly::eval::output::{table_markdown, table_rows, to_json, write_compare};
 
 use crate::args::ReproduceArgs;
 use crate::progress::Progress;
-use crate::report::{self, CliError};
+use crate::report::{self, CliError, Outcome};
 
 /// Runs `jointly reproduce`.
-pub fn run(args: &ReproduceArgs) -> Result<(), CliError> {
+pub fn run(args: &ReproduceArgs) -> Result<Outcome, CliError> {
     let start = Instant::now();
     let loaded = jointly::urdf::load("harmony", &jointly::urdf::LoadOptions::default())?;
     let model = Arc::new(loaded.model);
-    let config = args.settings.settings()?;
-    let spec = args.experiment.spec();
+    report::warn_all(model.warnings());
+    let config = args.settings.config();
+    // Table I is the paper's 15 cm, whatever the model file says.
+    let spec = args.experiment.spec(None);
     let solvers: Vec<_> = SolverKind::all().iter().map(|k| k.spec(&config)).collect();
     let total = (Experiment::ALL.len() * 3 * solvers.len() * spec.points) as u64;
     let bar = Progress::new(total, "reproduce");
@@ -30,13 +34,16 @@ pub fn run(args: &ReproduceArgs) -> Result<(), CliError> {
         config.settings,
         &spec,
         &mut || bar.inc(),
-    )
-    .map_err(|e| CliError(e.to_string()))?;
+    )?;
     bar.finish();
     let rows = table_rows(&model, &results);
+    let failed: usize = rows.iter().map(|r| r.failed_points).sum();
     if args.json {
-        let text = serde_json::to_string(&serde_json::json!({ "rows": rows }))
-            .map_err(|e| CliError(e.to_string()))?;
+        #[derive(serde::Serialize)]
+        struct Rows<'a> {
+            rows: &'a [jointly::eval::output::TableRow],
+        }
+        let text = to_json(&Rows { rows: &rows }, false)?;
         report::print(&format!("{text}\n"))?;
     } else {
         let table = format!(
@@ -45,22 +52,26 @@ pub fn run(args: &ReproduceArgs) -> Result<(), CliError> {
             model.name(),
             table_markdown(&rows)
         );
+        let converged = if failed == 0 {
+            "every point of every run converged".to_string()
+        } else {
+            format!("{failed} points did not converge (see under the tables)")
+        };
         report::print(&format!(
-            "{table}\n({} trajectory points per run, {:.2} s)\n",
+            "{table}\n({} trajectory points per run, {:.2} s; {converged})\n",
             spec.points,
             start.elapsed().as_secs_f64()
         ))?;
     }
     if let Some(out) = &args.out {
         let table = table_markdown(&rows);
-        write_compare(Path::new(out), &model, &results, &table)
-            .map_err(|e| CliError(e.to_string()))?;
+        write_compare(Path::new(out), &model, &results, &table)?;
         crate::view::write_viewers(&crate::view::named("harmony"), Path::new(out))?;
         if !args.json {
             report::print(&format!(
-                "CSVs, plots (Fig. 4: constraint-*.svg/png) and 3-D viewers (index.html) in {out}\n"
+                "CSVs, plots (Fig. 4: constraint-<k>-<name>.svg/png) and 3-D viewers (index.html) in {out}\n"
             ))?;
         }
     }
-    Ok(())
+    Ok(Outcome::from_failures(failed))
 }

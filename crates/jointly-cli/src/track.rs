@@ -1,54 +1,72 @@
-//! `jointly track <model> --trajectory circle|square|FILE.csv … --solver a,b --out DIR`.
+//! `jointly track <model> --trajectory circle|square|FILE.csv … --solver a,b
+//! --out DIR`: writes `DIR/target.csv`, `DIR/<solver>.csv` (every joint and
+//! a last column `status`) and `DIR/metrics.json`; exit 3 when some point
+//! did not converge.
+//!
+//! The built-in shapes start at the home tip position and, for a pose task,
+//! hold the home tip orientation; a CSV trajectory may carry an orientation
+//! per row. Each solver gets the trajectory's own time step (its velocity
+//! bounds then apply).
 
+use std::fmt::Write;
 use std::path::Path;
 use std::sync::Arc;
 
-use jointly::eval::output::{RunRow, write_track};
+use jointly::eval::experiment::{holds_orientation, home_orientation, home_position};
+use jointly::eval::output::{RunRow, TrackMetrics, cell, to_json, write_track};
 use jointly::eval::runner::track;
 use jointly::eval::trajectory::{Shape, TrajectorySpec, generate};
 
-use crate::args::TrackArgs;
+use crate::args::{DEFAULT_SIZE, TrackArgs};
 use crate::progress::Progress;
-use crate::report::{self, CliError};
+use crate::report::{self, CliError, Outcome};
+use crate::summary;
 
 /// Runs `jointly track`.
-pub fn run(args: &TrackArgs) -> Result<(), CliError> {
+pub fn run(args: &TrackArgs) -> Result<Outcome, CliError> {
     let loaded = args.model.load()?;
     let model = Arc::new(loaded.model);
-    let trajectory = match args.trajectory.as_str() {
-        "circle" | "square" => {
-            let shape = if args.trajectory == "circle" {
-                Shape::Circle
-            } else {
-                Shape::Square
-            };
-            let start = jointly::eval::experiment::home_position(&model)?;
-            let mut spec = TrajectorySpec::new(shape, args.plane, start)
+    report::warn_all(model.warnings());
+    let builtin = match args.trajectory.as_str() {
+        "circle" => Some(Shape::Circle),
+        "square" => Some(Shape::Square),
+        _ => None,
+    };
+    let size = args.size.or(loaded.experiment.size).unwrap_or(DEFAULT_SIZE);
+    let trajectory = match builtin {
+        Some(shape) => {
+            let mut spec = TrajectorySpec::new(shape, args.plane, home_position(&model)?)
                 .with_speed(args.speed)
-                .with_seed(args.seed);
-            spec.size = args.size;
+                .with_seed(args.rng_seed);
+            spec.size = size;
             if let Some(p) = args.points {
                 spec.points = p;
             }
             if let Some(d) = args.duration {
                 spec.duration = d;
             }
-            if let Some(c) = &args.center {
-                let v = report::parse_list("--center", c)?;
-                if v.len() != 3 {
-                    return Err(CliError(format!(
-                        "--center has {} values, expected 3 (x,y,z)",
-                        v.len()
-                    )));
-                }
-                spec.center = Some([v[0], v[1], v[2]]);
+            spec.center = args.center;
+            if holds_orientation(&model) {
+                spec = spec.with_orientation(home_orientation(&model)?);
             }
-            generate(&spec).map_err(|e| CliError(format!("trajectory: {e}")))?
+            generate(&spec).map_err(|e| CliError::new(e.to_string()))?
         }
-        file => jointly::eval::csv::read_trajectory(Path::new(file))
-            .map_err(|e| CliError(e.to_string()))?,
+        None => {
+            if args.trajectory.trim().is_empty() {
+                return Err(CliError::usage(
+                    "--trajectory is empty: give circle, square or a CSV file",
+                ));
+            }
+            if args.points.is_some() || args.duration.is_some() || args.center.is_some() {
+                crate::report::eprint_line(
+                    "warning: --points, --duration and --center shape the built-in trajectories only; the CSV file's samples are used as given",
+                );
+            }
+            jointly::eval::csv::read_trajectory(Path::new(&args.trajectory))
+                .map_err(|e| CliError::new(e.to_string()))?
+        }
     };
-    let config = args.settings.settings()?;
+    let config = args.settings.config();
     let solvers = &args.solver.0;
     let bar = Progress::new((trajectory.len() * solvers.len()) as u64, "track");
     let mut runs = Vec::new();
@@ -62,27 +80,55 @@ pub fn run(args: &TrackArgs) -> Result<(), CliError> {
         )?);
     }
     bar.finish();
-    write_track(Path::new(&args.out), &model, &trajectory, &runs)
-        .map_err(|e| CliError(e.to_string()))?;
+    write_track(Path::new(&args.out), &model, &trajectory, &runs)?;
+    let failed: usize = runs.iter().map(|r| r.failed_points()).sum();
+    let outcome = Outcome::from_failures(failed);
     let rows: Vec<RunRow> = runs
         .iter()
         .map(|r| RunRow::new(r.solver.as_str(), &r.metrics()))
         .collect();
     if args.json {
-        let text = serde_json::to_string(&serde_json::json!({ "runs": rows }))
-            .map_err(|e| CliError(e.to_string()))?;
-        return report::print(&format!("{text}\n"));
+        let text = to_json(
+            &TrackMetrics {
+                points: trajectory.len(),
+                runs: &rows,
+            },
+            false,
+        )?;
+        report::print(&format!("{text}\n"))?;
+        return Ok(outcome);
     }
     let mut s = format!("{} points, results in {}\n", trajectory.len(), args.out);
-    for r in &rows {
+    for (r, run) in rows.iter().zip(&runs) {
         let worst = r
             .constraint_errors_deg
             .values()
             .fold(0.0_f64, |a, &b| a.max(b));
-        s.push_str(&format!(
-            "{:9} I# {} ({})  E3D {:.4} mm  max constraint error {:.3e}  S_M {:.4}\n",
-            r.solver, r.iterations_median, r.iterations_iqr, r.e3d_mm, worst, r.smoothness
-        ));
+        let _ = write!(
+            s,
+            "{:9} I# {} ({})  E3D {} mm",
+            r.solver,
+            cell(r.iterations_median),
+            cell(r.iterations_iqr),
+            cell(r.e3d_mm)
+        );
+        if let (Some(max), Some(rms)) = (r.orientation_error_max_deg, r.orientation_error_rms_deg) {
+            let _ = write!(s, "  orientation max {}° RMS {}°", cell(max), cell(rms));
+        }
+        let _ = writeln!(
+            s,
+            "  max constraint error {} (° or m)  S_M {} rad/s²",
+            cell(worst),
+            cell(r.smoothness)
+        );
+        let _ = writeln!(s, "          {}", summary::convergence(&run.data));
     }
-    report::print(&s)
+    if let Some(shape) = builtin
+        && let Some(note) = summary::shape_note(model.name(), shape.as_str(), size, failed)
+    {
+        s.push_str(&note);
+        s.push('\n');
+    }
+    report::print(&s)?;
+    Ok(outcome)
 }

@@ -9,7 +9,7 @@ use clap::Args;
 use jointly_view::SceneOptions;
 
 use crate::args::ModelArgs;
-use crate::report::{self, CliError};
+use crate::report::{self, CliError, Outcome};
 
 /// `jointly view`.
 #[derive(Debug, Args)]
@@ -37,18 +37,22 @@ fn package_paths(items: &[String]) -> Result<Vec<(String, PathBuf)>, CliError> {
                 if Path::new(dir).is_dir() {
                     Ok((name.to_string(), PathBuf::from(dir)))
                 } else {
-                    Err(CliError(format!(
+                    Err(CliError::usage(format!(
                         "--package-path {s}: '{dir}' is not a directory"
                     )))
                 }
             }
-            _ => Err(CliError(format!("--package-path '{s}': expected NAME=DIR"))),
+            _ => Err(CliError::usage(format!(
+                "--package-path '{s}': expected NAME=DIR"
+            ))),
         })
         .collect()
 }
 
-/// Runs `jointly view`. Nothing is written unless the whole page was built.
-pub fn run(args: &ViewArgs) -> Result<(), CliError> {
+/// Runs `jointly view`. Nothing is written unless the whole page was built;
+/// the page is written atomically (a temporary file renamed over `--out`,
+/// which replaces a symlink there instead of following it).
+pub fn run(args: &ViewArgs) -> Result<Outcome, CliError> {
     let options = SceneOptions {
         package_paths: package_paths(&args.package_path)?,
     };
@@ -60,12 +64,18 @@ pub fn run(args: &ViewArgs) -> Result<(), CliError> {
         args.run.as_deref().map(Path::new),
         &options,
     )
-    .map_err(|e| CliError(e.to_string()))?;
-    for w in &page.warnings {
-        eprintln!("warning: {w}");
-    }
-    std::fs::write(&args.out, &page.html)
-        .map_err(|e| CliError(format!("cannot write {}: {e}", args.out)))?;
+    .map_err(|e| CliError::new(e.to_string()))?;
+    report::warn_all(&page.warnings);
+    let out = Path::new(&args.out);
+    let name = out
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .ok_or_else(|| CliError::usage(format!("--out '{}' is not a file name", args.out)))?;
+    let dir = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    jointly::eval::files::OutDir::create(dir)?.write(&name, page.html.as_bytes())?;
     report::print(&format!(
         "{}: {} links, {} sample{}, {:.0} KiB\n",
         args.out,
@@ -73,7 +83,8 @@ pub fn run(args: &ViewArgs) -> Result<(), CliError> {
         page.samples,
         if page.samples == 1 { "" } else { "s" },
         page.html.len() as f64 / 1024.0
-    ))
+    ))?;
+    Ok(Outcome::Done)
 }
 
 /// A model by name (shipped or a path) without overrides.
@@ -83,6 +94,7 @@ pub fn named(model: &str) -> ModelArgs {
         base: None,
         tip: None,
         mimic: None,
+        task: None,
     }
 }
 
@@ -97,9 +109,7 @@ pub fn write_viewers(model: &ModelArgs, out: &Path) -> Result<(), CliError> {
         &loaded.robot,
         &SceneOptions::default(),
     )
-    .map_err(|e| CliError(e.to_string()))?;
-    for w in &warnings {
-        eprintln!("warning: {w}");
-    }
+    .map_err(|e| CliError::new(e.to_string()))?;
+    report::warn_all(&warnings);
     Ok(())
 }

@@ -3,47 +3,32 @@
 //! frontal, sagittal and horizontal planes through the home hand position,
 //! tracked by every solver; metrics aggregated over the planes.
 
-use std::fmt;
-use std::str::FromStr;
 use std::sync::Arc;
 
-use jointly_core::Model;
 use jointly_core::solver::Settings;
+use jointly_core::{Model, TaskKind};
 use serde::Serialize;
 
 use crate::metrics::{RunData, RunMetrics};
+use crate::names::named_enum;
 use crate::runner::{Run, SolverName, SolverSpec, track};
 use crate::trajectory::{Plane, Shape, Speed, Trajectory, TrajectorySpec, generate};
 
-/// One of Table I's three blocks.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Experiment {
-    /// Circle, constant speed.
-    CircleConstant,
-    /// Circle, variable speed.
-    CircleVariable,
-    /// Square, constant speed.
-    SquareConstant,
+named_enum! {
+    /// One of Table I's three blocks.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+    #[serde(rename_all = "kebab-case")]
+    pub enum Experiment: "experiment" {
+        /// Circle, constant speed.
+        CircleConstant = "circle-constant",
+        /// Circle, variable speed.
+        CircleVariable = "circle-variable",
+        /// Square, constant speed.
+        SquareConstant = "square-constant",
+    }
 }
 
 impl Experiment {
-    /// The three blocks of Table I, in order.
-    pub const ALL: [Experiment; 3] = [
-        Self::CircleConstant,
-        Self::CircleVariable,
-        Self::SquareConstant,
-    ];
-
-    /// `circle-constant`, `circle-variable`, `square-constant`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Self::CircleConstant => "circle-constant",
-            Self::CircleVariable => "circle-variable",
-            Self::SquareConstant => "square-constant",
-        }
-    }
-
     /// Title as in Table I.
     pub fn title(self) -> &'static str {
         match self {
@@ -60,22 +45,6 @@ impl Experiment {
             Self::CircleVariable => (Shape::Circle, Speed::Variable),
             Self::SquareConstant => (Shape::Square, Speed::Constant),
         }
-    }
-}
-
-impl fmt::Display for Experiment {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.as_str())
-    }
-}
-
-impl FromStr for Experiment {
-    type Err = String;
-    fn from_str(s: &str) -> std::result::Result<Self, String> {
-        Self::ALL
-            .into_iter()
-            .find(|e| e.as_str() == s)
-            .ok_or_else(|| format!("unknown experiment '{s}'"))
     }
 }
 
@@ -110,33 +79,55 @@ impl Default for ExperimentSpec {
 /// The home tip position of a model (the start of every built-in path).
 ///
 /// # Errors
-/// Never for a valid model (the home posture is finite).
+/// Never for a model built by `Model::builder` (its home is finite); the
+/// core's error otherwise.
 pub fn home_position(model: &Model) -> std::result::Result<[f64; 3], jointly_core::SolveError> {
     Ok(model.chain().fk(model.home())?.translation.into())
 }
 
-/// The trajectory of `experiment` in `plane` for `model`.
+/// The home tip orientation of a model as a unit quaternion `[w, x, y, z]`
+/// with `w ≥ 0`: what the built-in paths hold for a pose task.
 ///
 /// # Errors
-/// Invalid sizes in `spec` are reported as a `BadConstraint`-free
-/// [`jointly_core::Error::NonFiniteInput`]-style error by the caller; here
-/// the trajectory error is mapped into a core error naming the field.
+/// As [`home_position`].
+pub fn home_orientation(model: &Model) -> std::result::Result<[f64; 4], jointly_core::SolveError> {
+    let q = model.chain().fk(model.home())?.quaternion();
+    let s = if q.w < 0.0 { -1.0 } else { 1.0 };
+    Ok([s * q.w, s * q.i, s * q.j, s * q.k])
+}
+
+/// True when the model's (first) link task has an orientation part: the
+/// built-in paths are then full poses holding the home orientation.
+pub fn holds_orientation(model: &Model) -> bool {
+    matches!(model.task_kind(), TaskKind::Pose | TaskKind::Orientation)
+}
+
+/// The trajectory of `experiment` in `plane` for `model`: the shape of
+/// `spec` starting at the home tip position (or around `spec.center`), and
+/// holding the home tip orientation when the model's task is a pose.
+///
+/// # Errors
+/// An invalid `spec` ([`TrajectorySpec::validate`]: the message names the
+/// field), or a home posture whose forward kinematics fails
+/// ([`ExperimentError::Solve`]).
 pub fn trajectory(
     model: &Model,
     experiment: Experiment,
     plane: Plane,
     spec: &ExperimentSpec,
-) -> std::result::Result<Trajectory, crate::trajectory::TrajectoryError> {
+) -> std::result::Result<Trajectory, ExperimentError> {
     let (shape, speed) = experiment.shape_speed();
-    let start = home_position(model).unwrap_or([0.0; 3]);
-    let mut t = TrajectorySpec::new(shape, plane, start)
+    let mut t = TrajectorySpec::new(shape, plane, home_position(model)?)
         .with_speed(speed)
         .with_seed(spec.seed);
     t.size = spec.size;
     t.points = spec.points;
     t.duration = spec.duration;
     t.center = spec.center;
-    generate(&t)
+    if holds_orientation(model) {
+        t = t.with_orientation(home_orientation(model)?);
+    }
+    Ok(generate(&t)?)
 }
 
 /// All runs of one experiment for one solver (one per plane).
@@ -158,10 +149,12 @@ impl ExperimentRuns {
     }
 }
 
-/// Runs `experiments` × `solvers` × the three planes.
+/// Runs `experiments` × `solvers` × the three planes. `progress` is called
+/// once per trajectory point solved.
 ///
 /// # Errors
-/// A solver error or an invalid trajectory spec.
+/// An invalid trajectory spec, a solver that cannot be built, or a solve
+/// that fails on its input.
 pub fn run_all(
     model: &Arc<Model>,
     experiments: &[Experiment],
@@ -175,7 +168,7 @@ pub fn run_all(
         let trajs: Vec<(Plane, Trajectory)> = Plane::ALL
             .iter()
             .map(|&p| trajectory(model, experiment, p, spec).map(|t| (p, t)))
-            .collect::<std::result::Result<_, _>>()?;
+            .collect::<std::result::Result<_, ExperimentError>>()?;
         for spec in solvers {
             let mut runs = Vec::new();
             for (plane, traj) in &trajs {
@@ -204,6 +197,13 @@ pub enum ExperimentError {
     /// The home tip position could not be computed.
     #[error(transparent)]
     Solve(#[from] jointly_core::SolveError),
+    /// A result that is not a finite number (refused rather than written as
+    /// `null`).
+    #[error("internal error: the result '{key}' is not a finite number")]
+    NonFinite {
+        /// The key path of the value.
+        key: String,
+    },
     /// Writing an output file failed.
     #[error("{path}: {message}")]
     Io {

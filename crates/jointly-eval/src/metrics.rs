@@ -6,6 +6,8 @@
 //! | `E3D`  | max Euclidean target–reached distance, mm | [`e3d_mm`]                 |
 //! | `Eθ`   | max joint-constraint error, degrees     | [`max_abs`] of the residuals  |
 //! | `S_M`  | Σ over joints of ∫\|d³θ/dt³\| dt, a.u.  | [`smoothness`]                |
+//! | —      | orientation error of a pose task, degrees (ours) | [`max_abs`] and [`rms`] |
+//! | —      | points whose solve did not converge (ours) | counts per status         |
 //!
 //! All functions are pure and take plain data. Error metrics propagate NaN (a
 //! failed solve shows up as NaN instead of being hidden by a `max`).
@@ -93,6 +95,28 @@ pub fn e3d_mm(targets: &[[f64; 3]], reached: &[[f64; 3]]) -> f64 {
 /// ```
 pub fn max_abs(values: &[f64]) -> f64 {
     nan_max(values.iter().map(|v| v.abs()))
+}
+
+/// Root mean square `sqrt(Σ v_k² / n)`; `0` for an empty slice, NaN if any
+/// value is NaN.
+///
+/// # Examples
+/// ```
+/// use jointly_eval::metrics::rms;
+/// assert_eq!(rms(&[3.0, -3.0]), 3.0);
+/// assert_eq!(rms(&[]), 0.0);
+/// ```
+pub fn rms(values: &[f64]) -> f64 {
+    if values.is_empty() {
+        return 0.0;
+    }
+    // Scaled by the largest |v| so that squares cannot overflow.
+    let m = max_abs(values);
+    if m == 0.0 || !m.is_finite() {
+        return m;
+    }
+    let sum: f64 = values.iter().map(|v| (v / m) * (v / m)).sum();
+    m * (sum / values.len() as f64).sqrt()
 }
 
 /// Max of non-negative values, 0 if empty, NaN if any is NaN.
@@ -206,6 +230,36 @@ pub struct RunData {
     /// Joint values per sample (rows = samples, columns = joints), in the units
     /// the smoothness is to be reported in (radians for Table I).
     pub q: Vec<Vec<f64>>,
+    /// Orientation error per sample in degrees (pose targets only; empty
+    /// for position targets).
+    #[serde(default)]
+    pub orientation_errors: Vec<f64>,
+    /// How each sample's solve ended (`converged`, `max_iterations`, …, the
+    /// names of `jointly_core::solver::Status::as_str`); may be empty for
+    /// data that has none.
+    #[serde(default)]
+    pub statuses: Vec<String>,
+}
+
+impl RunData {
+    /// Samples whose solve did not converge.
+    pub fn failed_points(&self) -> usize {
+        self.statuses.iter().filter(|s| *s != "converged").count()
+    }
+
+    /// Index of the first sample whose solve did not converge.
+    pub fn first_failure(&self) -> Option<usize> {
+        self.statuses.iter().position(|s| s != "converged")
+    }
+
+    /// Number of samples per status name (only the statuses that occur).
+    pub fn status_counts(&self) -> BTreeMap<String, usize> {
+        let mut out = BTreeMap::new();
+        for s in &self.statuses {
+            *out.entry(s.clone()).or_insert(0) += 1;
+        }
+        out
+    }
 }
 
 /// Table I row for one run or an aggregate of runs.
@@ -224,6 +278,19 @@ pub struct RunMetrics {
     pub constraint_errors_deg: BTreeMap<String, f64>,
     /// Smoothness `S_M` (see [`smoothness`]); for an aggregate, the mean over runs.
     pub smoothness: f64,
+    /// Maximum orientation error in degrees (pose targets only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub orientation_error_max_deg: Option<f64>,
+    /// Root mean square of the orientation error in degrees over every
+    /// sample (pose targets only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub orientation_error_rms_deg: Option<f64>,
+    /// Samples whose solve did not converge.
+    #[serde(default)]
+    pub failed_points: usize,
+    /// Samples per status name (`converged`, `max_iterations`, …).
+    #[serde(default)]
+    pub statuses: BTreeMap<String, usize>,
 }
 
 /// Metrics of one run from its raw series: `I#` = [`median_iqr`] of
@@ -263,25 +330,38 @@ pub fn run_metrics(
             .map(|(k, v)| (k.clone(), max_abs(v)))
             .collect(),
         smoothness: smoothness(t, q),
+        orientation_error_max_deg: None,
+        orientation_error_rms_deg: None,
+        failed_points: 0,
+        statuses: BTreeMap::new(),
     }
 }
 
 impl RunMetrics {
     /// Metrics of a single run (same as [`run_metrics`] on its fields).
     pub fn from_run(run: &RunData) -> Self {
-        run_metrics(
+        let mut m = run_metrics(
             &run.iterations,
             &run.targets,
             &run.reached,
             &run.constraint_residuals,
             &run.t,
             &run.q,
-        )
+        );
+        if !run.orientation_errors.is_empty() {
+            m.orientation_error_max_deg = Some(max_abs(&run.orientation_errors));
+            m.orientation_error_rms_deg = Some(rms(&run.orientation_errors));
+        }
+        m.failed_points = run.failed_points();
+        m.statuses = run.status_counts();
+        m
     }
 
     /// Aggregate of several runs (e.g. the three planes of Table I): iteration
-    /// counts pooled before the median/IQR, max of the maxima for `E3D` and each
-    /// constraint (union of the constraint names), mean of the runs' `S_M`.
+    /// counts pooled before the median/IQR, max of the maxima for `E3D`, each
+    /// constraint (union of the constraint names) and the orientation error,
+    /// RMS of the orientation error over every sample, mean of the runs'
+    /// `S_M`, failures and status counts summed.
     /// For no runs: 0 points, NaN statistics, no constraints.
     ///
     /// # Examples
@@ -322,6 +402,21 @@ impl RunMetrics {
         } else {
             singles.iter().map(|m| m.smoothness).sum::<f64>() / singles.len() as f64
         };
+        let orientation: Vec<f64> = runs
+            .iter()
+            .flat_map(|r| r.orientation_errors.iter().copied())
+            .collect();
+        let (orientation_error_max_deg, orientation_error_rms_deg) = if orientation.is_empty() {
+            (None, None)
+        } else {
+            (Some(max_abs(&orientation)), Some(rms(&orientation)))
+        };
+        let mut statuses: BTreeMap<String, usize> = BTreeMap::new();
+        for m in &singles {
+            for (k, v) in &m.statuses {
+                *statuses.entry(k.clone()).or_insert(0) += v;
+            }
+        }
         RunMetrics {
             points: it.len(),
             iterations_median,
@@ -329,6 +424,10 @@ impl RunMetrics {
             e3d_mm: e3d,
             constraint_errors_deg,
             smoothness,
+            orientation_error_max_deg,
+            orientation_error_rms_deg,
+            failed_points: singles.iter().map(|m| m.failed_points).sum(),
+            statuses,
         }
     }
 }

@@ -10,6 +10,9 @@ use std::sync::Arc;
 
 use jointly_core::solver::{Report, Settings, Solver, Target};
 use jointly_core::{Error, Model, ModelError};
+use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion};
+
+use crate::experiment::ExperimentError;
 
 use crate::metrics::{RunData, RunMetrics};
 use crate::trajectory::Trajectory;
@@ -86,10 +89,13 @@ pub struct Run {
     /// Which solver.
     pub solver: SolverName,
     /// Raw per-point series (constraint residuals in degrees for angular
-    /// dependent joints, metres for prismatic ones).
+    /// dependent joints, metres for prismatic ones; orientation errors in
+    /// degrees; the status of each point's solve).
     pub data: RunData,
-    /// Status of each point's solve (`converged`, `max_iterations`, …).
-    pub statuses: Vec<&'static str>,
+    /// The value of every movable joint of the chain at each point, in
+    /// `model.chain().joints()` order: with `mimic = "eliminate"` this
+    /// includes the eliminated joints, computed from their sources.
+    pub joints: Vec<Vec<f64>>,
 }
 
 impl Run {
@@ -99,7 +105,11 @@ impl Run {
     }
     /// Points whose solve did not converge.
     pub fn failed_points(&self) -> usize {
-        self.statuses.iter().filter(|s| **s != "converged").count()
+        self.data.failed_points()
+    }
+    /// Status of each point's solve (`converged`, `max_iterations`, …).
+    pub fn statuses(&self) -> &[String] {
+        &self.data.statuses
     }
 }
 
@@ -134,16 +144,19 @@ pub fn time_step(trajectory: &Trajectory) -> Option<f64> {
 /// the model's home posture. `progress` is called once per point.
 ///
 /// # Errors
-/// The solver cannot be built, or a solve fails on its input.
+/// An invalid trajectory ([`Trajectory::validate`]), a solver that cannot
+/// be built, or a solve that fails on its input (a target that does not fit
+/// the model's tasks).
 pub fn track(
     model: &Arc<Model>,
     spec: &SolverSpec<'_>,
     settings: Settings,
     trajectory: &Trajectory,
     progress: &mut dyn FnMut(),
-) -> Result<Run, Error> {
+) -> Result<Run, ExperimentError> {
+    trajectory.validate()?;
     let settings = settings.with_dt(time_step(trajectory));
-    let mut solver = (spec.build)(Arc::clone(model), settings)?;
+    let mut solver = (spec.build)(Arc::clone(model), settings).map_err(Error::from)?;
     track_with(
         model,
         solver.as_mut(),
@@ -153,27 +166,50 @@ pub fn track(
     )
 }
 
+/// The angle in degrees between two rotations given as a unit quaternion
+/// `[w, x, y, z]` and a rotation matrix (`2·atan2(|v|, |w|)` of the relative
+/// quaternion: accurate near 0 and π).
+pub fn orientation_error_deg(target_wxyz: [f64; 4], reached: &Matrix3<f64>) -> f64 {
+    let t = UnitQuaternion::from_quaternion(Quaternion::new(
+        target_wxyz[0],
+        target_wxyz[1],
+        target_wxyz[2],
+        target_wxyz[3],
+    ));
+    let r = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*reached));
+    let d = t.inverse() * r;
+    let v = d.imag().norm();
+    (2.0 * v.atan2(d.w.abs())).to_degrees()
+}
+
 /// Tracks `trajectory` with an already built `solver` from the model's home
-/// posture.
+/// posture. Reached positions and orientation errors are computed from the
+/// forward kinematics of the returned q, not taken from the solver's
+/// report.
 ///
 /// # Errors
-/// A solve fails on its input (non-finite target, a target that does not
-/// fit the model's tasks).
+/// An invalid trajectory ([`Trajectory::validate`]), or a solve that fails
+/// on its input (a target that does not fit the model's tasks, e.g. a
+/// position-only trajectory for a pose task).
 pub fn track_with(
     model: &Model,
     solver: &mut dyn Solver,
     name: SolverName,
     trajectory: &Trajectory,
     progress: &mut dyn FnMut(),
-) -> Result<Run, Error> {
+) -> Result<Run, ExperimentError> {
+    trajectory.validate()?;
+    let chain = model.chain();
     let mut q = model.home().to_vec();
     let mut report = Report::for_model(model);
-    let mut state = model.chain().state();
+    let mut state = chain.state();
     let names: Vec<String> = model.constraints().names().iter().cloned().collect();
     let scales: Vec<f64> = (0..names.len()).map(|k| residual_scale(model, k)).collect();
-    let mut residuals: BTreeMap<String, Vec<f64>> =
-        names.iter().map(|n| (n.clone(), Vec::new())).collect();
     let n = trajectory.len();
+    let mut residuals: BTreeMap<String, Vec<f64>> = names
+        .iter()
+        .map(|name| (name.clone(), Vec::with_capacity(n)))
+        .collect();
     let mut data = RunData {
         iterations: Vec::with_capacity(n),
         targets: Vec::with_capacity(n),
@@ -181,18 +217,31 @@ pub fn track_with(
         constraint_residuals: BTreeMap::new(),
         t: trajectory.t.clone(),
         q: Vec::with_capacity(n),
+        orientation_errors: Vec::with_capacity(if trajectory.orientations.is_some() {
+            n
+        } else {
+            0
+        }),
+        statuses: Vec::with_capacity(n),
     };
-    let mut statuses = Vec::with_capacity(n);
+    let mut joints = Vec::with_capacity(n);
     for (k, p) in trajectory.positions.iter().enumerate() {
         let target = match &trajectory.orientations {
             Some(o) => Target::pose(*p, o[k]),
             None => Target::position(*p),
         };
-        solver.solve_into(&mut q, &target, &mut report)?;
-        model.chain().update(&mut state, &q)?;
+        solver
+            .solve_into(&mut q, &target, &mut report)
+            .map_err(Error::from)?;
+        chain.update(&mut state, &q).map_err(Error::from)?;
+        let tip = state.tip();
         data.iterations.push(report.iterations);
         data.targets.push(*p);
-        data.reached.push(state.tip().translation.into());
+        data.reached.push(tip.translation.into());
+        if let Some(o) = &trajectory.orientations {
+            data.orientation_errors
+                .push(orientation_error_deg(o[k], &tip.rotation));
+        }
         for ((name, v), scale) in names
             .iter()
             .zip(report.constraint_errors.values())
@@ -203,13 +252,14 @@ pub fn track_with(
             }
         }
         data.q.push(q.clone());
-        statuses.push(report.status.as_str());
+        joints.push(state.joint_values().to_vec());
+        data.statuses.push(report.status.as_str().to_string());
         progress();
     }
     data.constraint_residuals = residuals;
     Ok(Run {
         solver: name,
         data,
-        statuses,
+        joints,
     })
 }

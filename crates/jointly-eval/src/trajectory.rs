@@ -50,11 +50,10 @@
 //!   length) around the nominal `h`: the speed varies, the samples stay
 //!   strictly increasing along the path.
 
-use std::fmt;
-use std::str::FromStr;
-
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
+
+use jointly_core::frame::normalize_scaled;
 
 use crate::rng::SplitMix64;
 
@@ -71,36 +70,40 @@ pub const DEFAULT_SEED: u64 = 42;
 /// Minimum number of samples accepted by [`generate`] (the smoothness metric
 /// needs four samples for a third derivative).
 pub const MIN_POINTS: usize = 4;
+/// Maximum number of samples of a trajectory (generated or read): 100 000,
+/// about 30 MB per solver run of an 8-joint model. Larger requests are a
+/// [`TrajectoryError::TooManyPoints`], never an allocation failure.
+pub const MAX_POINTS: usize = 100_000;
+/// Largest circle diameter / square side: 100 m.
+pub const MAX_SIZE: f64 = 100.0;
+/// Largest |x|, |y|, |z| of a trajectory point, a start or a centre: 10⁶ m
+/// (the bound jointly puts on joint origins; squared distances stay finite).
+pub const MAX_COORDINATE: f64 = 1e6;
+/// Smallest time step of a trajectory: 1 µs (the smoothness metric divides
+/// by the cube of the step).
+pub const MIN_TIME_STEP: f64 = 1e-6;
+/// Largest duration (and largest |t|) of a trajectory: 10⁹ s.
+pub const MAX_DURATION: f64 = 1e9;
 
-/// Error when parsing a [`Plane`], [`Shape`] or [`Speed`] from a string.
-#[derive(Debug, Clone, PartialEq, Eq, Error)]
-#[error("unknown {kind} `{got}` (expected one of: {expected})")]
-pub struct ParseEnumError {
-    /// What was being parsed (`plane`, `shape`, `speed`).
-    pub kind: &'static str,
-    /// The string that was given.
-    pub got: String,
-    /// Comma-separated list of accepted values.
-    pub expected: &'static str,
-}
+pub use crate::names::ParseEnumError;
+use crate::names::named_enum;
 
-/// Anatomical plane in which a trajectory lies (world frame: x forward,
-/// y lateral, z up).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Plane {
-    /// The y–z plane (x constant).
-    Frontal,
-    /// The x–z plane (y constant).
-    Sagittal,
-    /// The x–y plane (z constant).
-    Horizontal,
+named_enum! {
+    /// Anatomical plane in which a trajectory lies (world frame: x forward,
+    /// y lateral, z up).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+    #[serde(rename_all = "lowercase")]
+    pub enum Plane: "plane" {
+        /// The y–z plane (x constant).
+        Frontal = "frontal",
+        /// The x–z plane (y constant).
+        Sagittal = "sagittal",
+        /// The x–y plane (z constant).
+        Horizontal = "horizontal",
+    }
 }
 
 impl Plane {
-    /// The three planes, in the order of the paper.
-    pub const ALL: [Plane; 3] = [Plane::Frontal, Plane::Sagittal, Plane::Horizontal];
-
     /// Indices `(u, v)` of the world axes spanning the plane (0 = x, 1 = y, 2 = z):
     /// frontal `(1, 2)`, sagittal `(0, 2)`, horizontal `(0, 1)`.
     pub fn axes(self) -> (usize, usize) {
@@ -132,121 +135,29 @@ impl Plane {
         let (u, v) = self.axes();
         (p[u], p[v])
     }
+}
 
-    /// Lower-case name (`frontal`, `sagittal`, `horizontal`).
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Plane::Frontal => "frontal",
-            Plane::Sagittal => "sagittal",
-            Plane::Horizontal => "horizontal",
-        }
+named_enum! {
+    /// Shape of a generated trajectory.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+    #[serde(rename_all = "lowercase")]
+    pub enum Shape: "shape" {
+        /// A circle of diameter [`TrajectorySpec::size`].
+        Circle = "circle",
+        /// A square of side [`TrajectorySpec::size`].
+        Square = "square",
     }
 }
 
-impl fmt::Display for Plane {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.as_str())
-    }
-}
-
-impl FromStr for Plane {
-    type Err = ParseEnumError;
-    /// Case-insensitive; surrounding whitespace is ignored.
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s.trim().to_ascii_lowercase().as_str() {
-            "frontal" => Ok(Plane::Frontal),
-            "sagittal" => Ok(Plane::Sagittal),
-            "horizontal" => Ok(Plane::Horizontal),
-            _ => Err(ParseEnumError {
-                kind: "plane",
-                got: s.to_string(),
-                expected: "frontal, sagittal, horizontal",
-            }),
-        }
-    }
-}
-
-/// Shape of a generated trajectory.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Shape {
-    /// A circle of diameter [`TrajectorySpec::size`].
-    Circle,
-    /// A square of side [`TrajectorySpec::size`].
-    Square,
-}
-
-impl Shape {
-    /// Lower-case name (`circle`, `square`).
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Shape::Circle => "circle",
-            Shape::Square => "square",
-        }
-    }
-}
-
-impl fmt::Display for Shape {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.as_str())
-    }
-}
-
-impl FromStr for Shape {
-    type Err = ParseEnumError;
-    /// Case-insensitive; surrounding whitespace is ignored.
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s.trim().to_ascii_lowercase().as_str() {
-            "circle" => Ok(Shape::Circle),
-            "square" => Ok(Shape::Square),
-            _ => Err(ParseEnumError {
-                kind: "shape",
-                got: s.to_string(),
-                expected: "circle, square",
-            }),
-        }
-    }
-}
-
-/// Speed profile along the path (see the [module docs](self)).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Speed {
-    /// Samples uniform in path length.
-    Constant,
-    /// One seeded random sample per path interval, uniform time stamps.
-    Variable,
-}
-
-impl Speed {
-    /// Lower-case name (`constant`, `variable`).
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Speed::Constant => "constant",
-            Speed::Variable => "variable",
-        }
-    }
-}
-
-impl fmt::Display for Speed {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.as_str())
-    }
-}
-
-impl FromStr for Speed {
-    type Err = ParseEnumError;
-    /// Case-insensitive; surrounding whitespace is ignored.
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s.trim().to_ascii_lowercase().as_str() {
-            "constant" => Ok(Speed::Constant),
-            "variable" => Ok(Speed::Variable),
-            _ => Err(ParseEnumError {
-                kind: "speed",
-                got: s.to_string(),
-                expected: "constant, variable",
-            }),
-        }
+named_enum! {
+    /// Speed profile along the path (see the [module docs](self)).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+    #[serde(rename_all = "lowercase")]
+    pub enum Speed: "speed" {
+        /// Samples uniform in path length.
+        Constant = "constant",
+        /// One seeded random sample per path interval, uniform time stamps.
+        Variable = "variable",
     }
 }
 
@@ -275,6 +186,11 @@ pub struct TrajectorySpec {
     /// Optional centre of the shape; when set, `start` is ignored and derived
     /// from it (see [`TrajectorySpec::start_point`]).
     pub center: Option<[f64; 3]>,
+    /// Orientation held along the whole path, as a quaternion `[w, x, y, z]`
+    /// (normalised by [`generate`]); `None` for a position-only path. For a
+    /// pose task the experiments hold the home orientation of the tip.
+    #[serde(default)]
+    pub orientation: Option<[f64; 4]>,
 }
 
 impl TrajectorySpec {
@@ -292,6 +208,7 @@ impl TrajectorySpec {
             seed: DEFAULT_SEED,
             start,
             center: None,
+            orientation: None,
         }
     }
 
@@ -310,6 +227,13 @@ impl TrajectorySpec {
     /// Returns the spec with the centre override set (the start is then derived).
     pub fn with_center(mut self, center: [f64; 3]) -> Self {
         self.center = Some(center);
+        self
+    }
+
+    /// Returns the spec holding the orientation `quaternion_wxyz` along the
+    /// path (a pose path).
+    pub fn with_orientation(mut self, quaternion_wxyz: [f64; 4]) -> Self {
+        self.orientation = Some(quaternion_wxyz);
         self
     }
 
@@ -351,12 +275,27 @@ impl TrajectorySpec {
         }
     }
 
-    /// Checks the fields; [`generate`] calls it.
+    /// Checks the fields; [`generate`] calls it. Bounds: `0 < size ≤`
+    /// [`MAX_SIZE`], `MIN_POINTS ≤ points ≤ MAX_POINTS`, `0 < duration ≤`
+    /// [`MAX_DURATION`] with a time step of at least [`MIN_TIME_STEP`],
+    /// start and centre within ±[`MAX_COORDINATE`], a finite non-zero
+    /// orientation quaternion.
+    ///
+    /// # Errors
+    /// The first [`TrajectoryError`] found, naming the field.
     pub fn validate(&self) -> Result<(), TrajectoryError> {
         if !(self.size.is_finite() && self.size > 0.0) {
             return Err(TrajectoryError::NotPositive {
                 field: "size",
                 value: self.size,
+            });
+        }
+        if self.size > MAX_SIZE {
+            return Err(TrajectoryError::TooLarge {
+                field: "size",
+                value: self.size,
+                max: MAX_SIZE,
+                unit: "m",
             });
         }
         if !(self.duration.is_finite() && self.duration > 0.0) {
@@ -365,25 +304,42 @@ impl TrajectorySpec {
                 value: self.duration,
             });
         }
+        if self.duration > MAX_DURATION {
+            return Err(TrajectoryError::TooLarge {
+                field: "duration",
+                value: self.duration,
+                max: MAX_DURATION,
+                unit: "s",
+            });
+        }
         if self.points < MIN_POINTS {
             return Err(TrajectoryError::TooFewPoints {
                 points: self.points,
                 min: MIN_POINTS,
             });
         }
-        if self.start.iter().any(|x| !x.is_finite()) {
-            return Err(TrajectoryError::NonFinite {
-                field: "start",
-                value: self.start,
+        if self.points > MAX_POINTS {
+            return Err(TrajectoryError::TooManyPoints {
+                points: self.points,
+                max: MAX_POINTS,
             });
         }
-        if let Some(c) = self.center
-            && c.iter().any(|x| !x.is_finite())
-        {
-            return Err(TrajectoryError::NonFinite {
-                field: "center",
-                value: c,
+        let dt = self.duration / (self.points - 1) as f64;
+        if dt < MIN_TIME_STEP {
+            return Err(TrajectoryError::TimeStep {
+                line: None,
+                step: dt,
+                min: MIN_TIME_STEP,
             });
+        }
+        check_point("start", self.start)?;
+        if let Some(c) = self.center {
+            check_point("center", c)?;
+        }
+        if let Some(q) = self.orientation
+            && normalize_scaled(&q).is_none()
+        {
+            return Err(TrajectoryError::Quaternion { index: None });
         }
         Ok(())
     }
@@ -451,10 +407,83 @@ impl Trajectory {
     pub fn is_empty(&self) -> bool {
         self.t.is_empty()
     }
+
+    /// The target of sample `k`: a pose when the trajectory has
+    /// orientations, else a position.
+    pub fn target(&self, k: usize) -> Option<jointly_core::solver::Target> {
+        let p = *self.positions.get(k)?;
+        Some(match &self.orientations {
+            Some(o) => jointly_core::solver::Target::pose(p, *o.get(k)?),
+            None => jointly_core::solver::Target::position(p),
+        })
+    }
+
+    /// Checks what the runner relies on, for trajectories from any source
+    /// (a CSV file, user code): 1 to [`MAX_POINTS`] samples, one position
+    /// (and orientation) per time stamp, time stamps finite, within
+    /// ±[`MAX_DURATION`] and increasing by at least [`MIN_TIME_STEP`],
+    /// coordinates within ±[`MAX_COORDINATE`] m, quaternions finite and
+    /// non-zero.
+    ///
+    /// # Errors
+    /// The first problem, naming the sample.
+    pub fn validate(&self) -> Result<(), TrajectoryError> {
+        let n = self.t.len();
+        if n == 0 {
+            return Err(TrajectoryError::TooFewPoints { points: 0, min: 1 });
+        }
+        if n > MAX_POINTS {
+            return Err(TrajectoryError::TooManyPoints {
+                points: n,
+                max: MAX_POINTS,
+            });
+        }
+        let lengths = [
+            Some(self.positions.len()),
+            self.orientations.as_ref().map(Vec::len),
+        ];
+        if let Some(&Some(bad)) = lengths.iter().find(|l| l.is_some_and(|l| l != n)) {
+            return Err(TrajectoryError::Lengths {
+                times: n,
+                samples: bad,
+            });
+        }
+        for (k, &t) in self.t.iter().enumerate() {
+            if !(t.is_finite() && t.abs() <= MAX_DURATION) {
+                return Err(TrajectoryError::Time { index: k, value: t });
+            }
+            if k > 0 {
+                let step = t - self.t[k - 1];
+                if !(step >= MIN_TIME_STEP) {
+                    return Err(TrajectoryError::TimeStep {
+                        line: Some(k),
+                        step,
+                        min: MIN_TIME_STEP,
+                    });
+                }
+            }
+        }
+        for (k, p) in self.positions.iter().enumerate() {
+            if !p.iter().all(|x| x.is_finite() && x.abs() <= MAX_COORDINATE) {
+                return Err(TrajectoryError::Coordinate {
+                    index: k,
+                    value: *p,
+                });
+            }
+        }
+        if let Some(o) = &self.orientations
+            && let Some(k) = o.iter().position(|q| normalize_scaled(q).is_none())
+        {
+            return Err(TrajectoryError::Quaternion { index: Some(k) });
+        }
+        Ok(())
+    }
 }
 
-/// Invalid [`TrajectorySpec`].
+/// Invalid [`TrajectorySpec`] or [`Trajectory`]. Messages name the field or
+/// the sample (0-based) and give units.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum TrajectoryError {
     /// A length or duration that must be finite and strictly positive.
     #[error("trajectory: `{field}` must be finite and > 0, got {value}")]
@@ -464,6 +493,18 @@ pub enum TrajectoryError {
         /// The value given.
         value: f64,
     },
+    /// A length or duration above its bound.
+    #[error("trajectory: `{field}` is {value} {unit}, above the maximum {max} {unit}")]
+    TooLarge {
+        /// Field name (`size`, `duration`).
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// The bound.
+        max: f64,
+        /// The unit of both.
+        unit: &'static str,
+    },
     /// Too few samples.
     #[error("trajectory: `points` must be at least {min}, got {points}")]
     TooFewPoints {
@@ -472,29 +513,110 @@ pub enum TrajectoryError {
         /// The minimum accepted.
         min: usize,
     },
-    /// A point with a non-finite coordinate.
-    #[error("trajectory: `{field}` must have finite coordinates, got {value:?}")]
+    /// Too many samples.
+    #[error("trajectory: `points` must be at most {max}, got {points}")]
+    TooManyPoints {
+        /// The value given.
+        points: usize,
+        /// The maximum accepted.
+        max: usize,
+    },
+    /// A time step below [`MIN_TIME_STEP`] (or time going backwards).
+    #[error(
+        "trajectory: {}time step {step} s is below the minimum {min} s",
+        sample_prefix(.line)
+    )]
+    TimeStep {
+        /// The sample that ends the step, when known.
+        line: Option<usize>,
+        /// The step (s).
+        step: f64,
+        /// The minimum (s).
+        min: f64,
+    },
+    /// A time stamp that is not finite or beyond [`MAX_DURATION`].
+    #[error("trajectory: sample {index}: time {value} s is not within ±{MAX_DURATION} s")]
+    Time {
+        /// The sample.
+        index: usize,
+        /// Its time stamp.
+        value: f64,
+    },
+    /// A point with a non-finite coordinate (spec fields).
+    #[error(
+        "trajectory: `{field}` must have finite coordinates within ±{MAX_COORDINATE} m, got {value:?}"
+    )]
     NonFinite {
         /// Field name (`start`, `center`).
         field: &'static str,
         /// The value given.
         value: [f64; 3],
     },
+    /// A sample position that is not finite or beyond [`MAX_COORDINATE`].
+    #[error("trajectory: sample {index}: position {value:?} m is not within ±{MAX_COORDINATE} m")]
+    Coordinate {
+        /// The sample.
+        index: usize,
+        /// Its position.
+        value: [f64; 3],
+    },
+    /// A zero or non-finite quaternion.
+    #[error(
+        "trajectory: {}the orientation quaternion (qw,qx,qy,qz) is zero or not finite",
+        sample_prefix(.index)
+    )]
+    Quaternion {
+        /// The sample, or `None` for the spec's held orientation.
+        index: Option<usize>,
+    },
+    /// Positions or orientations not one per time stamp.
+    #[error("trajectory: {times} time stamps but {samples} positions or orientations")]
+    Lengths {
+        /// Number of time stamps.
+        times: usize,
+        /// The other length.
+        samples: usize,
+    },
+}
+
+fn sample_prefix(k: &Option<usize>) -> String {
+    k.map_or_else(String::new, |k| format!("sample {k}: "))
+}
+
+fn check_point(field: &'static str, p: [f64; 3]) -> Result<(), TrajectoryError> {
+    if p.iter().all(|x| x.is_finite() && x.abs() <= MAX_COORDINATE) {
+        Ok(())
+    } else {
+        Err(TrajectoryError::NonFinite { field, value: p })
+    }
 }
 
 /// The path parameters `s_k ∈ [0, 1]` of the `points` samples for a speed
 /// profile (see the [module docs](self)): `s_0 = 0`, `s_{n−1} = 1`, interior
 /// samples at `k·h` (constant) or uniform in `[(k − ½)h, (k + ½)h)` (variable),
 /// `h = 1/(n − 1)`. Returns `[0.0]` for `points == 1` and nothing for `0`.
-pub fn path_parameters(points: usize, speed: Speed, seed: u64) -> Vec<f64> {
+///
+/// # Errors
+/// [`TrajectoryError::TooManyPoints`] above [`MAX_POINTS`].
+pub fn path_parameters(
+    points: usize,
+    speed: Speed,
+    seed: u64,
+) -> Result<Vec<f64>, TrajectoryError> {
+    if points > MAX_POINTS {
+        return Err(TrajectoryError::TooManyPoints {
+            points,
+            max: MAX_POINTS,
+        });
+    }
     match points {
-        0 => return Vec::new(),
-        1 => return vec![0.0],
+        0 => return Ok(Vec::new()),
+        1 => return Ok(vec![0.0]),
         _ => {}
     }
     let steps = (points - 1) as f64;
     let mut rng = SplitMix64::new(seed);
-    (0..points)
+    Ok((0..points)
         .map(|k| {
             if k == 0 {
                 0.0
@@ -511,16 +633,16 @@ pub fn path_parameters(points: usize, speed: Speed, seed: u64) -> Vec<f64> {
                 }
             }
         })
-        .collect()
+        .collect())
 }
 
 /// Samples the trajectory described by `spec` (see the [module docs](self) for
-/// the geometry, timing and the variable-speed reading). Position only:
-/// `orientations` is `None`.
+/// the geometry, timing and the variable-speed reading). `orientations` is
+/// the held [`TrajectorySpec::orientation`] at every sample, or `None`.
 ///
 /// # Errors
-/// [`TrajectoryError`] naming the offending field if `size` or `duration` is not
-/// finite and positive, `points < 4`, or `start`/`center` is not finite.
+/// [`TrajectoryError`] naming the offending field (see
+/// [`TrajectorySpec::validate`] for the bounds).
 ///
 /// # Examples
 /// ```
@@ -547,7 +669,7 @@ pub fn path_parameters(points: usize, speed: Speed, seed: u64) -> Vec<f64> {
 /// ```
 pub fn generate(spec: &TrajectorySpec) -> Result<Trajectory, TrajectoryError> {
     spec.validate()?;
-    let s = path_parameters(spec.points, spec.speed, spec.seed);
+    let s = path_parameters(spec.points, spec.speed, spec.seed)?;
     let dt = spec.duration / (spec.points - 1) as f64;
     let last = spec.points - 1;
     let t = (0..spec.points)
@@ -560,10 +682,17 @@ pub fn generate(spec: &TrajectorySpec) -> Result<Trajectory, TrajectoryError> {
         })
         .collect();
     let positions = s.iter().map(|&s| spec.point_at(s)).collect();
+    let orientations = match spec.orientation {
+        Some(q) => {
+            let q = normalize_scaled(&q).ok_or(TrajectoryError::Quaternion { index: None })?;
+            Some(vec![q; spec.points])
+        }
+        None => None,
+    };
     Ok(Trajectory {
         t,
         positions,
-        orientations: None,
+        orientations,
     })
 }
 
@@ -807,7 +936,7 @@ mod tests {
             points in 2usize..1000,
             seed in any::<u64>(),
         ) {
-            let s = path_parameters(points, Speed::Variable, seed);
+            let s = path_parameters(points, Speed::Variable, seed).unwrap();
             prop_assert_eq!(s.len(), points);
             prop_assert_eq!(s[0], 0.0);
             prop_assert_eq!(s[points - 1], 1.0);
@@ -820,7 +949,7 @@ mod tests {
             for w in s.windows(2) {
                 prop_assert!(w[1] > w[0]);
             }
-            prop_assert_eq!(&s, &path_parameters(points, Speed::Variable, seed));
+            prop_assert_eq!(&s, &path_parameters(points, Speed::Variable, seed).unwrap());
         }
     }
 }

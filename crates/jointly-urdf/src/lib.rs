@@ -77,6 +77,6 @@ pub use load::{
     LoadOptions, Loaded, leaf_links, load, load_model_str, load_model_str_with, load_urdf_str,
     load_with,
 };
-pub use model_file::ExperimentDefaults;
+pub use model_file::{ExperimentDefaults, MAX_EXPERIMENT_SIZE};
 pub use shipped::shipped_names;
 pub use urdf::{UrdfRobot, read_urdf_file, read_urdf_str};

@@ -273,7 +273,7 @@ fn finish(
         robot: urdf.robot,
         source: source.to_string(),
         warnings,
-        experiment: raw.experiment(),
+        experiment: raw.experiment(text, file)?,
     })
 }
 

@@ -159,10 +159,14 @@ struct RawExperiment {
     size: Option<S<Num>>,
 }
 
+/// The largest `[experiment] size` accepted (m).
+pub const MAX_EXPERIMENT_SIZE: f64 = 100.0;
+
 /// Defaults a model file gives the experiments (`track`, `compare`).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ExperimentDefaults {
-    /// Circle diameter / square side (m) that fits this robot's workspace.
+    /// Circle diameter / square side (m) that fits this robot's workspace,
+    /// within (0, [`MAX_EXPERIMENT_SIZE`]].
     pub size: Option<f64>,
 }
 
@@ -329,14 +333,34 @@ impl RawModel {
     }
 
     /// The `[experiment]` defaults.
-    pub(crate) fn experiment(&self) -> ExperimentDefaults {
-        ExperimentDefaults {
-            size: self
-                .experiment
-                .as_ref()
-                .and_then(|e| e.get_ref().size.as_ref())
-                .map(|s| s.get_ref().0),
+    pub(crate) fn experiment(
+        &self,
+        text: &str,
+        file: &str,
+    ) -> Result<ExperimentDefaults, LoadError> {
+        let size = self
+            .experiment
+            .as_ref()
+            .and_then(|e| e.get_ref().size.as_ref());
+        let Some(v) = size else {
+            return Ok(ExperimentDefaults::default());
+        };
+        let x = v.get_ref().0;
+        if !(x.is_finite() && x > 0.0 && x <= MAX_EXPERIMENT_SIZE) {
+            let shown = if x.is_finite() && x.abs() < 1e6 {
+                format!("{x}")
+            } else {
+                format!("{x:e}")
+            };
+            return Err(LoadError::at(
+                file,
+                Some(line_of(text, v.span().start)),
+                LoadErrorKind::Invalid(format!(
+                    "[experiment] size must be a length in metres within (0, {MAX_EXPERIMENT_SIZE}], got {shown}"
+                )),
+            ));
         }
+        Ok(ExperimentDefaults { size: Some(x) })
     }
 }
 

@@ -25,13 +25,13 @@ use std::sync::Arc;
 
 pub use diff::{DiffIk, DiffMethod, DiffSettings, Differential, PgMode};
 pub use driver::{IkSolver, StepRule};
-#[cfg(feature = "parallel")]
-pub use global::solve_batch;
 pub use global::{
     Budget, GlobalReport, GlobalSettings, GlobalSolver, Levenberg, LevenbergSettings, Seeds,
     SplitMix64, mid_range, random_reachable_targets, sample_within_limits, solve_sequential,
     stream_seed,
 };
+#[cfg(feature = "parallel")]
+pub use global::{solve_batch, solve_batch_on_threads};
 pub use linalg::{Pinv, RowMatrix, Rows};
 pub use priority::{LimitHandling, Priority, PrioritySettings};
 pub use report::{

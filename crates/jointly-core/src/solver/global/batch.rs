@@ -103,6 +103,35 @@ pub fn solve_batch(
     Ok(out?)
 }
 
+/// [`solve_batch`] on a rayon pool of its own with `threads` worker threads
+/// (at least 1), for callers that choose the parallelism (`jointly bench
+/// --threads`) without touching rayon's global pool. Same results as
+/// [`solve_batch`].
+///
+/// # Errors
+/// As [`solve_batch`]; [`SolveError::Capacity`] (`worker threads`) when the
+/// threads cannot be started.
+#[cfg(feature = "parallel")]
+pub fn solve_batch_on_threads(
+    threads: usize,
+    model: &Arc<Model>,
+    targets: &[Target],
+    seeds: Seeds<'_>,
+    global: GlobalSettings,
+    settings: Settings,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Vec<GlobalReport>, Error> {
+    let threads = threads.max(1);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|_| SolveError::Capacity {
+            what: "worker threads",
+            requested: threads,
+        })?;
+    pool.install(|| solve_batch(model, targets, seeds, global, settings, progress))
+}
+
 /// The batch on the calling thread, one solver (what [`solve_batch`]
 /// returns, without threads).
 ///

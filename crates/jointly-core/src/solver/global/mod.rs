@@ -27,9 +27,9 @@ mod sampling;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-#[cfg(feature = "parallel")]
-pub use batch::solve_batch;
 pub use batch::{Seeds, solve_sequential};
+#[cfg(feature = "parallel")]
+pub use batch::{solve_batch, solve_batch_on_threads};
 pub use levenberg::{Levenberg, LevenbergSettings};
 pub use sampling::{mid_range, random_reachable_targets, sample_within_limits};
 

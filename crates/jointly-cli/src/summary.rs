@@ -1,0 +1,88 @@
+//! What `track` and `compare` say about the points that did not converge:
+//! `N of M points did not converge`, per status, where the first one was,
+//! and — for the built-in shapes, which start at the home tip position and
+//! trace one lap — that the shape probably leaves what the robot can reach.
+
+use std::fmt::Write;
+
+use jointly::eval::metrics::RunData;
+
+/// `all M points converged` or `N of M points did not converge
+/// (status N, …), first at t = T s (point K, position error E mm)`.
+pub fn convergence(data: &RunData) -> String {
+    let m = data.statuses.len();
+    let failed = data.failed_points();
+    if failed == 0 {
+        return format!("all {m} points converged");
+    }
+    let counts: Vec<String> = data
+        .status_counts()
+        .into_iter()
+        .filter(|(s, _)| s != "converged")
+        .map(|(s, n)| format!("{s} {n}"))
+        .collect();
+    let mut s = format!(
+        "{failed} of {m} points did not converge ({})",
+        counts.join(", ")
+    );
+    if let Some(k) = data.first_failure() {
+        let t = data.t.get(k).copied().unwrap_or(0.0);
+        let _ = write!(s, ", first at t = {t:.3} s (point {k}");
+        if let (Some(a), Some(b)) = (data.targets.get(k), data.reached.get(k)) {
+            let d = (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>().sqrt();
+            let _ = write!(s, ", position error {:.3} mm", 1000.0 * d);
+        }
+        s.push(')');
+    }
+    s
+}
+
+/// The note for a built-in shape with failures: it probably leaves the
+/// reachable workspace (or runs into a joint limit) of the model; a smaller
+/// size may fit. `None` when every point converged.
+pub fn shape_note(model: &str, shape: &str, size: f64, failed: usize) -> Option<String> {
+    (failed > 0).then(|| {
+        format!(
+            "note: the {shape} of {size} m (one lap from the home tip position of {model}) has \
+             points that do not converge: it probably leaves the workspace the robot reaches \
+             from home, or a joint limit stops it; try a smaller --size, or set \
+             `[experiment] size` in the model file"
+        )
+    })
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn counts_failures_by_status_and_names_the_first() {
+        let data = RunData {
+            t: vec![0.0, 0.5, 1.0],
+            targets: vec![[0.0; 3]; 3],
+            reached: vec![[0.0; 3], [0.0, 0.002, 0.0], [0.0; 3]],
+            statuses: vec![
+                "converged".into(),
+                "unreachable".into(),
+                "max_iterations".into(),
+            ],
+            ..Default::default()
+        };
+        assert_eq!(
+            convergence(&data),
+            "2 of 3 points did not converge (max_iterations 1, unreachable 1), first at t = 0.500 s (point 1, position error 2.000 mm)"
+        );
+        let ok = RunData {
+            statuses: vec!["converged".into(); 4],
+            ..Default::default()
+        };
+        assert_eq!(convergence(&ok), "all 4 points converged");
+        assert!(shape_note("m", "circle", 0.15, 0).is_none());
+        assert!(
+            shape_note("m", "circle", 0.15, 2)
+                .unwrap()
+                .contains("smaller --size")
+        );
+    }
+}
