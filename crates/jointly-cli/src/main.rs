@@ -39,7 +39,12 @@ fn main() -> ExitCode {
         Ok(cli) => cli,
         Err(e) => {
             // Help and version go to stdout (exit 0), usage errors to
-            // stderr (exit 2); a failed write is not a panic.
+            // stderr (exit 2); a failed write is not a panic, and help
+            // lost to a closed stdout is an error.
+            if !e.use_stderr() && report::stdout_was_closed() {
+                eprint_line("jointly: cannot write the output: standard output is closed");
+                return ExitCode::from(1);
+            }
             let _ = e.print();
             return ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2));
         }

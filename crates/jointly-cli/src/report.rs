@@ -95,7 +95,7 @@ impl Outcome {
 /// write) in place of a stdout that was closed at start (`>&-`); a
 /// redirect `>/dev/null` opens it write-only and is not reported. Linux
 /// only (elsewhere: false).
-fn stdout_was_closed() -> bool {
+pub fn stdout_was_closed() -> bool {
     if !cfg!(target_os = "linux") {
         return false;
     }

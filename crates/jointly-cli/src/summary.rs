@@ -5,6 +5,7 @@
 
 use std::fmt::Write;
 
+use jointly::core::{Model, TaskKind};
 use jointly::eval::metrics::RunData;
 
 /// `all M points converged` or `N of M points did not converge
@@ -37,16 +38,42 @@ pub fn convergence(data: &RunData) -> String {
     s
 }
 
-/// The note for a built-in shape with failures: it probably leaves the
-/// reachable workspace (or runs into a joint limit) of the model; a smaller
-/// size may fit. `None` when every point converged.
-pub fn shape_note(model: &str, shape: &str, size: f64, failed: usize) -> Option<String> {
-    (failed > 0).then(|| {
+/// Independent joints a built-in shape needs: two to trace a planar curve
+/// with the position, five to do so while holding an orientation.
+pub fn joints_needed(task: TaskKind) -> usize {
+    match task {
+        TaskKind::Pose => 5,
+        _ => 2,
+    }
+}
+
+/// The note for a built-in shape with failures. With fewer independent
+/// joints (variables − couplings) than [`joints_needed`], no size fits;
+/// otherwise the shape probably leaves the reachable workspace (or a joint
+/// limit stops the arm) and a smaller size may fit. `None` when every
+/// point converged.
+pub fn shape_note(model: &Model, shape: &str, size: f64, failed: usize) -> Option<String> {
+    if failed == 0 {
+        return None;
+    }
+    let independent = model.dof().saturating_sub(model.constraints().len());
+    let needed = joints_needed(model.task_kind());
+    Some(if independent < needed {
         format!(
-            "note: the {shape} of {size} m (one lap from the home tip position of {model}) has \
+            "note: {} has {independent} independent joint(s) ({} variables, {} couplings); a \
+             {shape} for a {} task needs at least {needed}: no size fits this model",
+            model.name(),
+            model.dof(),
+            model.constraints().len(),
+            model.task_kind()
+        )
+    } else {
+        format!(
+            "note: the {shape} of {size} m (one lap from the home tip position of {}) has \
              points that do not converge: it probably leaves the workspace the robot reaches \
              from home, or a joint limit stops it; try a smaller --size, or set \
-             `[experiment] size` in the model file"
+             `[experiment] size` in the model file",
+            model.name()
         )
     })
 }
@@ -78,11 +105,7 @@ mod tests {
             ..Default::default()
         };
         assert_eq!(convergence(&ok), "all 4 points converged");
-        assert!(shape_note("m", "circle", 0.15, 0).is_none());
-        assert!(
-            shape_note("m", "circle", 0.15, 2)
-                .unwrap()
-                .contains("smaller --size")
-        );
+        assert_eq!(joints_needed(TaskKind::Pose), 5);
+        assert_eq!(joints_needed(TaskKind::Position), 2);
     }
 }

@@ -124,7 +124,7 @@ pub fn run(args: &TrackArgs) -> Result<Outcome, CliError> {
         let _ = writeln!(s, "          {}", summary::convergence(&run.data));
     }
     if let Some(shape) = builtin
-        && let Some(note) = summary::shape_note(model.name(), shape.as_str(), size, failed)
+        && let Some(note) = summary::shape_note(&model, shape.as_str(), size, failed)
     {
         s.push_str(&note);
         s.push('\n');

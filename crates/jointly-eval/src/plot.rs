@@ -722,11 +722,16 @@ where
         let max = pts.iter().map(|p| p.1).max().unwrap_or(0);
         let top = i32::try_from(max).unwrap_or(i32::MAX - 1).saturating_add(1);
         let failed = pts.iter().filter(|p| !p.2).count();
+        let most = if max == 1 {
+            "at most 1 iteration".to_string()
+        } else {
+            format!("at most {max} iterations")
+        };
         let caption = if failed == 0 {
-            format!("{label}: up to {max} iterations, all converged")
+            format!("{label}: {most} per point, all {} points converged", pts.len())
         } else {
             format!(
-                "{label}: up to {max} iterations, {failed} of {} points not converged (red ×)",
+                "{label}: {most} per point, {failed} of {} points not converged (red ×)",
                 pts.len()
             )
         };
