@@ -243,7 +243,7 @@ fn parse_center(s: &str) -> Result<[f64; 3], String> {
     for (i, c) in v.iter().enumerate() {
         if c.abs() > MAX_COORDINATE {
             return Err(format!(
-                "item {} ({c} m) is beyond ±{MAX_COORDINATE} m",
+                "item {} ({c:e} m) is beyond ±{MAX_COORDINATE:e} m",
                 i + 1
             ));
         }
@@ -258,7 +258,7 @@ fn parse_target(s: &str) -> Result<Target, String> {
     for (i, c) in v.iter().take(3).enumerate() {
         if c.abs() > MAX_COORDINATE {
             return Err(format!(
-                "item {} ({c} m) is beyond ±{MAX_COORDINATE} m",
+                "item {} ({c:e} m) is beyond ±{MAX_COORDINATE:e} m",
                 i + 1
             ));
         }

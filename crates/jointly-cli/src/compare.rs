@@ -61,8 +61,7 @@ pub fn run(args: &CompareArgs) -> Result<Outcome, CliError> {
         for l in &lines {
             table.push_str(&format!("* {l}\n"));
         }
-        if let Some(note) = summary::shape_note(&model, "circle or square", spec.size, failed)
-        {
+        if let Some(note) = summary::shape_note(&model, "circle or square", spec.size, failed) {
             table.push_str(&format!("\n{note}\n"));
         }
     }

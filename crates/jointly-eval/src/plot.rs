@@ -728,7 +728,10 @@ where
             format!("at most {max} iterations")
         };
         let caption = if failed == 0 {
-            format!("{label}: {most} per point, all {} points converged", pts.len())
+            format!(
+                "{label}: {most} per point, all {} points converged",
+                pts.len()
+            )
         } else {
             format!(
                 "{label}: {most} per point, {failed} of {} points not converged (red ×)",
