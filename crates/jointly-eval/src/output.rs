@@ -487,7 +487,7 @@ fn write_plots(
     traj: &Trajectory,
     runs: &[Run],
 ) -> Result<(), ExperimentError> {
-    use crate::plot::{plot_iterations, plot_log_series, plot_paths};
+    use crate::plot::{plot_iterations, plot_log_series, plot_tracking};
     let io = |er: crate::plot::PlotError| ExperimentError::Io {
         path: sub.path().display().to_string(),
         message: er.to_string(),
@@ -498,7 +498,7 @@ fn write_plots(
         .iter()
         .map(|r| (r.solver.label().to_string(), r.data.reached.clone()))
         .collect();
-    plot_paths(
+    plot_tracking(
         &at("path"),
         &format!("Tip path — {what}"),
         plane,

@@ -557,14 +557,27 @@ fn compact_tick(v: f64) -> String {
 
 /// Plots 3D paths projected on `plane` (horizontal axis = the plane's `u` axis,
 /// vertical = `v`, see [`Plane::axes`]), in metres with equal scales on both
-/// axes: each solver's reached path in its own colour, dash and marker, and
-/// the `target` (when given) drawn last, on top, as a thin black line. The
-/// first point of each path (the start) is marked. Writes `<path>.svg` and
-/// `<path>.png` ([`PATHS_PNG_SIZE`]).
+/// axes, each path in its own colour, dash and marker, the first point of
+/// each (the start) marked. Writes `<path>.svg` and `<path>.png`
+/// ([`PATHS_PNG_SIZE`]). [`plot_tracking`] draws a target on top.
 ///
 /// # Errors
 /// [`PlotError`] if the font, a directory or a file cannot be written.
 pub fn plot_paths(
+    path_without_ext: &Path,
+    title: &str,
+    plane: Plane,
+    paths: &[(String, Vec<[f64; 3]>)],
+) -> Result<(), PlotError> {
+    plot_tracking(path_without_ext, title, plane, None, paths)
+}
+
+/// [`plot_paths`] of the solvers' reached paths with the `target` (when
+/// given) drawn last, on top, as a thin black line.
+///
+/// # Errors
+/// [`PlotError`] if the font, a directory or a file cannot be written.
+pub fn plot_tracking(
     path_without_ext: &Path,
     title: &str,
     plane: Plane,
