@@ -61,7 +61,21 @@ pub fn run(args: &CompareArgs) -> Result<Outcome, CliError> {
         for l in &lines {
             table.push_str(&format!("* {l}\n"));
         }
-        if let Some(note) = summary::shape_note(&model, "circle or square", spec.size, failed) {
+        let per_solver: Vec<(&str, usize)> = args
+            .solver
+            .0
+            .iter()
+            .map(|k| {
+                let n = results
+                    .iter()
+                    .filter(|r| r.solver.as_str() == k.as_str())
+                    .flat_map(|r| r.runs.iter().map(|(_, _, run)| run.failed_points()))
+                    .sum();
+                (k.label(), n)
+            })
+            .collect();
+        if let Some(note) = summary::shape_note(&model, "circle or square", spec.size, &per_solver)
+        {
             table.push_str(&format!("\n{note}\n"));
         }
     }

@@ -47,35 +47,55 @@ pub fn joints_needed(task: TaskKind) -> usize {
     }
 }
 
-/// The note for a built-in shape with failures. With fewer independent
+/// The note for a built-in shape with failures, given each solver's label
+/// and number of points that did not converge. With fewer independent
 /// joints (variables − couplings) than [`joints_needed`], no size fits;
-/// otherwise the shape probably leaves the reachable workspace (or a joint
-/// limit stops the arm) and a smaller size may fit. `None` when every
-/// point converged.
-pub fn shape_note(model: &Model, shape: &str, size: f64, failed: usize) -> Option<String> {
-    if failed == 0 {
+/// when some solver converged at every point, the shape fits and the
+/// failures are the other solvers'; otherwise the shape probably leaves the
+/// reachable workspace (or a joint limit stops the arm) and a smaller size
+/// may fit. `None` when every point of every run converged.
+pub fn shape_note(model: &Model, shape: &str, size: f64, runs: &[(&str, usize)]) -> Option<String> {
+    if runs.iter().all(|(_, failed)| *failed == 0) {
         return None;
     }
     let independent = model.dof().saturating_sub(model.constraints().len());
     let needed = joints_needed(model.task_kind());
-    Some(if independent < needed {
-        format!(
+    if independent < needed {
+        return Some(format!(
             "note: {} has {independent} independent joint(s) ({} variables, {} couplings); a \
              {shape} for a {} task needs at least {needed}: no size fits this model",
             model.name(),
             model.dof(),
             model.constraints().len(),
             model.task_kind()
-        )
-    } else {
-        format!(
-            "note: the {shape} of {size} m (one lap from the home tip position of {}) has \
-             points that do not converge: it probably leaves the workspace the robot reaches \
-             from home, or a joint limit stops it; try a smaller --size, or set \
-             `[experiment] size` in the model file",
-            model.name()
-        )
-    })
+        ));
+    }
+    let fine: Vec<&str> = runs
+        .iter()
+        .filter(|(_, failed)| *failed == 0)
+        .map(|(l, _)| *l)
+        .collect();
+    if !fine.is_empty() {
+        let failing: Vec<&str> = runs
+            .iter()
+            .filter(|(_, failed)| *failed > 0)
+            .map(|(l, _)| *l)
+            .collect();
+        return Some(format!(
+            "note: the {shape} of {size} m fits {} ({} converged at every point): the points \
+             that did not converge are {}'s",
+            model.name(),
+            fine.join(", "),
+            failing.join(", ")
+        ));
+    }
+    Some(format!(
+        "note: the {shape} of {size} m (one lap from the home tip position of {}) has points \
+         that no solver brought to convergence: it probably leaves the workspace the robot \
+         reaches from home, or a joint limit stops it; try a smaller --size, or set \
+         `[experiment] size` in the model file",
+        model.name()
+    ))
 }
 
 #[cfg(test)]

@@ -123,8 +123,12 @@ pub fn run(args: &TrackArgs) -> Result<Outcome, CliError> {
         );
         let _ = writeln!(s, "          {}", summary::convergence(&run.data));
     }
+    let per_run: Vec<(&str, usize)> = runs
+        .iter()
+        .map(|r| (r.solver.as_str(), r.failed_points()))
+        .collect();
     if let Some(shape) = builtin
-        && let Some(note) = summary::shape_note(&model, shape.as_str(), size, failed)
+        && let Some(note) = summary::shape_note(&model, shape.as_str(), size, &per_run)
     {
         s.push_str(&note);
         s.push('\n');

@@ -424,6 +424,7 @@ where
         .label_style((FAMILY, 14))
         .axis_desc_style((FAMILY, 15))
         .light_line_style(RGBColor(238, 238, 238))
+        .max_light_lines(4)
         .draw()
         .map_err(e)?;
     draw_lines(&mut chart, lines, &looks)?;
@@ -469,23 +470,27 @@ pub fn plot_series(
     )
 }
 
-/// The floor of a log chart: a decade below the smallest positive value,
-/// and at least `floor`.
+/// The floor of a log chart: `floor`, or a decade below the smallest
+/// positive value when that is lower (never below 1e-20). Zeros and values
+/// under it are drawn at it, so `floor` should be the resolution of the
+/// quantity (an exact result then sits at the bottom, not at some error
+/// level).
 fn log_floor(values: impl Iterator<Item = f64>, floor: f64) -> f64 {
     let min = values
         .filter(|v| v.is_finite() && *v > 0.0)
         .fold(f64::INFINITY, f64::min);
-    if min.is_finite() {
-        10f64.powf(min.log10().floor()).max(floor)
+    let below = if min.is_finite() {
+        10f64.powf(min.log10().floor())
     } else {
         floor
-    }
+    };
+    below.min(floor).max(1e-20)
 }
 
 /// Plots labelled `(x, y)` series of magnitudes (errors) on a log10 y axis:
-/// `|y|` is drawn, and values below the chart's floor (a decade under the
-/// smallest positive value, at least `floor`) are drawn at the floor, which
-/// the y label states. Legend right of the data; writes `<path>.svg` and
+/// `|y|` is drawn, and values below the chart's floor (`floor`, the
+/// quantity's resolution, or a decade under the smallest positive value
+/// when that is lower) are drawn at the floor, which the y label states. Legend right of the data; writes `<path>.svg` and
 /// `<path>.png` ([`SERIES_PNG_SIZE`]).
 ///
 /// # Errors
@@ -655,6 +660,7 @@ where
         .label_style((FAMILY, 14))
         .axis_desc_style((FAMILY, 15))
         .light_line_style(RGBColor(238, 238, 238))
+        .max_light_lines(4)
         .draw()
         .map_err(e)?;
     draw_lines(&mut chart, lines, &looks)?;
@@ -768,7 +774,8 @@ where
             .x_label_formatter(&fmt_t)
             .label_style((FAMILY, 12))
             .axis_desc_style((FAMILY, 13))
-            .light_line_style(RGBColor(238, 238, 238));
+            .light_line_style(RGBColor(238, 238, 238))
+            .max_light_lines(4);
         if last {
             mesh.x_desc("t [s]");
         }
@@ -811,10 +818,11 @@ mod tests {
     }
 
     #[test]
-    fn log_floor_is_a_decade_at_or_below_the_smallest_value() {
-        assert_eq!(log_floor([3e-9, 1.0, 0.0].into_iter(), 1e-16), 1e-9);
+    fn log_floor_is_the_resolution_or_a_decade_below_the_smallest_value() {
+        assert_eq!(log_floor([3e-9, 1.0, 0.0].into_iter(), 1e-16), 1e-16);
+        assert_eq!(log_floor([3e-9, 1.0, 0.0].into_iter(), 1e-6), 1e-9);
         assert_eq!(log_floor([0.0].into_iter(), 1e-12), 1e-12);
-        assert_eq!(log_floor([1e-20].into_iter(), 1e-16), 1e-16);
+        assert_eq!(log_floor([1e-300].into_iter(), 1e-16), 1e-20);
     }
 
     #[test]

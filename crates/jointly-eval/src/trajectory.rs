@@ -454,7 +454,7 @@ impl Trajectory {
             }
             if k > 0 {
                 let step = t - self.t[k - 1];
-                if !(step >= MIN_TIME_STEP) {
+                if step.is_nan() || step < MIN_TIME_STEP {
                     return Err(TrajectoryError::TimeStep {
                         line: Some(k),
                         step,
