@@ -102,7 +102,7 @@ pub fn run(args: &FkArgs) -> Result<Outcome, CliError> {
     }
     let _ = writeln!(
         out,
-        "jacobian (rows vx vy vz in m/rad, wx wy wz in rad/rad; columns {}):",
+        "jacobian (rows vx vy vz in m, wx wy wz in rad, per rad of a revolute or per m of a prismatic variable; columns {}):",
         variables.join(", ")
     );
     for (label, r) in ["vx", "vy", "vz", "wx", "wy", "wz"].iter().zip(&rows) {
