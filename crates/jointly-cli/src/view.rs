@@ -22,13 +22,24 @@ pub struct ViewArgs {
     #[arg(long, value_name = "DIR")]
     pub run: Option<String>,
     /// Resolve `package://NAME/…` mesh files to `DIR/…` (repeatable).
-    #[arg(long = "package-path", value_name = "NAME=DIR")]
+    #[arg(long = "package-path", value_name = "NAME=DIR", value_parser = parse_package_path)]
     pub package_path: Vec<String>,
     /// The HTML file to write.
     #[arg(long, value_name = "FILE.html")]
     pub out: String,
 }
 
+/// `NAME=DIR` with both parts non-empty (checked when the arguments are
+/// parsed: a usage error otherwise).
+fn parse_package_path(s: &str) -> Result<String, String> {
+    match s.split_once('=') {
+        Some((name, dir)) if !name.is_empty() && !dir.is_empty() => Ok(s.to_string()),
+        _ => Err("expected NAME=DIR".into()),
+    }
+}
+
+/// The `--package-path` directories; one that does not exist is an error
+/// (exit 1, like a missing input file).
 fn package_paths(items: &[String]) -> Result<Vec<(String, PathBuf)>, CliError> {
     items
         .iter()
@@ -37,7 +48,7 @@ fn package_paths(items: &[String]) -> Result<Vec<(String, PathBuf)>, CliError> {
                 if Path::new(dir).is_dir() {
                     Ok((name.to_string(), PathBuf::from(dir)))
                 } else {
-                    Err(CliError::usage(format!(
+                    Err(CliError::new(format!(
                         "--package-path {s}: '{dir}' is not a directory"
                     )))
                 }
@@ -75,6 +86,13 @@ pub fn run(args: &ViewArgs) -> Result<Outcome, CliError> {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
+    if !dir.is_dir() {
+        return Err(CliError::new(format!(
+            "cannot write {}: the directory {} does not exist",
+            args.out,
+            dir.display()
+        )));
+    }
     jointly::eval::files::OutDir::create(dir)?.write(&name, page.html.as_bytes())?;
     report::print(&format!(
         "{}: {} links, {} sample{}, {:.0} KiB\n",

@@ -135,7 +135,8 @@ fn a_run_of_another_model_is_an_error_naming_the_column_and_writes_nothing() {
 fn package_paths_and_usage() {
     let dir = tmp("usage");
     let out = dir.join("x.html");
-    let err = fails(&[
+    // A malformed --package-path is a usage error (2, issue #12 item 12).
+    let o = jointly(&[
         "view",
         "harmony",
         "--package-path",
@@ -143,7 +144,8 @@ fn package_paths_and_usage() {
         "--out",
         s(&out),
     ]);
-    assert!(err.contains("expected NAME=DIR"), "{err}");
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("expected NAME=DIR"));
     let err = fails(&[
         "view",
         "harmony",
