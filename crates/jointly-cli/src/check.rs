@@ -47,6 +47,17 @@ struct ConstraintJson<'a> {
     residual_at_home: f64,
 }
 
+/// One task of `check --json`.
+#[derive(Serialize)]
+struct TaskJson<'a> {
+    name: &'a str,
+    kind: &'a str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    link: Option<&'a str>,
+    priority: usize,
+    weight: f64,
+}
+
 #[derive(Serialize)]
 struct CheckJson<'a> {
     model: &'a str,
@@ -55,6 +66,8 @@ struct CheckJson<'a> {
     tip: &'a str,
     task: &'a str,
     mimic: &'a str,
+    /// Every task, in priority order as given.
+    tasks: Vec<TaskJson<'a>>,
     joints: Vec<JointJson<'a>>,
     /// Every joint's home value, in `joints` order (rad or m).
     home: &'a [f64],
@@ -124,6 +137,17 @@ pub fn run(args: &CheckArgs) -> Result<Outcome, CliError> {
             tip: chain.tip(),
             task: m.task_kind().as_str(),
             mimic: mode,
+            tasks: m
+                .tasks()
+                .iter()
+                .map(|t| TaskJson {
+                    name: t.name(),
+                    kind: t.kind().as_str(),
+                    link: t.link(),
+                    priority: t.priority(),
+                    weight: t.weight(),
+                })
+                .collect(),
             joints,
             home: &home,
             constraints,
@@ -144,6 +168,20 @@ pub fn run(args: &CheckArgs) -> Result<Outcome, CliError> {
         m.task_kind().as_str(),
         mode
     );
+    if m.tasks().len() > 1 {
+        let _ = writeln!(s, "tasks ({}, by priority level):", m.tasks().len());
+        for t in m.tasks() {
+            let _ = writeln!(
+                s,
+                "  {} {}{}  priority {}  weight {}",
+                t.name(),
+                t.kind().as_str(),
+                t.link().map_or_else(String::new, |l| format!(" on {l}")),
+                t.priority(),
+                num(t.weight())
+            );
+        }
+    }
     let _ = writeln!(s, "joints ({} movable on the path):", chain.joints().len());
     let width = chain
         .joints()

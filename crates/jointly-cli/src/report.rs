@@ -232,3 +232,23 @@ pub fn posture(flag: &str, values: &[f64], chain: &Chain) -> Result<Vec<f64>, Cl
     }
     Ok(values.to_vec())
 }
+
+/// `track`, `compare` and `reproduce` drive one link (the trajectory's
+/// goal): a model with several link tasks is an error naming them.
+///
+/// # Errors
+/// More than one link task.
+pub fn single_link_task(model: &jointly::core::Model, command: &str) -> Result<(), CliError> {
+    let tasks = model.link_tasks();
+    if tasks.len() > 1 {
+        let names: Vec<&str> = tasks.iter().map(|t| t.name()).collect();
+        return Err(CliError::new(format!(
+            "{command} follows one link, but {} has {} link tasks ({}): use the library's \
+             Target::from_goals for several goals, or a model file with one task",
+            model.name(),
+            tasks.len(),
+            names.join(", ")
+        )));
+    }
+    Ok(())
+}

@@ -27,6 +27,7 @@ pub fn run(args: &TrackArgs) -> Result<Outcome, CliError> {
     let loaded = args.model.load()?;
     let model = Arc::new(loaded.model);
     report::warn_all(model.warnings());
+    report::single_link_task(&model, "track")?;
     let builtin = match args.trajectory.as_str() {
         "circle" => Some(Shape::Circle),
         "square" => Some(Shape::Square),
