@@ -409,9 +409,9 @@ fn full_or_closed_streams_exit_1_without_panic() {
     // A closed pipe (`| head`) is not an error either.
     let r = run_sh(
         "fk harmony --json",
-        "| head -c 1 >/dev/null; exit ${PIPESTATUS[0]:-0}",
+        "| head -c 1 >/dev/null; exit ${PIPESTATUS[0]}",
     );
-    assert_ne!(r.code, Some(101));
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
 }
 
 /// Item 12: every command-line argument error exits 2 with a usage message

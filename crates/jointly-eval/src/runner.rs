@@ -8,7 +8,7 @@
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
-use jointly_core::solver::{Report, Settings, Solver, Target};
+use jointly_core::solver::{Report, Settings, Solver};
 use jointly_core::{Error, Model, ModelError};
 use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion};
 
@@ -226,9 +226,8 @@ pub fn track_with(
     };
     let mut joints = Vec::with_capacity(n);
     for (k, p) in trajectory.positions.iter().enumerate() {
-        let target = match &trajectory.orientations {
-            Some(o) => Target::pose(*p, o[k]),
-            None => Target::position(*p),
+        let Some(target) = trajectory.target(k) else {
+            break; // validate() checked the lengths
         };
         solver
             .solve_into(&mut q, &target, &mut report)
