@@ -76,14 +76,12 @@ pub const MIN_POINTS: usize = 4;
 pub const MAX_POINTS: usize = 100_000;
 /// Largest circle diameter / square side: 100 m.
 pub const MAX_SIZE: f64 = 100.0;
-/// Largest |x|, |y|, |z| of a trajectory point, a start or a centre: 10⁶ m
-/// (the bound jointly puts on joint origins; squared distances stay finite).
-pub const MAX_COORDINATE: f64 = 1e6;
-/// Smallest time step of a trajectory: 1 µs (the smoothness metric divides
-/// by the cube of the step).
-pub const MIN_TIME_STEP: f64 = 1e-6;
-/// Largest duration (and largest |t|) of a trajectory: 10⁹ s.
-pub const MAX_DURATION: f64 = 1e9;
+/// Largest |x|, |y|, |z| of a trajectory point, a start or a centre (10⁶ m)
+/// and smallest time step (1 µs): the CSV reader's bounds, one definition.
+pub use crate::csv::{MAX_COORDINATE, MIN_TIME_STEP};
+/// Largest duration (and largest |t|) of a trajectory: the CSV reader's
+/// [`crate::csv::MAX_TIME`], 10⁹ s.
+pub const MAX_DURATION: f64 = crate::csv::MAX_TIME;
 
 pub use crate::names::ParseEnumError;
 use crate::names::named_enum;
