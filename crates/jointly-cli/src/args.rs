@@ -505,7 +505,7 @@ pub struct CompareArgs {
     /// The model.
     #[command(flatten)]
     pub model: ModelArgs,
-    /// Solvers, comma separated, or `all` (jik,pg,cpg,priority,qp).
+    /// Solvers, comma separated, or `all` (every built-in solver).
     #[arg(long, visible_alias = "solvers", default_value = "priority", value_parser = parse_solvers)]
     pub solver: SolverList,
     /// Output directory (created; files are replaced atomically).

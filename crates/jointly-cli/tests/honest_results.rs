@@ -534,7 +534,10 @@ fn one_dialect_and_one_default_solver() {
     assert_eq!(v["runs"][1]["solver"], "cpg");
     let mut all = base.to_vec();
     all.extend(["--solver", "all"]);
-    assert_eq!(expect(&all, 0).json()["runs"].as_array().unwrap().len(), 5);
+    assert_eq!(
+        expect(&all, 0).json()["runs"].as_array().unwrap().len(),
+        jointly::SolverKind::all().len()
+    );
     let r = expect(&["solve", "harmony", "--target=0.45,-0.2,1.05"], 0);
     assert!(r.stdout.starts_with("solver: priority"), "{}", r.stdout);
     let c = text(&out.join("c"));
@@ -755,7 +758,8 @@ fn plots_show_every_solver_with_errors_on_log_scales() {
         0,
     );
     let dir = out.join("circle-constant/frontal");
-    let labels = ["J-IK", "PG-IK", "CPG-IK", "Priority", "QP"];
+    let kinds = jointly::SolverKind::all();
+    let labels: Vec<&str> = kinds.iter().map(|k| k.label()).collect();
     for stem in [
         "path",
         "iterations",
@@ -764,7 +768,7 @@ fn plots_show_every_solver_with_errors_on_log_scales() {
         "constraint-2-right_scapular_elevation",
     ] {
         let svg = std::fs::read_to_string(dir.join(format!("{stem}.svg"))).unwrap();
-        for l in labels {
+        for l in &labels {
             assert!(svg.contains(l), "{stem}: no {l}");
         }
         let (w, h) = png_size(&dir.join(format!("{stem}.png")));
@@ -782,6 +786,10 @@ fn plots_show_every_solver_with_errors_on_log_scales() {
         "no target in the legend"
     );
     let it = std::fs::read_to_string(dir.join("iterations.svg")).unwrap();
-    assert_eq!(it.matches("at most").count(), 5, "one panel per solver");
+    assert_eq!(
+        it.matches("at most").count(),
+        kinds.len(),
+        "one panel per solver"
+    );
     std::fs::remove_dir_all(&out).ok();
 }

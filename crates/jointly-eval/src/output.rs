@@ -115,16 +115,20 @@ pub struct TableRow {
     pub iterations_iqr: f64,
     /// Max task error over the planes (mm).
     pub e3d_mm: f64,
-    /// Max |θ1 − SHR(β_h)| (deg): the polynomial constraint (absent for a
-    /// model without one).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub e_theta1_deg: Option<f64>,
-    /// Max |θ2' + θ2| (deg): the mirror constraint (absent for a model
-    /// without one).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub e_theta2_deg: Option<f64>,
+    /// Max |θ1 − SHR(β_h)| (deg): the polynomial constraint; NaN for a
+    /// model without one (then absent from the JSON, `—` in tables).
+    #[serde(skip_serializing_if = "is_nan")]
+    pub e_theta1_deg: f64,
+    /// Max |θ2' + θ2| (deg): the mirror constraint; NaN for a model without
+    /// one (then absent from the JSON, `—` in tables).
+    #[serde(skip_serializing_if = "is_nan")]
+    pub e_theta2_deg: f64,
     /// S_M, mean over planes.
     pub smoothness: f64,
+}
+
+fn is_nan(v: &f64) -> bool {
+    v.is_nan()
 }
 
 /// The constraints reported as Eθ1 and Eθ2: the first `polynomial` and the
@@ -146,6 +150,7 @@ pub fn table_rows(model: &Model, results: &[ExperimentRuns]) -> Vec<TableRow> {
     let get = |m: &RunMetrics, name: &Option<String>| {
         name.as_ref()
             .and_then(|n| m.constraint_errors_deg.get(n).copied())
+            .unwrap_or(f64::NAN)
     };
     results
         .iter()
@@ -226,8 +231,8 @@ pub fn table_markdown(rows: &[TableRow]) -> String {
                 "| {label} | {} | {} | {} | {} | {} | {p} |",
                 iters(r.iterations_median, r.iterations_iqr),
                 cell(r.e3d_mm),
-                opt_cell(r.e_theta1_deg),
-                opt_cell(r.e_theta2_deg),
+                cell(r.e_theta1_deg),
+                cell(r.e_theta2_deg),
                 cell(r.smoothness),
             );
         }
