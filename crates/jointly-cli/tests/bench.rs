@@ -73,7 +73,10 @@ fn json_shape_of_random_targets() {
     let obj = v.as_object().unwrap();
     let mut keys: Vec<&str> = obj.keys().map(String::as_str).collect();
     keys.sort_unstable();
-    assert_eq!(keys, ["n", "solutions", "success_rate", "time_us"]);
+    assert_eq!(
+        keys,
+        ["failed", "n", "solutions", "success_rate", "time_us"]
+    );
     assert_eq!(v["n"], 20);
     let rate = v["success_rate"].as_f64().unwrap();
     assert!((0.9..=1.0).contains(&rate), "{rate}");
@@ -96,6 +99,7 @@ fn json_shape_of_random_targets() {
     assert_eq!(sols.len(), 20);
     let ok = sols.iter().filter(|s| s["success"] == true).count();
     assert!((rate - ok as f64 / 20.0).abs() < 1e-12);
+    assert_eq!(v["failed"].as_u64().unwrap() as usize, 20 - ok);
     for s in sols {
         let mut sk: Vec<&str> = s.as_object().unwrap().keys().map(String::as_str).collect();
         sk.sort_unstable();
@@ -150,19 +154,41 @@ fn targets_file_with_3_and_7_columns() {
     let quat = quaternion(&f2.rotation);
     let p1 = f1.translation;
     let p2 = f2.translation;
+    // A position row needs a position task (`--task position`): a position
+    // goal on the Panda's pose task is an error that says so.
     let text = format!(
         "# x,y,z[,qw,qx,qy,qz]\n{},{},{}\n\n{},{},{},{},{},{},{}\n",
         p1.x, p1.y, p1.z, p2.x, p2.y, p2.z, quat[0], quat[1], quat[2], quat[3]
     );
-    let file = tmp("targets.csv", &text);
-    let v = ok_json(&["bench", "panda", "--targets", &file, "--json"]);
+    let mixed = tmp("targets.csv", &text);
+    let o = jointly(&["bench", "panda", "--targets", &mixed]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--task position"));
+    let v = ok_json(&[
+        "bench",
+        "panda",
+        "--task",
+        "position",
+        "--targets",
+        &mixed,
+        "--json",
+    ]);
     assert_eq!(v["n"], 2);
     let sols = v["solutions"].as_array().unwrap();
     assert_eq!(sols[0]["success"], true);
-    assert_eq!(sols[1]["success"], true);
     let a = model.chain().fk(&floats(&sols[0]["q"])).unwrap();
     assert!((a.translation - p1).norm() < 1e-5);
-    let b = model.chain().fk(&floats(&sols[1]["q"])).unwrap();
+    let pose = tmp(
+        "pose.csv",
+        &format!(
+            "{},{},{},{},{},{},{}\n",
+            p2.x, p2.y, p2.z, quat[0], quat[1], quat[2], quat[3]
+        ),
+    );
+    let v = ok_json(&["bench", "panda", "--targets", &pose, "--json"]);
+    let sols = v["solutions"].as_array().unwrap();
+    assert_eq!(sols[0]["success"], true);
+    let b = model.chain().fk(&floats(&sols[0]["q"])).unwrap();
     assert!((b.translation - p2).norm() < 1e-5);
     let rel = f2.rotation * b.rotation.transpose();
     let angle = (0.5 * (rel.trace() - 1.0)).clamp(-1.0, 1.0).acos();

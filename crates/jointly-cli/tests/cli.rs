@@ -42,6 +42,20 @@ fn fails(args: &[&str], needles: &[&str]) -> String {
     err
 }
 
+/// Runs, expects a usage error (exit 2, clap's `error: …`) naming every
+/// needle: a bad argument, also one only the model can check.
+fn fails_usage(args: &[&str], needles: &[&str]) -> String {
+    let o = jointly(args);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "args {args:?}: stderr {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(err.starts_with("error: "), "{err}");
+    for n in needles {
+        assert!(err.contains(n), "stderr {err:?} does not name {n:?}");
+    }
+    err
+}
+
 #[test]
 fn check_prints_chain_constraints_home_residuals() {
     let o = jointly(&["check", &fixture("coupled.toml")]);
@@ -67,7 +81,7 @@ fn check_urdf_shows_mimic_and_warnings() {
     let o = jointly(&["check", &fixture("mimic.urdf"), "--tip", "tip"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let s = stdout(&o);
-    assert!(s.contains("mimic j2 = 2·j1 + 0.1 (constraint)"), "{s}");
+    assert!(s.contains("mimic j2 = 2·j1 + 0.1 rad (constraint)"), "{s}");
     assert!(s.contains("j3 = -0.5·j2"), "{s}");
     assert!(s.contains("limits [0 m, 0.2 m]"), "{s}");
     let o = jointly(&[
@@ -117,9 +131,23 @@ fn fk_json_shape_and_values_match_the_library() {
         "--q=0.3,-0.7",
         "--json",
     ]);
-    let keys: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
-    assert_eq!(keys.len(), 5, "{keys:?}");
+    let mut keys: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
+    keys.sort_unstable();
+    assert_eq!(
+        keys,
+        [
+            "jacobian",
+            "joints",
+            "position",
+            "q",
+            "quaternion",
+            "rotation",
+            "variables"
+        ]
+    );
     assert_eq!(v["joints"], serde_json::json!(["a1", "a2"]));
+    assert_eq!(v["variables"], serde_json::json!(["a1", "a2"]));
+    assert_eq!(floats(&v["q"]), q);
     let l = load(
         &fixture("fixed_runs.urdf"),
         &LoadOptions {
@@ -209,7 +237,7 @@ fn fk_planar_golden_and_both_negative_q_syntaxes() {
 }
 
 #[test]
-fn fk_eliminate_exposes_reduced_joint_list() {
+fn fk_eliminate_keeps_every_joint_and_names_the_variables() {
     let v = ok_json(&[
         "fk",
         &fixture("mimic.urdf"),
@@ -220,7 +248,10 @@ fn fk_eliminate_exposes_reduced_joint_list() {
         "--q=0.2,0.1",
         "--json",
     ]);
-    assert_eq!(v["joints"], serde_json::json!(["j1", "j4"]));
+    // Every movable joint stays (issue #10 item 6); the variables of q are
+    // the reduced list, the eliminated joints computed from their sources.
+    assert_eq!(v["joints"], serde_json::json!(["j1", "j2", "j3", "j4"]));
+    assert_eq!(v["variables"], serde_json::json!(["j1", "j4"]));
     let full = ok_json(&[
         "fk",
         &fixture("mimic.urdf"),
@@ -230,6 +261,10 @@ fn fk_eliminate_exposes_reduced_joint_list() {
         "--json",
     ]);
     assert_eq!(full["joints"], serde_json::json!(["j1", "j2", "j3", "j4"]));
+    let (qa, qb) = (floats(&v["q"]), floats(&full["q"]));
+    for k in 0..4 {
+        assert!((qa[k] - qb[k]).abs() < 1e-12, "{qa:?} vs {qb:?}");
+    }
     let (a, b) = (floats(&v["position"]), floats(&full["position"]));
     for k in 0..3 {
         assert!((a[k] - b[k]).abs() < 1e-12);
@@ -241,26 +276,26 @@ fn fk_readable_output() {
     let o = jointly(&["fk", &fixture("coupled.toml"), "--q=0,0,0,0,0,0,0"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let s = stdout(&o);
-    assert!(s.contains("position: [0, -0.2, -0.6]"), "{s}");
+    assert!(s.contains("position (m): [0, -0.2, -0.6]"), "{s}");
     assert!(s.contains("jacobian"), "{s}");
 }
 
 #[test]
 fn bad_q_names_the_count_joints_and_item() {
     let planar = fixture("planar2.urdf");
-    fails(
+    fails_usage(
         &["fk", &planar, "--tip", "tip", "--q=0.1"],
         &["--q has 1 values, expected 2", "j1, j2"],
     );
-    fails(
+    fails_usage(
         &["fk", &planar, "--tip", "tip", "--q=0.1,abc"],
-        &["item 2", "'abc'", "not a number"],
+        &["'--q <a,b,…>'", "item 2", "'abc'", "not a number"],
     );
-    fails(
+    fails_usage(
         &["fk", &planar, "--tip", "tip", "--q=0.1,NaN"],
         &["item 2", "'NaN'", "not a finite"],
     );
-    fails(
+    fails_usage(
         &["fk", &planar, "--tip", "tip", "--q=inf,0"],
         &["item 1", "'inf'"],
     );

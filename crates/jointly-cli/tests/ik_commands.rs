@@ -68,7 +68,10 @@ fn solve_json_has_the_documented_keys_and_holds_the_constraints() {
 
 #[test]
 fn solve_reports_unreachable_and_bad_targets() {
-    let v = ok_json(&["solve", "harmony", "--target=10,0,1", "--json"]);
+    // A solve that does not converge exits 3 (issue #10 item 3).
+    let o = jointly(&["solve", "harmony", "--target=10,0,1", "--json"]);
+    assert_eq!(o.status.code(), Some(3));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert!(
         ["unreachable", "max_iterations"].contains(&v["status"].as_str().unwrap()),
         "{v}"
@@ -78,7 +81,7 @@ fn solve_reports_unreachable_and_bad_targets() {
         (vec!["solve", "harmony", "--target=1,x,2"], "'x'"),
         (vec!["solve", "harmony", "--target=1,2,nan"], "not a finite"),
         (
-            vec!["solve", "harmony", "--target=1,2,3", "--seed=0,0"],
+            vec!["solve", "harmony", "--target=1,2,3", "--seed-q=0,0"],
             "expected 8",
         ),
         (
@@ -86,11 +89,12 @@ fn solve_reports_unreachable_and_bad_targets() {
             "quaternion",
         ),
     ] {
+        // Argument errors are usage errors (exit 2, issue #12 item 12).
         let o = jointly(&args);
         let err = String::from_utf8_lossy(&o.stderr).to_string();
-        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.starts_with("error: "), "{args:?}: {err}");
         assert!(err.contains(needle), "{args:?}: {err}");
-        assert_eq!(err.lines().count(), 1, "{err}");
     }
     let o = jointly(&["solve", "harmony", "--target=1,2,3", "--solver", "magic"]);
     assert_eq!(o.status.code(), Some(2));
@@ -201,7 +205,7 @@ fn compare_writes_table_csvs_and_plots() {
                 "path.svg",
                 "path.png",
                 "iterations.png",
-                "constraint-dobot_j4.png",
+                "constraint-1-dobot_j4.png",
             ] {
                 let path = d.join(f);
                 assert!(
@@ -223,7 +227,8 @@ fn reproduce_harmony_prints_table_i_json_in_under_two_seconds() {
     let v = ok_json(&["reproduce", "harmony", "--json"]);
     let secs = t0.elapsed().as_secs_f64();
     let rows = v["rows"].as_array().unwrap();
-    assert_eq!(rows.len(), 15);
+    let kinds = jointly::SolverKind::all();
+    assert_eq!(rows.len(), 3 * kinds.len());
     for r in rows {
         for key in [
             "trajectory",
@@ -241,7 +246,7 @@ fn reproduce_harmony_prints_table_i_json_in_under_two_seconds() {
     let solvers: Vec<&str> = rows.iter().map(|r| r["solver"].as_str().unwrap()).collect();
     assert_eq!(&solvers[..5], ["jik", "pg", "cpg", "priority", "qp"]);
     assert_eq!(rows[0]["trajectory"], "circle-constant");
-    assert_eq!(rows[14]["trajectory"], "square-constant");
+    assert_eq!(rows[rows.len() - 1]["trajectory"], "square-constant");
     // release build on the CI machine: ~0.5 s; a debug build may be slower
     if !cfg!(debug_assertions) {
         assert!(secs < 2.0, "reproduce took {secs} s");
