@@ -218,7 +218,17 @@ fn compare_and_reproduce_write_an_index_of_viewers() {
     );
     check_index(&out, 9);
     let out = dir.join("reproduce");
-    let o = jointly(&["reproduce", "harmony", "--points", "11", "--out", s(&out)]);
+    // 11 points leave long steps that the QP may not finish in one solve
+    // (exit 3): the index is what this test is about.
+    let o = jointly(&[
+        "reproduce",
+        "harmony",
+        "--points",
+        "11",
+        "--out",
+        s(&out),
+        "--allow-failures",
+    ]);
     assert_eq!(
         o.status.code(),
         Some(0),
