@@ -9,7 +9,7 @@ use clap::Args;
 use jointly_view::SceneOptions;
 
 use crate::args::ModelArgs;
-use crate::report::{self, CliError};
+use crate::report::{self, CliError, Outcome};
 
 /// `jointly view`.
 #[derive(Debug, Args)]
@@ -22,13 +22,24 @@ pub struct ViewArgs {
     #[arg(long, value_name = "DIR")]
     pub run: Option<String>,
     /// Resolve `package://NAME/…` mesh files to `DIR/…` (repeatable).
-    #[arg(long = "package-path", value_name = "NAME=DIR")]
+    #[arg(long = "package-path", value_name = "NAME=DIR", value_parser = parse_package_path)]
     pub package_path: Vec<String>,
     /// The HTML file to write.
     #[arg(long, value_name = "FILE.html")]
     pub out: String,
 }
 
+/// `NAME=DIR` with both parts non-empty (checked when the arguments are
+/// parsed: a usage error otherwise).
+fn parse_package_path(s: &str) -> Result<String, String> {
+    match s.split_once('=') {
+        Some((name, dir)) if !name.is_empty() && !dir.is_empty() => Ok(s.to_string()),
+        _ => Err("expected NAME=DIR".into()),
+    }
+}
+
+/// The `--package-path` directories; one that does not exist is an error
+/// (exit 1, like a missing input file).
 fn package_paths(items: &[String]) -> Result<Vec<(String, PathBuf)>, CliError> {
     items
         .iter()
@@ -37,18 +48,22 @@ fn package_paths(items: &[String]) -> Result<Vec<(String, PathBuf)>, CliError> {
                 if Path::new(dir).is_dir() {
                     Ok((name.to_string(), PathBuf::from(dir)))
                 } else {
-                    Err(CliError(format!(
+                    Err(CliError::new(format!(
                         "--package-path {s}: '{dir}' is not a directory"
                     )))
                 }
             }
-            _ => Err(CliError(format!("--package-path '{s}': expected NAME=DIR"))),
+            _ => Err(CliError::usage(format!(
+                "--package-path '{s}': expected NAME=DIR"
+            ))),
         })
         .collect()
 }
 
-/// Runs `jointly view`. Nothing is written unless the whole page was built.
-pub fn run(args: &ViewArgs) -> Result<(), CliError> {
+/// Runs `jointly view`. Nothing is written unless the whole page was built;
+/// the page is written atomically (a temporary file renamed over `--out`,
+/// which replaces a symlink there instead of following it).
+pub fn run(args: &ViewArgs) -> Result<Outcome, CliError> {
     let options = SceneOptions {
         package_paths: package_paths(&args.package_path)?,
     };
@@ -60,12 +75,25 @@ pub fn run(args: &ViewArgs) -> Result<(), CliError> {
         args.run.as_deref().map(Path::new),
         &options,
     )
-    .map_err(|e| CliError(e.to_string()))?;
-    for w in &page.warnings {
-        eprintln!("warning: {w}");
+    .map_err(|e| CliError::new(e.to_string()))?;
+    report::warn_all(&page.warnings);
+    let out = Path::new(&args.out);
+    let name = out
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .ok_or_else(|| CliError::usage(format!("--out '{}' is not a file name", args.out)))?;
+    let dir = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    if !dir.is_dir() {
+        return Err(CliError::new(format!(
+            "cannot write {}: the directory {} does not exist",
+            args.out,
+            dir.display()
+        )));
     }
-    std::fs::write(&args.out, &page.html)
-        .map_err(|e| CliError(format!("cannot write {}: {e}", args.out)))?;
+    jointly::eval::files::OutDir::create(dir)?.write(&name, page.html.as_bytes())?;
     report::print(&format!(
         "{}: {} links, {} sample{}, {:.0} KiB\n",
         args.out,
@@ -73,7 +101,8 @@ pub fn run(args: &ViewArgs) -> Result<(), CliError> {
         page.samples,
         if page.samples == 1 { "" } else { "s" },
         page.html.len() as f64 / 1024.0
-    ))
+    ))?;
+    Ok(Outcome::Done)
 }
 
 /// A model by name (shipped or a path) without overrides.
@@ -83,6 +112,7 @@ pub fn named(model: &str) -> ModelArgs {
         base: None,
         tip: None,
         mimic: None,
+        task: None,
     }
 }
 
@@ -97,9 +127,7 @@ pub fn write_viewers(model: &ModelArgs, out: &Path) -> Result<(), CliError> {
         &loaded.robot,
         &SceneOptions::default(),
     )
-    .map_err(|e| CliError(e.to_string()))?;
-    for w in &warnings {
-        eprintln!("warning: {w}");
-    }
+    .map_err(|e| CliError::new(e.to_string()))?;
+    report::warn_all(&warnings);
     Ok(())
 }

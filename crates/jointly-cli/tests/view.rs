@@ -135,7 +135,8 @@ fn a_run_of_another_model_is_an_error_naming_the_column_and_writes_nothing() {
 fn package_paths_and_usage() {
     let dir = tmp("usage");
     let out = dir.join("x.html");
-    let err = fails(&[
+    // A malformed --package-path is a usage error (2, issue #12 item 12).
+    let o = jointly(&[
         "view",
         "harmony",
         "--package-path",
@@ -143,7 +144,8 @@ fn package_paths_and_usage() {
         "--out",
         s(&out),
     ]);
-    assert!(err.contains("expected NAME=DIR"), "{err}");
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("expected NAME=DIR"));
     let err = fails(&[
         "view",
         "harmony",
@@ -216,7 +218,17 @@ fn compare_and_reproduce_write_an_index_of_viewers() {
     );
     check_index(&out, 9);
     let out = dir.join("reproduce");
-    let o = jointly(&["reproduce", "harmony", "--points", "11", "--out", s(&out)]);
+    // 11 points leave long steps that the QP may not finish in one solve
+    // (exit 3): the index is what this test is about.
+    let o = jointly(&[
+        "reproduce",
+        "harmony",
+        "--points",
+        "11",
+        "--out",
+        s(&out),
+        "--allow-failures",
+    ]);
     assert_eq!(
         o.status.code(),
         Some(0),
