@@ -25,7 +25,11 @@ fn circle(model: &Model) -> Vec<Target> {
         .link_tasks()
         .iter()
         .map(|t| {
-            let side = if t.name().starts_with("left") { -1.0 } else { 1.0 };
+            let side = if t.name().starts_with("left") {
+                -1.0
+            } else {
+                1.0
+            };
             (chain.link_frame(&s, t.link_id().unwrap()).translation, side)
         })
         .collect();
@@ -50,7 +54,9 @@ fn circle(model: &Model) -> Vec<Target> {
 fn point(c: &mut Criterion, name: &str, model: Arc<Model>) {
     let targets = circle(&model);
     let settings = Settings::default().with_dt(Some(0.05));
-    let mut warm = SolverKind::Priority.build(Arc::clone(&model), settings).unwrap();
+    let mut warm = SolverKind::Priority
+        .build(Arc::clone(&model), settings)
+        .unwrap();
     let mut q = model.home().to_vec();
     let mut postures = Vec::new();
     for t in &targets {
@@ -58,7 +64,9 @@ fn point(c: &mut Criterion, name: &str, model: Arc<Model>) {
         let r = warm.solve(&mut q, t).unwrap();
         assert!(r.status.is_converged(), "{name}: {:?}", r.status);
     }
-    let mut s = SolverKind::Priority.build(Arc::clone(&model), settings).unwrap();
+    let mut s = SolverKind::Priority
+        .build(Arc::clone(&model), settings)
+        .unwrap();
     let mut report = Report::for_model(&model);
     let mut k = 1;
     let mut qq = postures[1].clone();
@@ -76,7 +84,11 @@ fn kinematics(c: &mut Criterion, name: &str, model: &Model) {
     let chain = model.chain();
     let mut state = chain.state();
     let mut jac = Matrix6xX::zeros(chain.dof());
-    let links: Vec<_> = model.link_tasks().iter().map(|t| t.link_id().unwrap()).collect();
+    let links: Vec<_> = model
+        .link_tasks()
+        .iter()
+        .map(|t| t.link_id().unwrap())
+        .collect();
     let q = model.home().to_vec();
     c.bench_function(&format!("fk+jacobians/{name}"), |b| {
         b.iter(|| {
