@@ -251,6 +251,48 @@ fn parse_center(s: &str) -> Result<[f64; 3], String> {
     Ok([x, y, z])
 }
 
+/// A value for one link task: `link=value`, or a bare `value` for a model
+/// with one link task.
+#[derive(Debug, Clone)]
+pub struct ForTask<T> {
+    /// The task's link (or task) name, if given.
+    pub link: Option<String>,
+    /// The value.
+    pub value: T,
+}
+
+/// Splits `link=rest`: the part before the first `=` is a link name when it
+/// is not empty and holds no `,` or `/` (so `./a=b.csv` is a file).
+fn split_link(s: &str) -> (Option<String>, &str) {
+    match s.split_once('=') {
+        Some((name, rest))
+            if !name.trim().is_empty() && !name.contains(',') && !name.contains('/') =>
+        {
+            (Some(name.trim().to_string()), rest)
+        }
+        _ => (None, s),
+    }
+}
+
+/// `[link=]x,y,z[,qw,qx,qy,qz]`.
+fn parse_task_target(s: &str) -> Result<ForTask<Target>, String> {
+    let (link, rest) = split_link(s);
+    let value = parse_target(rest).map_err(|e| match &link {
+        Some(l) => format!("{l}: {e}"),
+        None => e,
+    })?;
+    Ok(ForTask { link, value })
+}
+
+/// `[link=]circle|square|FILE.csv`.
+fn parse_task_trajectory(s: &str) -> Result<ForTask<String>, String> {
+    let (link, rest) = split_link(s);
+    Ok(ForTask {
+        link,
+        value: rest.to_string(),
+    })
+}
+
 /// `x,y,z` (position) or `x,y,z,qw,qx,qy,qz` (pose; any non-zero finite
 /// quaternion, normalised).
 fn parse_target(s: &str) -> Result<Target, String> {
@@ -335,7 +377,7 @@ pub struct FkArgs {
     #[command(flatten)]
     pub model: ModelArgs,
     /// Joint values, comma separated (rad or m), one per variable, base to
-    /// tip; default zeros. Negative values work as `--q=-0.1,0.2` and
+    /// tip; default: the model's home. Negative values work as `--q=-0.1,0.2` and
     /// `--q -0.1,0.2`.
     #[arg(long, value_name = "a,b,…", allow_hyphen_values = true, value_parser = parse_posture_list)]
     pub q: Option<Values>,
@@ -395,9 +437,11 @@ pub struct SolveArgs {
     #[command(flatten)]
     pub model: ModelArgs,
     /// Target `x,y,z` (m) or `x,y,z,qw,qx,qy,qz` in base coordinates; a
-    /// pose task needs the quaternion.
-    #[arg(long, value_name = "x,y,z[,qw,qx,qy,qz]", allow_hyphen_values = true, value_parser = parse_target)]
-    pub target: Target,
+    /// pose task needs the quaternion. A model with several link tasks takes
+    /// one `--target link=…` per task (`--target right_hand=0.3,0,0.5
+    /// --target left_hand=…`).
+    #[arg(long, value_name = "[link=]x,y,z[,qw,qx,qy,qz]", required = true, allow_hyphen_values = true, value_parser = parse_task_target)]
+    pub target: Vec<ForTask<Target>>,
     /// Solver: jik, pg, cpg, priority or qp.
     #[arg(long, default_value = "priority", value_parser = parse_solver)]
     pub solver: SolverKind,
@@ -427,8 +471,12 @@ pub struct TrackArgs {
     #[command(flatten)]
     pub model: ModelArgs,
     /// `circle`, `square`, or a CSV file (`t,x,y,z` or `t,x,y,z,qw,qx,qy,qz`).
-    #[arg(long)]
-    pub trajectory: String,
+    /// A model with several link tasks takes one `--trajectory link=…` per
+    /// task (`--trajectory right_hand=circle --trajectory left_hand=FILE.csv`);
+    /// the built-in shapes then start at that link's home position.
+    #[arg(long, value_name = "[link=]circle|square|FILE.csv", required = true)]
+    #[arg(value_parser = parse_task_trajectory)]
+    pub trajectory: Vec<ForTask<String>>,
     /// Plane of the built-in shapes: frontal (y-z), sagittal (x-z), horizontal (x-y).
     #[arg(long, default_value = "frontal", value_parser = parse_plane)]
     pub plane: Plane,

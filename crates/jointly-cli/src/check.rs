@@ -159,15 +159,27 @@ pub fn run(args: &CheckArgs) -> Result<Outcome, CliError> {
     }
     let mut s = String::new();
     let _ = writeln!(s, "model: {} (from {})", m.name(), loaded.source);
-    let _ = writeln!(
-        s,
-        "chain: {} -> {}, {} variables, task {}, mimic {}",
-        chain.base(),
-        chain.tip(),
-        chain.dof(),
-        m.task_kind().as_str(),
-        mode
-    );
+    if chain.tips().len() > 1 {
+        let _ = writeln!(
+            s,
+            "tree: {} -> {}, {} variables, {} link tasks, mimic {}",
+            chain.base(),
+            chain.tips().join(", "),
+            chain.dof(),
+            m.link_tasks().len(),
+            mode
+        );
+    } else {
+        let _ = writeln!(
+            s,
+            "chain: {} -> {}, {} variables, task {}, mimic {}",
+            chain.base(),
+            chain.tip(),
+            chain.dof(),
+            m.task_kind().as_str(),
+            mode
+        );
+    }
     if m.tasks().len() > 1 {
         let _ = writeln!(s, "tasks ({}, by priority level):", m.tasks().len());
         for t in m.tasks() {

@@ -18,7 +18,6 @@ pub fn run(args: &CompareArgs) -> Result<Outcome, CliError> {
     let loaded = args.model.load()?;
     let model = Arc::new(loaded.model);
     report::warn_all(model.warnings());
-    report::single_link_task(&model, "compare")?;
     let config = args.settings.config();
     let spec = args.experiment.spec(loaded.experiment.size);
     let solvers: Vec<_> = args.solver.0.iter().map(|k| k.spec(&config)).collect();

@@ -1,5 +1,6 @@
 //! `jointly fk <model> [--q a,b,…] [--json]`: the tip pose and the geometric
-//! Jacobian (rows vx vy vz wx wy wz at the tip origin, base axes).
+//! Jacobian (rows vx vy vz wx wy wz at the tip origin, base axes) at q
+//! (default: the model's home), and the pose of every link task's link.
 //!
 //! `--q` has one value per variable of q; with `--mimic eliminate` the
 //! eliminated mimic joints are not variables, but the output still lists
@@ -26,6 +27,25 @@ struct FkJson<'a> {
     rotation: &'a [Vec<f64>],
     quaternion: [f64; 4],
     jacobian: &'a [Vec<f64>],
+    /// The pose of each link task's link, in the model's task order.
+    tasks: Vec<LinkPose>,
+}
+
+/// The pose of one link task's link.
+#[derive(Serialize)]
+struct LinkPose {
+    task: String,
+    link: String,
+    position: [f64; 3],
+    /// `[w, x, y, z]`, w ≥ 0.
+    quaternion: [f64; 4],
+}
+
+/// `[w, x, y, z]` of a frame's rotation with w ≥ 0.
+fn wxyz(f: &jointly::core::Frame) -> [f64; 4] {
+    let q = f.quaternion();
+    let s = if q.w < 0.0 { -1.0 } else { 1.0 };
+    [s * q.w, s * q.i, s * q.j, s * q.k]
 }
 
 /// Runs `jointly fk`.
@@ -34,7 +54,7 @@ pub fn run(args: &FkArgs) -> Result<Outcome, CliError> {
     let chain = loaded.model.chain();
     let q = match &args.q {
         Some(v) => report::posture("--q", &v.0, chain)?,
-        None => vec![0.0; chain.dof()],
+        None => loaded.model.home().to_vec(),
     };
     let mut state = chain.state();
     chain.update(&mut state, &q)?;
@@ -45,10 +65,21 @@ pub fn run(args: &FkArgs) -> Result<Outcome, CliError> {
     let rows: Vec<Vec<f64>> = (0..6)
         .map(|r| (0..n).map(|c| jac[(r, c)]).collect())
         .collect();
-    let quat = tip.quaternion();
-    // Sign convention: w >= 0.
-    let s = if quat.w < 0.0 { -1.0 } else { 1.0 };
-    let wxyz = [s * quat.w, s * quat.i, s * quat.j, s * quat.k];
+    let wxyz = wxyz(&tip);
+    let tasks: Vec<LinkPose> = loaded
+        .model
+        .link_tasks()
+        .iter()
+        .filter_map(|t| {
+            let f = chain.try_link_frame(&state, t.link_id()?)?;
+            Some(LinkPose {
+                task: t.name().to_string(),
+                link: t.link().unwrap_or("").to_string(),
+                position: f.translation.into(),
+                quaternion: self::wxyz(&f),
+            })
+        })
+        .collect();
     let rot: Vec<Vec<f64>> = (0..3)
         .map(|r| (0..3).map(|c| tip.rotation[(r, c)]).collect())
         .collect();
@@ -66,6 +97,7 @@ pub fn run(args: &FkArgs) -> Result<Outcome, CliError> {
             rotation: &rot,
             quaternion: wxyz,
             jacobian: &rows,
+            tasks,
         };
         let text = jointly::eval::output::to_json(&v, false)?;
         report::print(&format!("{text}\n"))?;
@@ -96,6 +128,18 @@ pub fn run(args: &FkArgs) -> Result<Outcome, CliError> {
     }
     let _ = writeln!(out, "position (m): {}", report::vec3(&pos));
     let _ = writeln!(out, "quaternion (w, x, y, z): {}", report::vec3(&wxyz));
+    if tasks.len() > 1 {
+        for t in &tasks {
+            let _ = writeln!(
+                out,
+                "task {} ({}): position (m) {}  quaternion {}",
+                t.task,
+                t.link,
+                report::vec3(&t.position),
+                report::vec3(&t.quaternion)
+            );
+        }
+    }
     let _ = writeln!(out, "rotation:");
     for r in &rot {
         let _ = writeln!(out, "  {}", report::vec3(r));

@@ -233,22 +233,62 @@ pub fn posture(flag: &str, values: &[f64], chain: &Chain) -> Result<Vec<f64>, Cl
     Ok(values.to_vec())
 }
 
-/// `track`, `compare` and `reproduce` drive one link (the trajectory's
-/// goal): a model with several link tasks is an error naming them.
-///
-/// # Errors
-/// More than one link task.
-pub fn single_link_task(model: &jointly::core::Model, command: &str) -> Result<(), CliError> {
+/// Puts one value per link task in the model's task order: a bare value
+/// fits a model with one link task; otherwise every value names its task's
+/// link (or task), each task exactly once. `option` is the flag's name for
+/// the messages (usage errors, exit 2).
+pub fn per_task<T: Clone>(
+    model: &jointly::core::Model,
+    option: &str,
+    items: &[crate::args::ForTask<T>],
+) -> Result<Vec<T>, CliError> {
     let tasks = model.link_tasks();
-    if tasks.len() > 1 {
-        let names: Vec<&str> = tasks.iter().map(|t| t.name()).collect();
-        return Err(CliError::new(format!(
-            "{command} follows one link, but {} has {} link tasks ({}): use the library's \
-             Target::from_goals for several goals, or a model file with one task",
-            model.name(),
-            tasks.len(),
-            names.join(", ")
+    let known: Vec<String> = tasks
+        .iter()
+        .map(|t| t.link().unwrap_or(t.name()).to_string())
+        .collect();
+    let list = known.join(", ");
+    if let [one] = items
+        && tasks.len() == 1
+        && one.link.is_none()
+    {
+        return Ok(vec![one.value.clone()]);
+    }
+    let mut out: Vec<Option<T>> = vec![None; tasks.len()];
+    for item in items {
+        let Some(link) = &item.link else {
+            return Err(CliError::usage(format!(
+                "{option}: {} has {} link tasks ({list}): give one {option} LINK=… per task",
+                model.name(),
+                tasks.len()
+            )));
+        };
+        let Some(k) = tasks
+            .iter()
+            .position(|t| t.link() == Some(link.as_str()) || t.name() == link)
+        else {
+            return Err(CliError::usage(format!(
+                "{option} {link}=…: {} has no link task '{link}' (its link tasks: {list})",
+                model.name()
+            )));
+        };
+        if out[k].is_some() {
+            return Err(CliError::usage(format!("{option} {link}=… is given twice")));
+        }
+        out[k] = Some(item.value.clone());
+    }
+    let missing: Vec<&str> = known
+        .iter()
+        .zip(&out)
+        .filter(|(_, v)| v.is_none())
+        .map(|(n, _)| n.as_str())
+        .collect();
+    if !missing.is_empty() {
+        return Err(CliError::usage(format!(
+            "{option}: no value for the link task(s) {} of {} (give one {option} LINK=… per task: {list})",
+            missing.join(", "),
+            model.name()
         )));
     }
-    Ok(())
+    Ok(out.into_iter().flatten().collect())
 }

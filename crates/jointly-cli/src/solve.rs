@@ -1,13 +1,15 @@
-//! `jointly solve <model> --target=x,y,z[,qw,qx,qy,qz] [--solver …]
-//! [--seed-q=q…] [--dt S] [--json]`: one IK solve; exit 3 when it does not
-//! converge.
+//! `jointly solve <model> --target=[link=]x,y,z[,qw,qx,qy,qz]… [--solver …]
+//! [--seed-q=q…] [--dt S] [--json]`: one IK solve (one `--target` per link
+//! task); exit 3 when it does not converge.
 
 use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::sync::Arc;
 
+use jointly::core::solver::{Goal, Target};
+use jointly::core::task::TaskKind;
 use jointly::core::warning::{Range, Value};
-use jointly::core::{Model, Warning};
+use jointly::core::{KinematicState, Model, Warning};
 use serde::Serialize;
 
 use crate::args::SolveArgs;
@@ -31,7 +33,55 @@ struct SolveJson<'a> {
     orientation_error: f64,
     /// Residual of each constraint (rad, or m for prismatic joints).
     constraint_errors: BTreeMap<&'a str, f64>,
+    /// Each link task's errors at the solution, from the forward kinematics.
+    tasks: Vec<TaskError>,
     time_us: f64,
+}
+
+/// One link task's errors at the solution, recomputed from the forward
+/// kinematics of q.
+#[derive(Serialize)]
+struct TaskError {
+    task: String,
+    link: String,
+    /// Distance to the goal position (m; absent for an orientation task).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    position_error: Option<f64>,
+    /// Angle to the goal orientation (rad; absent for a position goal).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    orientation_error: Option<f64>,
+}
+
+/// The errors of every link task of `model` at `state` for `target`.
+fn task_errors(model: &Model, state: &KinematicState, target: &Target) -> Vec<TaskError> {
+    let chain = model.chain();
+    let mut out = Vec::new();
+    for (task, goal) in model.link_tasks().iter().zip(target.goals()) {
+        let Some(frame) = task.link_id().and_then(|l| chain.try_link_frame(state, l)) else {
+            continue;
+        };
+        let position_error = (task.kind() != TaskKind::Orientation)
+            .then(|| (goal.position - frame.translation).norm());
+        let orientation_error = goal.orientation.map(|r| {
+            let d = r.transpose() * frame.rotation;
+            let c = ((d.trace() - 1.0) / 2.0).clamp(-1.0, 1.0);
+            c.acos()
+        });
+        out.push(TaskError {
+            task: task.name().to_string(),
+            link: task.link().unwrap_or("").to_string(),
+            position_error,
+            orientation_error,
+        });
+    }
+    out
+}
+
+/// The target of `solve`: one goal per link task, in the model's order.
+fn target(model: &Model, args: &SolveArgs) -> Result<Target, CliError> {
+    let per_task = report::per_task(model, "--target", &args.target)?;
+    let goals: Vec<Goal> = per_task.iter().map(|t| *t.first()).collect();
+    Target::from_goals(goals).ok_or_else(|| CliError::usage("--target: give at least one target"))
 }
 
 /// Clamps a seed posture into the joint limits; one
@@ -75,13 +125,15 @@ pub fn run(args: &SolveArgs) -> Result<Outcome, CliError> {
     };
     let mut config = args.settings.config();
     config.settings = config.settings.with_dt(args.dt);
+    let target = target(&model, args)?;
     let mut solver = args.solver.build_with(Arc::clone(&model), &config)?;
-    let report = solver.solve(&mut q, &args.target)?;
+    let report = solver.solve(&mut q, &target)?;
     let chain = model.chain();
     let mut state = chain.state();
     chain.update(&mut state, &q)?;
     let joints: Vec<&str> = chain.joints().iter().map(|j| j.name.as_str()).collect();
     let values = state.joint_values();
+    let tasks = task_errors(&model, &state, &target);
     let outcome = Outcome::from_failures(usize::from(!report.status.is_converged()));
     if args.json {
         let out = SolveJson {
@@ -94,6 +146,7 @@ pub fn run(args: &SolveArgs) -> Result<Outcome, CliError> {
             task_error: report.position_error,
             orientation_error: report.orientation_error,
             constraint_errors: report.constraint_errors.iter().collect(),
+            tasks,
             time_us: report.time.as_secs_f64() * 1e6,
         };
         let text = jointly::eval::output::to_json(&out, false)?;
@@ -116,6 +169,22 @@ pub fn run(args: &SolveArgs) -> Result<Outcome, CliError> {
         report.orientation_error,
         report.orientation_error.to_degrees()
     );
+    if tasks.len() > 1 {
+        for t in &tasks {
+            let _ = write!(s, "  task {} ({}):", t.task, t.link);
+            if let Some(p) = t.position_error {
+                let _ = write!(s, " position error {p:.3e} m");
+            }
+            if let Some(o) = t.orientation_error {
+                let _ = write!(
+                    s,
+                    " orientation error {o:.3e} rad ({:.3e}°)",
+                    o.to_degrees()
+                );
+            }
+            s.push('\n');
+        }
+    }
     let width = joints.iter().map(|n| n.chars().count()).max().unwrap_or(0);
     for (j, v) in chain.joints().iter().zip(values) {
         let unit = if j.kind.is_angular() { "rad" } else { "m" };

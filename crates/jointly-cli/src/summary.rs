@@ -29,9 +29,16 @@ pub fn convergence(data: &RunData) -> String {
     if let Some(k) = data.first_failure() {
         let t = data.t.get(k).copied().unwrap_or(0.0);
         let _ = write!(s, ", first at t = {t:.3} s (point {k}");
-        if let (Some(a), Some(b)) = (data.targets.get(k), data.reached.get(k)) {
-            let d = (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>().sqrt();
-            let _ = write!(s, ", position error {:.3} mm", 1000.0 * d);
+        let several = data.tasks.len() > 1;
+        for task in &data.tasks {
+            if let (Some(a), Some(b)) = (task.targets.get(k), task.reached.get(k)) {
+                let d = (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>().sqrt();
+                if several {
+                    let _ = write!(s, ", {} position error {:.3} mm", task.task, 1000.0 * d);
+                } else {
+                    let _ = write!(s, ", position error {:.3} mm", 1000.0 * d);
+                }
+            }
         }
         s.push(')');
     }
@@ -107,8 +114,12 @@ mod tests {
     fn counts_failures_by_status_and_names_the_first() {
         let data = RunData {
             t: vec![0.0, 0.5, 1.0],
-            targets: vec![[0.0; 3]; 3],
-            reached: vec![[0.0; 3], [0.0, 0.002, 0.0], [0.0; 3]],
+            tasks: vec![jointly::eval::metrics::TaskSeries {
+                task: "tip".into(),
+                targets: vec![[0.0; 3]; 3],
+                reached: vec![[0.0; 3], [0.0, 0.002, 0.0], [0.0; 3]],
+                ..Default::default()
+            }],
             statuses: vec![
                 "converged".into(),
                 "unreachable".into(),

@@ -142,9 +142,13 @@ fn fk_json_shape_and_values_match_the_library() {
             "q",
             "quaternion",
             "rotation",
+            "tasks",
             "variables"
         ]
     );
+    // The one link task is the tip, at the same pose.
+    assert_eq!(v["tasks"][0]["link"], "tool");
+    assert_eq!(v["tasks"][0]["position"], v["position"]);
     assert_eq!(v["joints"], serde_json::json!(["a1", "a2"]));
     assert_eq!(v["variables"], serde_json::json!(["a1", "a2"]));
     assert_eq!(floats(&v["q"]), q);

@@ -11,7 +11,7 @@ use serde::Serialize;
 
 use crate::metrics::{RunData, RunMetrics};
 use crate::names::named_enum;
-use crate::runner::{Run, SolverName, SolverSpec, track};
+use crate::runner::{Run, SolverName, SolverSpec, track_tasks};
 use crate::trajectory::{Plane, Shape, Speed, Trajectory, TrajectorySpec, generate};
 
 named_enum! {
@@ -102,6 +102,37 @@ pub fn holds_orientation(model: &Model) -> bool {
     matches!(model.task_kind(), TaskKind::Pose | TaskKind::Orientation)
 }
 
+/// A link's home position (m) and orientation `[w, x, y, z]` (w ≥ 0).
+pub type HomeFrame = ([f64; 3], [f64; 4]);
+
+/// The home frame of every link task of `model` (position in m and
+/// orientation `[w, x, y, z]` with w ≥ 0), in the model's task order.
+///
+/// # Errors
+/// A home posture whose forward kinematics fails, or a task whose link is
+/// not on the chain.
+pub fn home_frames(model: &Model) -> std::result::Result<Vec<HomeFrame>, ExperimentError> {
+    let chain = model.chain();
+    let mut state = chain.state();
+    chain.update(&mut state, model.home())?;
+    model
+        .link_tasks()
+        .iter()
+        .map(|t| {
+            let f = t
+                .link_id()
+                .and_then(|l| chain.try_link_frame(&state, l))
+                .ok_or_else(|| ExperimentError::Trajectories {
+                    task: t.name().to_string(),
+                    message: "the task's link is not on the model's chain".into(),
+                })?;
+            let q = f.quaternion();
+            let s = if q.w < 0.0 { -1.0 } else { 1.0 };
+            Ok((f.translation.into(), [s * q.w, s * q.i, s * q.j, s * q.k]))
+        })
+        .collect()
+}
+
 /// The trajectory of `experiment` in `plane` for `model`: the shape of
 /// `spec` starting at the home tip position (or around `spec.center`), and
 /// holding the home tip orientation when the model's task is a pose.
@@ -116,16 +147,52 @@ pub fn trajectory(
     plane: Plane,
     spec: &ExperimentSpec,
 ) -> std::result::Result<Trajectory, ExperimentError> {
+    let home = (home_position(model)?, home_orientation(model)?);
+    shape_from(experiment, plane, spec, home, holds_orientation(model))
+}
+
+/// The trajectories of `experiment` in `plane`, one per link task of
+/// `model` in task order: the same shape, each starting at its link's
+/// home position (or around `spec.center`) and holding its home
+/// orientation for a pose or orientation task.
+///
+/// # Errors
+/// As [`trajectory`] and [`home_frames`].
+pub fn trajectories(
+    model: &Model,
+    experiment: Experiment,
+    plane: Plane,
+    spec: &ExperimentSpec,
+) -> std::result::Result<Vec<Trajectory>, ExperimentError> {
+    home_frames(model)?
+        .into_iter()
+        .zip(model.link_tasks())
+        .map(|(home, task)| {
+            let pose = matches!(task.kind(), TaskKind::Pose | TaskKind::Orientation);
+            shape_from(experiment, plane, spec, home, pose)
+        })
+        .collect()
+}
+
+/// The shape of `experiment` in `plane` from `home` (position, `[w, x, y,
+/// z]`), holding the orientation when `pose`.
+fn shape_from(
+    experiment: Experiment,
+    plane: Plane,
+    spec: &ExperimentSpec,
+    home: HomeFrame,
+    pose: bool,
+) -> std::result::Result<Trajectory, ExperimentError> {
     let (shape, speed) = experiment.shape_speed();
-    let mut t = TrajectorySpec::new(shape, plane, home_position(model)?)
+    let mut t = TrajectorySpec::new(shape, plane, home.0)
         .with_speed(speed)
         .with_seed(spec.seed);
     t.size = spec.size;
     t.points = spec.points;
     t.duration = spec.duration;
     t.center = spec.center;
-    if holds_orientation(model) {
-        t = t.with_orientation(home_orientation(model)?);
+    if pose {
+        t = t.with_orientation(home.1);
     }
     Ok(generate(&t)?)
 }
@@ -137,8 +204,9 @@ pub struct ExperimentRuns {
     pub experiment: Experiment,
     /// Which solver.
     pub solver: SolverName,
-    /// One run per plane, in [`Plane::ALL`] order.
-    pub runs: Vec<(Plane, Trajectory, Run)>,
+    /// One run per plane, in [`Plane::ALL`] order, with its trajectories
+    /// (one per link task, in the model's task order).
+    pub runs: Vec<(Plane, Vec<Trajectory>, Run)>,
 }
 
 impl ExperimentRuns {
@@ -165,14 +233,14 @@ pub fn run_all(
 ) -> std::result::Result<Vec<ExperimentRuns>, ExperimentError> {
     let mut out = Vec::new();
     for &experiment in experiments {
-        let trajs: Vec<(Plane, Trajectory)> = Plane::ALL
+        let trajs: Vec<(Plane, Vec<Trajectory>)> = Plane::ALL
             .iter()
-            .map(|&p| trajectory(model, experiment, p, spec).map(|t| (p, t)))
+            .map(|&p| trajectories(model, experiment, p, spec).map(|t| (p, t)))
             .collect::<std::result::Result<_, ExperimentError>>()?;
         for spec in solvers {
             let mut runs = Vec::new();
             for (plane, traj) in &trajs {
-                let run = track(model, spec, settings, traj, progress)?;
+                let run = track_tasks(model, spec, settings, traj, progress)?;
                 runs.push((*plane, traj.clone(), run));
             }
             out.push(ExperimentRuns {
@@ -203,6 +271,16 @@ pub enum ExperimentError {
     NonFinite {
         /// The key path of the value.
         key: String,
+    },
+    /// Trajectories that do not fit the model's link tasks: not one per
+    /// task, or not on one time line.
+    #[error("trajectories for task `{task}`: {message}")]
+    Trajectories {
+        /// The task at fault (or every task, comma-separated, for a count
+        /// mismatch).
+        task: String,
+        /// What is wrong and how to fix it.
+        message: String,
     },
     /// Writing an output file failed.
     #[error("{path}: {message}")]

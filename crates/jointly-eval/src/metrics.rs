@@ -212,16 +212,45 @@ pub fn smoothness(t: &[f64], q: &[Vec<f64>]) -> f64 {
     total
 }
 
-/// Raw per-point data of one tracking run (one trajectory, one solver), kept so
-/// that runs can be pooled (see the [module docs](self#aggregation-over-planes)).
+/// The series of one link task over a tracking run.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct TaskSeries {
+    /// The task's name (`Task::name`: its link's name unless the model file
+    /// names it).
+    pub task: String,
+    /// Target positions of the task's link (m).
+    pub targets: Vec<[f64; 3]>,
+    /// Reached positions of the task's link (m).
+    pub reached: Vec<[f64; 3]>,
+    /// Orientation error per sample in degrees (pose goals only; empty for
+    /// position goals).
+    #[serde(default)]
+    pub orientation_errors: Vec<f64>,
+}
+
+impl TaskSeries {
+    /// An empty series for `task` with room for `n` samples (`orientation`:
+    /// the goals carry an orientation).
+    pub fn with_capacity(task: &str, n: usize, orientation: bool) -> Self {
+        Self {
+            task: task.to_string(),
+            targets: Vec::with_capacity(n),
+            reached: Vec::with_capacity(n),
+            orientation_errors: Vec::with_capacity(if orientation { n } else { 0 }),
+        }
+    }
+}
+
+/// Raw per-point data of one tracking run (one trajectory per link task, one
+/// solver), kept so that runs can be pooled (see the
+/// [module docs](self#aggregation-over-planes)).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct RunData {
     /// Iterations needed for each trajectory point.
     pub iterations: Vec<usize>,
-    /// Target tip positions (m).
-    pub targets: Vec<[f64; 3]>,
-    /// Reached tip positions (m).
-    pub reached: Vec<[f64; 3]>,
+    /// Target, reached position and orientation error of each link task, in
+    /// the model's task order (one entry for a single-tip model).
+    pub tasks: Vec<TaskSeries>,
     /// Per-constraint residual series in display units (e.g. degrees), keyed by
     /// the column name of Table I (e.g. `"E_theta1"`).
     pub constraint_residuals: BTreeMap<String, Vec<f64>>,
@@ -230,10 +259,6 @@ pub struct RunData {
     /// Joint values per sample (rows = samples, columns = joints), in the units
     /// the smoothness is to be reported in (radians for Table I).
     pub q: Vec<Vec<f64>>,
-    /// Orientation error per sample in degrees (pose targets only; empty
-    /// for position targets).
-    #[serde(default)]
-    pub orientation_errors: Vec<f64>,
     /// How each sample's solve ended (`converged`, `max_iterations`, …, the
     /// names of `jointly_core::solver::Status::as_str`); may be empty for
     /// data that has none.
@@ -242,6 +267,12 @@ pub struct RunData {
 }
 
 impl RunData {
+    /// The series of the first link task (the only one of a single-tip
+    /// model), if any.
+    pub fn first_task(&self) -> Option<&TaskSeries> {
+        self.tasks.first()
+    }
+
     /// Samples whose solve did not converge.
     pub fn failed_points(&self) -> usize {
         self.statuses.iter().filter(|s| *s != "converged").count()
@@ -291,6 +322,44 @@ pub struct RunMetrics {
     /// Samples per status name (`converged`, `max_iterations`, …).
     #[serde(default)]
     pub statuses: BTreeMap<String, usize>,
+    /// `E3D` and the orientation errors of each link task, keyed by task
+    /// name (the top-level `e3d_mm` and orientation errors are over every
+    /// task).
+    #[serde(default)]
+    pub tasks: BTreeMap<String, TaskMetrics>,
+}
+
+/// The task-space errors of one link task.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TaskMetrics {
+    /// Maximum position error in millimetres (`E3D` of this task).
+    pub e3d_mm: f64,
+    /// Maximum orientation error in degrees (pose goals only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub orientation_error_max_deg: Option<f64>,
+    /// RMS of the orientation error in degrees (pose goals only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub orientation_error_rms_deg: Option<f64>,
+}
+
+impl TaskMetrics {
+    /// The metrics of the series of one or more runs of one task.
+    fn from_series<'a>(series: impl Iterator<Item = &'a TaskSeries> + Clone) -> Self {
+        let e3d = nan_max(series.clone().map(|s| e3d_mm(&s.targets, &s.reached)));
+        let o: Vec<f64> = series
+            .flat_map(|s| s.orientation_errors.iter().copied())
+            .collect();
+        let (max, rms_) = if o.is_empty() {
+            (None, None)
+        } else {
+            (Some(max_abs(&o)), Some(rms(&o)))
+        };
+        Self {
+            e3d_mm: e3d,
+            orientation_error_max_deg: max,
+            orientation_error_rms_deg: rms_,
+        }
+    }
 }
 
 /// Metrics of one run from its raw series: `I#` = [`median_iqr`] of
@@ -334,27 +403,16 @@ pub fn run_metrics(
         orientation_error_rms_deg: None,
         failed_points: 0,
         statuses: BTreeMap::new(),
+        tasks: BTreeMap::new(),
     }
 }
 
 impl RunMetrics {
-    /// Metrics of a single run (same as [`run_metrics`] on its fields).
+    /// Metrics of a single run (same as [`run_metrics`] on its fields, with
+    /// `E3D` and the orientation errors over every link task, and per task
+    /// in `tasks`).
     pub fn from_run(run: &RunData) -> Self {
-        let mut m = run_metrics(
-            &run.iterations,
-            &run.targets,
-            &run.reached,
-            &run.constraint_residuals,
-            &run.t,
-            &run.q,
-        );
-        if !run.orientation_errors.is_empty() {
-            m.orientation_error_max_deg = Some(max_abs(&run.orientation_errors));
-            m.orientation_error_rms_deg = Some(rms(&run.orientation_errors));
-        }
-        m.failed_points = run.failed_points();
-        m.statuses = run.status_counts();
-        m
+        Self::from_runs(std::slice::from_ref(run))
     }
 
     /// Aggregate of several runs (e.g. the three planes of Table I): iteration
@@ -380,41 +438,49 @@ impl RunMetrics {
             .flat_map(|r| r.iterations.iter().map(|&i| i as f64))
             .collect();
         let (iterations_median, iterations_iqr) = median_iqr(&it);
-        let singles: Vec<RunMetrics> = runs.iter().map(Self::from_run).collect();
-        let e3d = if singles.is_empty() {
+        let mut tasks: BTreeMap<String, TaskMetrics> = BTreeMap::new();
+        let mut names: Vec<&str> = Vec::new();
+        for r in runs {
+            for s in &r.tasks {
+                if !names.contains(&s.task.as_str()) {
+                    names.push(&s.task);
+                }
+            }
+        }
+        for name in names {
+            let series = runs
+                .iter()
+                .flat_map(|r| r.tasks.iter().filter(move |s| s.task == name));
+            tasks.insert(name.to_string(), TaskMetrics::from_series(series));
+        }
+        let all = runs.iter().flat_map(|r| r.tasks.iter());
+        let overall = TaskMetrics::from_series(all);
+        let e3d = if runs.is_empty() {
             f64::NAN
         } else {
-            nan_max(singles.iter().map(|m| m.e3d_mm))
+            overall.e3d_mm
         };
         let mut constraint_errors_deg: BTreeMap<String, f64> = BTreeMap::new();
-        for m in &singles {
-            for (k, &v) in &m.constraint_errors_deg {
+        for r in runs {
+            for (k, v) in &r.constraint_residuals {
+                let m = max_abs(v);
                 let e = constraint_errors_deg.entry(k.clone()).or_insert(0.0);
-                *e = if v.is_nan() || e.is_nan() {
+                *e = if m.is_nan() || e.is_nan() {
                     f64::NAN
                 } else {
-                    e.max(v)
+                    e.max(m)
                 };
             }
         }
-        let smoothness = if singles.is_empty() {
+        let smoothness = if runs.is_empty() {
             f64::NAN
         } else {
-            singles.iter().map(|m| m.smoothness).sum::<f64>() / singles.len() as f64
-        };
-        let orientation: Vec<f64> = runs
-            .iter()
-            .flat_map(|r| r.orientation_errors.iter().copied())
-            .collect();
-        let (orientation_error_max_deg, orientation_error_rms_deg) = if orientation.is_empty() {
-            (None, None)
-        } else {
-            (Some(max_abs(&orientation)), Some(rms(&orientation)))
+            runs.iter().map(|r| smoothness(&r.t, &r.q)).sum::<f64>() / runs.len() as f64
         };
         let mut statuses: BTreeMap<String, usize> = BTreeMap::new();
-        for m in &singles {
-            for (k, v) in &m.statuses {
-                *statuses.entry(k.clone()).or_insert(0) += v;
+        for r in runs {
+            for (k, v) in r.status_counts() {
+                *statuses.entry(k).or_insert(0) += v;
             }
         }
         RunMetrics {
@@ -424,10 +490,11 @@ impl RunMetrics {
             e3d_mm: e3d,
             constraint_errors_deg,
             smoothness,
-            orientation_error_max_deg,
-            orientation_error_rms_deg,
-            failed_points: singles.iter().map(|m| m.failed_points).sum(),
+            orientation_error_max_deg: overall.orientation_error_max_deg,
+            orientation_error_rms_deg: overall.orientation_error_rms_deg,
+            failed_points: runs.iter().map(RunData::failed_points).sum(),
             statuses,
+            tasks,
         }
     }
 }
@@ -529,15 +596,23 @@ mod tests {
     fn aggregate_pools_and_maxes() {
         let mut r1 = RunData {
             iterations: vec![1, 2, 3],
-            targets: vec![[0.0; 3]; 2],
-            reached: vec![[0.001, 0.0, 0.0], [0.0; 3]],
+            tasks: vec![TaskSeries {
+                task: "tip".into(),
+                targets: vec![[0.0; 3]; 2],
+                reached: vec![[0.001, 0.0, 0.0], [0.0; 3]],
+                ..Default::default()
+            }],
             ..Default::default()
         };
         r1.constraint_residuals.insert("a".into(), vec![0.1, -0.3]);
         let mut r2 = RunData {
             iterations: vec![4, 5],
-            targets: vec![[0.0; 3]],
-            reached: vec![[0.0, 0.002, 0.0]],
+            tasks: vec![TaskSeries {
+                task: "tip".into(),
+                targets: vec![[0.0; 3]],
+                reached: vec![[0.0, 0.002, 0.0]],
+                ..Default::default()
+            }],
             ..Default::default()
         };
         r2.constraint_residuals.insert("a".into(), vec![0.2]);

@@ -57,6 +57,11 @@ pub struct RunRow {
     pub constraint_errors_deg: BTreeMap<String, f64>,
     /// S_M (rad/s² summed over the joints).
     pub smoothness: f64,
+    /// Each link task's errors, keyed by task name (only for models with
+    /// several link tasks; `e3d_mm` and the orientation errors above are
+    /// the maxima over the tasks).
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub tasks: BTreeMap<String, crate::metrics::TaskMetrics>,
 }
 
 impl RunRow {
@@ -74,6 +79,11 @@ impl RunRow {
             orientation_error_rms_deg: m.orientation_error_rms_deg,
             constraint_errors_deg: m.constraint_errors_deg.clone(),
             smoothness: m.smoothness,
+            tasks: if m.tasks.len() > 1 {
+                m.tasks.clone()
+            } else {
+                BTreeMap::new()
+            },
         }
     }
 }
@@ -297,6 +307,24 @@ pub fn compare_markdown(results: &[ExperimentRuns]) -> String {
                 m.points
             );
         }
+        let per_task: Vec<String> = results
+            .iter()
+            .filter(|r| r.experiment == e)
+            .filter_map(|r| {
+                let m = r.metrics();
+                (m.tasks.len() > 1).then(|| {
+                    let cells: Vec<String> = m
+                        .tasks
+                        .iter()
+                        .map(|(t, tm)| format!("{t} {}", cell(tm.e3d_mm)))
+                        .collect();
+                    format!("{}: {}", r.solver.label(), cells.join(", "))
+                })
+            })
+            .collect();
+        if !per_task.is_empty() {
+            let _ = writeln!(s, "\nE3D per link task (mm): {}", per_task.join("; "));
+        }
     }
     s
 }
@@ -399,18 +427,44 @@ pub fn write_track_into(
     trajectory: &Trajectory,
     runs: &[Run],
 ) -> Result<(), ExperimentError> {
+    write_tasks_into(dir, model, std::slice::from_ref(trajectory), runs)
+}
+
+/// [`write_track_into`] for one trajectory per link task: `target.csv` is
+/// the first task's (what the viewer draws); with several tasks each is
+/// also written to `target-<task>.csv`, and `metrics.json` has each task's
+/// errors under `tasks`.
+///
+/// # Errors
+/// [`ExperimentError::Io`] naming the file, [`ExperimentError::NonFinite`].
+pub fn write_tasks_into(
+    dir: &OutDir,
+    model: &Model,
+    trajectories: &[Trajectory],
+    runs: &[Run],
+) -> Result<(), ExperimentError> {
     let rows: Vec<RunRow> = runs
         .iter()
         .map(|r| RunRow::new(r.solver.as_str(), &r.metrics()))
         .collect();
     let json = to_json(
         &TrackMetrics {
-            points: trajectory.len(),
+            points: trajectories.first().map_or(0, Trajectory::len),
             runs: &rows,
         },
         true,
     )?;
-    dir.write("target.csv", write_trajectory(trajectory).as_bytes())?;
+    if let Some(first) = trajectories.first() {
+        dir.write("target.csv", write_trajectory(first).as_bytes())?;
+    }
+    if trajectories.len() > 1 {
+        for (task, tr) in model.link_tasks().iter().zip(trajectories) {
+            dir.write(
+                &format!("target-{}.csv", slug(task.name())),
+                write_trajectory(tr).as_bytes(),
+            )?;
+        }
+    }
     for r in runs {
         dir.write(&run_file_name(r), run_table(model, r).as_bytes())?;
     }
@@ -429,6 +483,19 @@ pub fn write_track(
     runs: &[Run],
 ) -> Result<(), ExperimentError> {
     write_track_into(&OutDir::create(dir)?, model, trajectory, runs)
+}
+
+/// [`write_tasks_into`] the directory `dir` (created if missing).
+///
+/// # Errors
+/// As [`write_tasks_into`]; an empty `dir`.
+pub fn write_tasks(
+    dir: &Path,
+    model: &Model,
+    trajectories: &[Trajectory],
+    runs: &[Run],
+) -> Result<(), ExperimentError> {
+    write_tasks_into(&OutDir::create(dir)?, model, trajectories, runs)
 }
 
 /// Writes every run's CSVs under `dir/<experiment>/<plane>/` (as
@@ -459,15 +526,17 @@ pub fn write_compare(
         let block: Vec<&ExperimentRuns> = results.iter().filter(|r| r.experiment == e).collect();
         let Some(first) = block.first() else { continue };
         let edir = root.subdir(e.as_str())?;
-        for (k, (plane, traj, _)) in first.runs.iter().enumerate() {
+        for (k, (plane, trajs, _)) in first.runs.iter().enumerate() {
             let sub = edir.subdir(plane.as_str())?;
             let runs: Vec<Run> = block
                 .iter()
                 .filter_map(|b| b.runs.get(k).map(|x| x.2.clone()))
                 .collect();
-            write_track_into(&sub, model, traj, &runs)?;
+            write_tasks_into(&sub, model, trajs, &runs)?;
             #[cfg(feature = "plots")]
-            write_plots(&sub, model, e, *plane, traj, &runs)?;
+            if let Some(traj) = trajs.first() {
+                write_plots(&sub, model, e, *plane, traj, &runs)?;
+            }
         }
     }
     root.write("table.md", table.as_bytes())?;
@@ -501,7 +570,10 @@ fn write_plots(
     let what = format!("{} — {} plane", e.title(), plane.as_str());
     let paths: Vec<(String, Vec<[f64; 3]>)> = runs
         .iter()
-        .map(|r| (r.solver.label().to_string(), r.data.reached.clone()))
+        .map(|r| {
+            let reached = r.data.first_task().map(|s| s.reached.clone());
+            (r.solver.label().to_string(), reached.unwrap_or_default())
+        })
         .collect();
     plot_tracking(
         &at("path"),
@@ -533,12 +605,13 @@ fn write_plots(
     .map_err(io)?;
     let task: Vec<(String, Vec<(f64, f64)>)> = runs
         .iter()
-        .map(|r| {
+        .filter_map(|r| r.data.first_task().map(|s| (r, s)))
+        .map(|(r, s)| {
             let pts = r
                 .data
                 .t
                 .iter()
-                .zip(r.data.targets.iter().zip(&r.data.reached))
+                .zip(s.targets.iter().zip(&s.reached))
                 .map(|(t, (a, b))| {
                     let d = (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>().sqrt();
                     (*t, 1000.0 * d)
@@ -559,12 +632,13 @@ fn write_plots(
     if traj.orientations.is_some() {
         let series: Vec<(String, Vec<(f64, f64)>)> = runs
             .iter()
-            .map(|r| {
+            .filter_map(|r| r.data.first_task().map(|s| (r, s)))
+            .map(|(r, s)| {
                 let pts = r
                     .data
                     .t
                     .iter()
-                    .zip(&r.data.orientation_errors)
+                    .zip(&s.orientation_errors)
                     .map(|(t, v)| (*t, *v))
                     .collect();
                 (r.solver.label().to_string(), pts)

@@ -8,13 +8,13 @@
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
-use jointly_core::solver::{Report, Settings, Solver};
+use jointly_core::solver::{Goal, Report, Settings, Solver, Target};
 use jointly_core::{Error, Model, ModelError};
 use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion};
 
 use crate::experiment::ExperimentError;
 
-use crate::metrics::{RunData, RunMetrics};
+use crate::metrics::{RunData, RunMetrics, TaskSeries};
 use crate::trajectory::Trajectory;
 
 /// A solver's short name and its label in tables.
@@ -154,16 +154,73 @@ pub fn track(
     trajectory: &Trajectory,
     progress: &mut dyn FnMut(),
 ) -> Result<Run, ExperimentError> {
-    trajectory.validate()?;
-    let settings = settings.with_dt(time_step(trajectory));
+    track_tasks(
+        model,
+        spec,
+        settings,
+        std::slice::from_ref(trajectory),
+        progress,
+    )
+}
+
+/// [`track`] with one trajectory per link task of the model, in the
+/// model's task order ([`Model::link_tasks`]), all on one time line.
+///
+/// # Errors
+/// As [`track_tasks_with`], or a solver that cannot be built.
+pub fn track_tasks(
+    model: &Arc<Model>,
+    spec: &SolverSpec<'_>,
+    settings: Settings,
+    trajectories: &[Trajectory],
+    progress: &mut dyn FnMut(),
+) -> Result<Run, ExperimentError> {
+    check_trajectories(model, trajectories)?;
+    let settings = settings.with_dt(trajectories.first().and_then(time_step));
     let mut solver = (spec.build)(Arc::clone(model), settings).map_err(Error::from)?;
-    track_with(
+    track_tasks_with(
         model,
         solver.as_mut(),
         spec.name.clone(),
-        trajectory,
+        trajectories,
         progress,
     )
+}
+
+/// Checks that `trajectories` fit the model: one per link task, each valid,
+/// all with the time stamps of the first.
+fn check_trajectories(model: &Model, trajectories: &[Trajectory]) -> Result<(), ExperimentError> {
+    let tasks = model.link_tasks();
+    if trajectories.len() != tasks.len() {
+        let names: Vec<&str> = tasks.iter().map(|t| t.name()).collect();
+        return Err(ExperimentError::Trajectories {
+            task: names.join(", "),
+            message: format!(
+                "the model has {} link task(s) ({}) but {} trajectory(ies) were given: give one per task",
+                tasks.len(),
+                names.join(", "),
+                trajectories.len()
+            ),
+        });
+    }
+    for (task, tr) in tasks.iter().zip(trajectories) {
+        tr.validate()?;
+        let first = &trajectories[0];
+        if tr.t.len() != first.t.len()
+            || tr.t.iter().zip(&first.t).any(|(a, b)| (a - b).abs() > 1e-9)
+        {
+            return Err(ExperimentError::Trajectories {
+                task: task.name().to_string(),
+                message: format!(
+                    "its {} samples are not on the time line of task `{}` ({} samples): every task's trajectory needs the same time stamps",
+                    tr.t.len(),
+                    tasks[0].name(),
+                    first.t.len()
+                ),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// The angle in degrees between two rotations given as a unit quaternion
@@ -198,48 +255,104 @@ pub fn track_with(
     trajectory: &Trajectory,
     progress: &mut dyn FnMut(),
 ) -> Result<Run, ExperimentError> {
-    trajectory.validate()?;
+    track_tasks_with(
+        model,
+        solver,
+        name,
+        std::slice::from_ref(trajectory),
+        progress,
+    )
+}
+
+/// [`track_with`] with one trajectory per link task, in the model's task
+/// order ([`Model::link_tasks`]): point k's target has goal k of every
+/// trajectory. Each task's reached pose comes from the forward kinematics
+/// of its own link.
+///
+/// # Errors
+/// Trajectories that are not one per link task or not on one time line
+/// ([`ExperimentError::Trajectories`] naming the task), an invalid
+/// trajectory, or a solve that fails on its input.
+pub fn track_tasks_with(
+    model: &Model,
+    solver: &mut dyn Solver,
+    name: SolverName,
+    trajectories: &[Trajectory],
+    progress: &mut dyn FnMut(),
+) -> Result<Run, ExperimentError> {
+    check_trajectories(model, trajectories)?;
     let chain = model.chain();
+    let tasks = model.link_tasks();
+    let links: Vec<_> = tasks
+        .iter()
+        .map(|t| {
+            t.link_id().ok_or_else(|| ExperimentError::Trajectories {
+                task: t.name().to_string(),
+                message: "the task has no link".into(),
+            })
+        })
+        .collect::<Result<_, _>>()?;
     let mut q = model.home().to_vec();
     let mut report = Report::for_model(model);
     let mut state = chain.state();
     let names: Vec<String> = model.constraints().names().iter().cloned().collect();
     let scales: Vec<f64> = (0..names.len()).map(|k| residual_scale(model, k)).collect();
-    let n = trajectory.len();
+    let Some(first) = trajectories.first() else {
+        return Ok(Run {
+            solver: name,
+            data: RunData::default(),
+            joints: Vec::new(),
+        });
+    };
+    let n = first.len();
     let mut residuals: BTreeMap<String, Vec<f64>> = names
         .iter()
         .map(|name| (name.clone(), Vec::with_capacity(n)))
         .collect();
     let mut data = RunData {
         iterations: Vec::with_capacity(n),
-        targets: Vec::with_capacity(n),
-        reached: Vec::with_capacity(n),
+        tasks: tasks
+            .iter()
+            .zip(trajectories)
+            .map(|(t, tr)| TaskSeries::with_capacity(t.name(), n, tr.orientations.is_some()))
+            .collect(),
         constraint_residuals: BTreeMap::new(),
-        t: trajectory.t.clone(),
+        t: first.t.clone(),
         q: Vec::with_capacity(n),
-        orientation_errors: Vec::with_capacity(if trajectory.orientations.is_some() {
-            n
-        } else {
-            0
-        }),
         statuses: Vec::with_capacity(n),
     };
     let mut joints = Vec::with_capacity(n);
-    for (k, p) in trajectory.positions.iter().enumerate() {
-        let Some(target) = trajectory.target(k) else {
-            break; // validate() checked the lengths
+    let mut goals: Vec<Goal> = Vec::with_capacity(trajectories.len());
+    for k in 0..n {
+        goals.clear();
+        for tr in trajectories {
+            let Some(t) = tr.target(k) else {
+                break; // check_trajectories checked the lengths
+            };
+            goals.push(*t.first());
+        }
+        let Some(target) = Target::from_goals(goals.clone()) else {
+            break;
         };
         solver
             .solve_into(&mut q, &target, &mut report)
             .map_err(Error::from)?;
         chain.update(&mut state, &q).map_err(Error::from)?;
-        let tip = state.tip();
         data.iterations.push(report.iterations);
-        data.targets.push(*p);
-        data.reached.push(tip.translation.into());
-        if let Some(o) = &trajectory.orientations {
-            data.orientation_errors
-                .push(orientation_error_deg(o[k], &tip.rotation));
+        for ((series, tr), &link) in data.tasks.iter_mut().zip(trajectories).zip(&links) {
+            let frame = chain.try_link_frame(&state, link).ok_or_else(|| {
+                ExperimentError::Trajectories {
+                    task: series.task.clone(),
+                    message: "the task's link is not on the model's chain".into(),
+                }
+            })?;
+            series.targets.push(tr.positions[k]);
+            series.reached.push(frame.translation.into());
+            if let Some(o) = &tr.orientations {
+                series
+                    .orientation_errors
+                    .push(orientation_error_deg(o[k], &frame.rotation));
+            }
         }
         for ((name, v), scale) in names
             .iter()

@@ -187,7 +187,7 @@ fn pose_shapes_hold_the_orientation_and_runs_record_it() {
             .all(|x| (x[0] - q.w).abs() < 1e-12 && (x[3] - q.k).abs() < 1e-12)
     );
     let run = track(&model, &priority(), Settings::default(), &traj, &mut || {}).unwrap();
-    assert_eq!(run.data.orientation_errors.len(), 41);
+    assert_eq!(run.data.tasks[0].orientation_errors.len(), 41);
     let m = run.metrics();
     // Two independent joints cannot hold the orientation around a circle:
     // the failures are counted, not hidden.
