@@ -2,6 +2,7 @@
 //! item at fault.
 
 use std::fmt;
+use std::sync::Arc;
 
 use thiserror::Error;
 
@@ -17,6 +18,38 @@ pub struct LoadError {
     pub line: Option<usize>,
     /// What is wrong.
     pub kind: LoadErrorKind,
+    /// The underlying error (an I/O error, the TOML parser's error), when
+    /// there is one: [`std::error::Error::source`] returns it.
+    pub cause: Option<Cause>,
+}
+
+/// An underlying error kept for [`std::error::Error::source`]: shared, so
+/// that a [`LoadError`] stays `Clone`; two causes are equal when they read
+/// the same.
+#[derive(Debug, Clone)]
+pub struct Cause(Arc<Box<dyn std::error::Error + Send + Sync + 'static>>);
+
+impl Cause {
+    /// Wraps an error.
+    pub fn new(e: impl std::error::Error + Send + Sync + 'static) -> Self {
+        Self(Arc::new(Box::new(e)))
+    }
+    /// The error.
+    pub fn get(&self) -> &(dyn std::error::Error + Send + Sync + 'static) {
+        self.0.as_ref().as_ref()
+    }
+}
+
+impl PartialEq for Cause {
+    fn eq(&self, other: &Self) -> bool {
+        self.0.to_string() == other.0.to_string()
+    }
+}
+
+impl fmt::Display for Cause {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.0.fmt(f)
+    }
 }
 
 /// What is wrong, naming the element at fault.
@@ -120,7 +153,7 @@ pub enum LoadErrorKind {
     #[error("unknown {what} '{value}' (expected {expected})")]
     UnknownValue {
         /// `kind`, `units`, `task`, `mimic`, `input kind`.
-        what: String,
+        what: &'static str,
         /// The value given.
         value: String,
         /// The allowed values.
@@ -140,14 +173,14 @@ pub enum LoadErrorKind {
         /// The unknown name.
         name: String,
         /// The closest known names, closest first (may be empty).
-        closest: Vec<String>,
+        closest: Box<[String]>,
     },
     /// A model-level problem, fully described.
     #[error("{0}")]
     Invalid(String),
     /// An error of the core (robot, chain, constraints), naming the item.
     #[error("{0}")]
-    Core(jointly_core::Error),
+    Core(Box<jointly_core::Error>),
 }
 
 impl LoadError {
@@ -157,6 +190,7 @@ impl LoadError {
             file: file.into(),
             line: None,
             kind,
+            cause: None,
         }
     }
 
@@ -166,7 +200,15 @@ impl LoadError {
             file: file.into(),
             line,
             kind,
+            cause: None,
         }
+    }
+
+    /// The same error with its underlying `cause` (returned by
+    /// [`std::error::Error::source`]).
+    pub fn caused_by(mut self, cause: impl std::error::Error + Send + Sync + 'static) -> Self {
+        self.cause = Some(Cause::new(cause));
+        self
     }
 }
 
@@ -181,7 +223,19 @@ impl fmt::Display for LoadError {
     }
 }
 
-impl std::error::Error for LoadError {}
+impl std::error::Error for LoadError {
+    /// The underlying error when there is one (I/O, TOML parser), else the
+    /// core error of a [`LoadErrorKind::Core`].
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        if let Some(c) = &self.cause {
+            return Some(c.get());
+        }
+        match &self.kind {
+            LoadErrorKind::Core(e) => Some(e.as_ref()),
+            _ => None,
+        }
+    }
+}
 
 /// Collapses whitespace runs (including newlines) into single spaces.
 pub(crate) fn one_line(s: &str) -> String {
@@ -200,12 +254,12 @@ pub(crate) fn line_of(text: &str, offset: usize) -> usize {
 
 impl From<jointly_core::Error> for LoadErrorKind {
     fn from(e: jointly_core::Error) -> Self {
-        Self::Core(e)
+        Self::Core(Box::new(e))
     }
 }
 
 impl From<jointly_core::ModelError> for LoadErrorKind {
     fn from(e: jointly_core::ModelError) -> Self {
-        Self::Core(e.into())
+        Self::Core(Box::new(e.into()))
     }
 }

@@ -183,7 +183,7 @@ impl ConstraintKinds {
             return Err(entry.error_at(
                 kind_line,
                 LoadErrorKind::UnknownValue {
-                    what: "constraint kind".into(),
+                    what: "constraint kind",
                     value: kind.into(),
                     expected: self.expected(),
                 },
@@ -424,7 +424,7 @@ fn parse_polynomial(
             return Err(entry.error_at(
                 line,
                 LoadErrorKind::UnknownValue {
-                    what: "units".into(),
+                    what: "units",
                     value: other.into(),
                     expected: "'deg' or 'rad'".into(),
                 },
@@ -478,7 +478,7 @@ fn parse_input(ctx: &ConstraintContext<'_>, input: &Entry<'_>) -> Result<Input, 
             return Err(input.error_at(
                 kind_line,
                 LoadErrorKind::UnknownValue {
-                    what: "input kind".into(),
+                    what: "input kind",
                     value: other.into(),
                     expected: "'joint' or 'elevation'".into(),
                 },

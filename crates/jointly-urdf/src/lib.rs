@@ -67,6 +67,7 @@ pub mod limits;
 pub mod load;
 mod model_file;
 mod names;
+mod options;
 pub mod shipped;
 pub mod urdf;
 

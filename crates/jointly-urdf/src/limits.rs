@@ -32,8 +32,9 @@ pub const MAX_TOML_DEPTH: usize = 32;
 /// in errors. Never reads more than the limit plus one byte, whatever the
 /// file system reports.
 pub(crate) fn read_text(path: &Path, label: &str) -> Result<String, LoadError> {
-    let io = |m: String| LoadError::new(label, LoadErrorKind::Io(m));
-    let file = std::fs::File::open(path).map_err(|e| io(e.to_string()))?;
+    let io =
+        |e: std::io::Error| LoadError::new(label, LoadErrorKind::Io(e.to_string())).caused_by(e);
+    let file = std::fs::File::open(path).map_err(io)?;
     if let Ok(meta) = file.metadata()
         && meta.len() > MAX_FILE_BYTES
     {
@@ -42,7 +43,7 @@ pub(crate) fn read_text(path: &Path, label: &str) -> Result<String, LoadError> {
     let mut bytes = Vec::new();
     file.take(MAX_FILE_BYTES + 1)
         .read_to_end(&mut bytes)
-        .map_err(|e| io(e.to_string()))?;
+        .map_err(io)?;
     if bytes.len() as u64 > MAX_FILE_BYTES {
         return Err(too_large(label, bytes.len() as u64));
     }
@@ -56,6 +57,7 @@ pub(crate) fn read_text(path: &Path, label: &str) -> Result<String, LoadError> {
                 "the file is not UTF-8 text (invalid byte at offset {at})"
             )),
         )
+        .caused_by(e.utf8_error())
     })
 }
 
@@ -76,4 +78,25 @@ pub(crate) fn check_text_size(text: &str, label: &str) -> Result<(), LoadError> 
         return Err(too_large(label, text.len() as u64));
     }
     Ok(())
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use std::error::Error as _;
+
+    use super::*;
+
+    #[test]
+    fn a_read_error_keeps_the_io_error_as_its_source() {
+        // Opening a directory succeeds on Unix; reading it fails (EISDIR).
+        let dir = std::env::temp_dir();
+        let e = read_text(&dir, "some-dir").unwrap_err();
+        assert!(
+            e.to_string().starts_with("some-dir: cannot read the file"),
+            "{e}"
+        );
+        let io = e.source().and_then(|s| s.downcast_ref::<std::io::Error>());
+        assert!(io.is_some(), "{:?}", e.source());
+    }
 }

@@ -3,31 +3,14 @@
 
 use std::path::{Path, PathBuf};
 
-use jointly_core::{MimicMode, Model, Robot, TaskKind};
+use jointly_core::{Model, Robot};
 
 use crate::error::{LoadError, LoadErrorKind};
 use crate::kinds::ConstraintKinds;
 use crate::model_file::{self, Builder, ExperimentDefaults, RawModel};
+pub use crate::options::LoadOptions;
 use crate::shipped;
 use crate::urdf::{UrdfRobot, read_urdf_file, read_urdf_str};
-
-/// Choices that complete or override a model file.
-///
-/// For a bare URDF, `tip` is required and the rest default to: base = URDF
-/// root, mimic = constraint, task = position. For a model TOML (file or
-/// shipped), every field that is `Some` **overrides** the file's key
-/// (`--tip`, `--base`, `--mimic`, `--task` on the command line win).
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct LoadOptions {
-    /// Base link (default: the file's `base`, else the URDF root).
-    pub base: Option<String>,
-    /// Tip link (required for a bare URDF).
-    pub tip: Option<String>,
-    /// Mimic handling (default: the file's `mimic`, else constraint).
-    pub mimic: Option<MimicMode>,
-    /// Task kind (default: the file's `task`, else position).
-    pub task: Option<TaskKind>,
-}
 
 /// A loaded model with what it was loaded from.
 #[derive(Debug, Clone)]

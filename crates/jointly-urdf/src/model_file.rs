@@ -53,7 +53,7 @@ use toml::de::{DeTable, DeValue};
 use crate::entry::Entry;
 use crate::error::{LoadError, LoadErrorKind, line_of, one_line};
 use crate::kinds::{ConstraintKinds, check_joint};
-use crate::load::LoadOptions;
+use crate::options::LoadOptions;
 use crate::urdf::UrdfRobot;
 
 type S<T> = Spanned<T>;
@@ -192,7 +192,7 @@ pub(crate) fn parse(text: &str, file: &str) -> Result<RawModel, LoadError> {
         if let Some(span) = e.span() {
             name_the_culprit(&mut msg, text, span);
         }
-        LoadError::at(file, line, LoadErrorKind::Toml(msg))
+        LoadError::at(file, line, LoadErrorKind::Toml(msg)).caused_by(e)
     })
 }
 
@@ -245,7 +245,7 @@ fn too_deep(text: &str, limit: usize) -> Option<usize> {
 fn constraint_tables<'a>(text: &'a str, file: &str) -> Result<Spanned<DeTable<'a>>, LoadError> {
     DeTable::parse(text).map_err(|e| {
         let line = e.span().map(|s| line_of(text, s.start));
-        LoadError::at(file, line, LoadErrorKind::Toml(toml_message(e.message())))
+        LoadError::at(file, line, LoadErrorKind::Toml(toml_message(e.message()))).caused_by(e)
     })
 }
 
@@ -855,13 +855,13 @@ pub(crate) fn unknown_name<'a>(
     LoadErrorKind::UnknownName {
         context: context.to_string(),
         name: name.to_string(),
-        closest: crate::names::closest(name, known),
+        closest: crate::names::closest(name, known).into(),
     }
 }
 
-fn unknown(what: &str, value: &str, expected: &str) -> LoadErrorKind {
+fn unknown(what: &'static str, value: &str, expected: &str) -> LoadErrorKind {
     LoadErrorKind::UnknownValue {
-        what: what.into(),
+        what,
         value: value.into(),
         expected: expected.into(),
     }

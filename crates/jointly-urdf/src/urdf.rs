@@ -891,7 +891,7 @@ fn locate_core_error(
     };
     let kind = match e {
         E::UnknownLink { joint, role, link } => LoadErrorKind::UnknownName {
-            closest: names::closest(&link, robot.links.iter().map(String::as_str)),
+            closest: names::closest(&link, robot.links.iter().map(String::as_str)).into(),
             context: format!("joint '{joint}' refers to unknown {role} link"),
             name: link,
         },
@@ -899,7 +899,8 @@ fn locate_core_error(
             joint,
             source_joint,
         } => LoadErrorKind::UnknownName {
-            closest: names::closest(&source_joint, robot.joints.iter().map(|j| j.name.as_str())),
+            closest: names::closest(&source_joint, robot.joints.iter().map(|j| j.name.as_str()))
+                .into(),
             context: format!("joint '{joint}' mimics unknown joint"),
             name: source_joint,
         },

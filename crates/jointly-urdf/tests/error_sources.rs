@@ -1,0 +1,44 @@
+//! Issue #13: load errors keep their underlying error as a real `source()`
+//! chain (I/O and TOML errors), and stay one line naming the file.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::error::Error as _;
+
+use jointly_urdf::{LoadOptions, load};
+
+fn scratch(tag: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!(
+        "jointly-error-sources-{}-{tag}",
+        std::process::id()
+    ));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn a_toml_syntax_error_keeps_the_parser_error_as_its_source() {
+    let dir = scratch("toml");
+    let f = dir.join("bad.toml");
+    std::fs::write(&f, "urdf = \"a.urdf\"\ntip = [\n").unwrap();
+    let e = load(f.to_str().unwrap(), &LoadOptions::default()).unwrap_err();
+    let text = e.to_string();
+    assert!(text.starts_with(f.to_str().unwrap()), "{text}");
+    let source = e.source().expect("a source");
+    // The parser's own message, not ours.
+    assert!(!source.to_string().is_empty());
+    assert_ne!(source.to_string(), text);
+}
+
+#[test]
+fn a_non_utf8_file_keeps_the_utf8_error_as_its_source() {
+    let dir = scratch("utf8");
+    let f = dir.join("m.toml");
+    std::fs::write(&f, b"urdf = \"\xff\"\n").unwrap();
+    let e = load(f.to_str().unwrap(), &LoadOptions::default()).unwrap_err();
+    assert!(e.to_string().contains("not UTF-8"), "{e}");
+    assert!(
+        e.source()
+            .and_then(|s| s.downcast_ref::<std::str::Utf8Error>())
+            .is_some()
+    );
+}
