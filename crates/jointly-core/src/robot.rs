@@ -220,6 +220,14 @@ impl Robot {
                 link: String::new(),
             });
         }
+        // A link named twice (two tasks on one link) is one tip.
+        let mut unique: Vec<&str> = Vec::with_capacity(tips.len());
+        for &t in tips {
+            if !unique.contains(&t) {
+                unique.push(t);
+            }
+        }
+        let tips = &unique[..];
         let mut paths = Vec::with_capacity(tips.len());
         for &tip in tips {
             let Some(&tip_i) = idx.link_index.get(tip) else {

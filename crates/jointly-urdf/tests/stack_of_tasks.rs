@@ -458,3 +458,74 @@ fn a_joint_limits_objective_moves_joints_off_their_limits() {
     assert!(report.status.is_converged(), "{:?}", report.status);
     assert!(margin(&q) > before + 0.01, "{before} -> {}", margin(&q));
 }
+
+/// Regression (objectives solved as pseudo-inverse levels): a level of
+/// posture, joint-limit and manipulability objectives over the 16 joints of
+/// bimanual Harmony (33 unit rows) cost a 33×33 pseudo-inverse per
+/// iteration, 1.6 ms against 11 µs without the objectives (150×). An
+/// objective level is now one gradient projection into the null space of
+/// the levels above: the iteration costs a few times the plain one (the
+/// bound is 10×, far from the old 150×, so load does not make it flaky).
+#[test]
+fn regression_objective_levels_cost_a_pseudo_inverse_per_iteration() {
+    let harmony =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/harmony/harmony-bimanual.urdf");
+    let dir = std::env::temp_dir().join(format!("jointly-objectives-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let hands = "urdf = \"URDF\"\n[[task]]\nlink = \"right_hand\"\nkind = \"pose\"\npriority = 1\n\
+                 [[task]]\nlink = \"left_hand\"\nkind = \"position\"\npriority = 2\n"
+        .replace("URDF", &harmony.display().to_string());
+    let objectives = format!(
+        "{hands}[[task]]\nkind = \"posture\"\npriority = 3\ngain = 0.5\njoints = [\"left_elbow_flexion\"]\n\
+         reference = {{ left_elbow_flexion = -1.0 }}\n[[task]]\nkind = \"joint_limits\"\npriority = 3\n\
+         [[task]]\nkind = \"manipulability\"\nlink = \"right_hand\"\npriority = 3\n"
+    );
+    let load = |text: &str, name: &str| {
+        let f = dir.join(name);
+        std::fs::write(&f, text).unwrap();
+        Arc::new(
+            jointly_urdf::load(f.to_str().unwrap(), &jointly_urdf::LoadOptions::default())
+                .unwrap()
+                .model,
+        )
+    };
+    let plain = load(&hands, "hands.toml");
+    let with = load(&objectives, "objectives.toml");
+    assert_eq!(with.levels(), 3);
+    // What `jointly solve` was given when the slowness was seen: the hands
+    // of the shipped model's home, from this model's home (q = 0).
+    let target = Target::from_goals(vec![
+        Goal::pose(
+            [0.456107, -0.265578, 1.083137],
+            [0.567368, -0.128254, -0.793397, 0.179349],
+        ),
+        Goal::position([0.44, 0.28, 1.07]),
+    ])
+    .unwrap();
+    let mut per_iteration = Vec::new();
+    for model in [&plain, &with] {
+        let mut solver = PriorityIk::new(
+            Arc::clone(model),
+            PrioritySettings::default(),
+            Settings::default(),
+        )
+        .unwrap();
+        let mut best = f64::INFINITY;
+        for _ in 0..20 {
+            let mut q = model.home().to_vec();
+            let t0 = std::time::Instant::now();
+            let r = solver.solve(&mut q, &target).unwrap();
+            let dt = t0.elapsed().as_secs_f64() / r.iterations.max(1) as f64;
+            assert!(r.status.is_converged(), "{:?}", r.status);
+            best = best.min(dt);
+        }
+        per_iteration.push(best);
+    }
+    let ratio = per_iteration[1] / per_iteration[0];
+    assert!(
+        ratio < 10.0,
+        "an iteration with objectives costs {ratio:.1}× one without ({:.1} µs vs {:.1} µs)",
+        per_iteration[1] * 1e6,
+        per_iteration[0] * 1e6
+    );
+}

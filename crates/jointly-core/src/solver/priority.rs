@@ -228,6 +228,8 @@ impl StepRule for Priority {
             }
             if ws.level_is_objective(k) {
                 self.stack.cap_next_level(self.settings.objective_step);
+                self.stack.objective(rows, e, &ws.lower, &ws.upper, dtheta);
+                continue;
             }
             let cap = if self.settings.error_scaled_damping {
                 e.iter().map(|x| x * x).sum::<f64>().sqrt()

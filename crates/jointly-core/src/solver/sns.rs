@@ -407,6 +407,123 @@ impl Stack {
         scale
     }
 
+    /// An objective level (posture, joint limits, manipulability: unit rows
+    /// on joints) by gradient projection: the level's gradient
+    /// g = Σ rowᵢᵀ·eᵢ/‖rowᵢ‖² projected into the null space of the levels
+    /// above (g − B Bᵀg with B their orthonormal rows), capped by the motion
+    /// cap and scaled down until `lo ≤ dq + s·Ng ≤ hi`, then added to `dq`.
+    /// O(n·(rows + rank)): no pseudo-inverse, whatever the number of joints.
+    /// Returns the scale applied (1 = the whole projected gradient).
+    pub(crate) fn objective(
+        &mut self,
+        rows: Rows<'_>,
+        e: &[f64],
+        lo: &[f64],
+        hi: &[f64],
+        dq: &mut [f64],
+    ) -> f64 {
+        let n = self.n;
+        let r = rows.rows();
+        self.last_saturated.clear();
+        if r == 0 {
+            self.motion_cap = f64::INFINITY;
+            self.last = false;
+            return 1.0;
+        }
+        self.v.fill(0.0);
+        for (i, ei) in e.iter().enumerate().take(r) {
+            let row = rows.row(i);
+            let nn = dot(row, row);
+            if nn > 0.0 {
+                let c = ei / nn;
+                for (v, x) in self.v.iter_mut().zip(row) {
+                    *v += c * x;
+                }
+            }
+        }
+        deflate(&mut self.v, &self.basis[..self.rank * n]);
+        let largest = self.v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+        let cap = if self.motion_cap.is_finite() && largest > self.motion_cap {
+            self.motion_cap / largest
+        } else {
+            1.0
+        };
+        self.motion_cap = f64::INFINITY;
+        // A joint that would cut the step below half its size is fixed
+        // instead (saturation in the null space): the gradient is projected
+        // off its axis too, and the rest moves.
+        let mut sat = 0;
+        let mut s;
+        loop {
+            s = cap;
+            let mut blocking = None;
+            for (j, ((&v, &d), (&l, &h))) in self
+                .v
+                .iter()
+                .zip(dq.iter())
+                .zip(lo.iter().zip(hi))
+                .enumerate()
+            {
+                let room = if v > 0.0 {
+                    h - d
+                } else if v < 0.0 {
+                    l - d
+                } else {
+                    continue;
+                };
+                let limit = (room / v).max(0.0);
+                if limit < s {
+                    s = limit;
+                    blocking = Some(j);
+                }
+            }
+            let Some(j) = blocking else { break };
+            if s >= 0.5 * cap || self.rank + sat >= n {
+                break;
+            }
+            // u = e_j deflated against the basis and the joints fixed so
+            // far; v loses its component along u (v stays orthogonal to
+            // the basis, and v_j becomes 0).
+            let len = self.rank + sat;
+            let (done, rest) = self.basis.split_at_mut(len * n);
+            let u = &mut rest[..n];
+            u.fill(0.0);
+            u[j] = 1.0;
+            deflate(u, done);
+            let norm = dot(u, u).sqrt();
+            if norm <= RANK_TOL {
+                break;
+            }
+            for x in u.iter_mut() {
+                *x /= norm;
+            }
+            let upper = self.v[j] > 0.0;
+            let c = dot(&self.v, u);
+            for (v, x) in self.v.iter_mut().zip(u.iter()) {
+                *v -= c * x;
+            }
+            self.v[j] = 0.0;
+            self.last_saturated.push((j, upper));
+            sat += 1;
+        }
+        for (d, v) in dq.iter_mut().zip(&self.v) {
+            *d += s * v;
+        }
+        if self.last {
+            self.last = false;
+            return s;
+        }
+        for i in 0..r {
+            self.v.copy_from_slice(rows.row(i));
+            let norm = dot(&self.v, &self.v).sqrt();
+            deflate(&mut self.v, &self.basis[..self.rank * n]);
+            if self.push(self.rank, norm) {
+                self.rank += 1;
+            }
+        }
+        s
+    }
+
     /// The best scaled step found, or no motion of this level (s < 0).
     fn use_best(&self, best: f64, dq: &mut [f64]) {
         if best >= 0.0 {
