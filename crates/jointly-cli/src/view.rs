@@ -120,12 +120,25 @@ pub fn named(model: &str) -> ModelArgs {
 /// (what `compare` and `reproduce --out` call after writing their CSVs).
 pub fn write_viewers(model: &ModelArgs, out: &Path) -> Result<(), CliError> {
     let loaded = model.load()?;
+    let root = jointly::eval::files::OutDir::create(out)?;
+    // Each file replaced atomically inside `out`, symlinks never followed
+    // (a symlinked sub-directory is refused).
+    let mut write = |rel: &str, bytes: &[u8]| -> Result<(), String> {
+        let mut dir = root.clone();
+        let mut parts: Vec<&str> = rel.split('/').collect();
+        let name = parts.pop().unwrap_or(rel);
+        for p in parts {
+            dir = dir.subdir(p).map_err(|e| e.to_string())?;
+        }
+        dir.write(name, bytes).map_err(|e| e.to_string())
+    };
     let warnings = jointly_view::write_viewers(
         out,
         &model.model,
         &loaded.model,
         &loaded.robot,
         &SceneOptions::default(),
+        &mut write,
     )
     .map_err(|e| CliError::new(e.to_string()))?;
     report::warn_all(&warnings);

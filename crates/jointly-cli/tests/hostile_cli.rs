@@ -477,3 +477,44 @@ fn argument_errors_exit_2_everywhere() {
         assert!(r.stderr.contains(fragment), "{args:?}: {}", r.stderr);
     }
 }
+
+/// Regression (the viewers were written with `std::fs::write`, which
+/// follows a symlink): `compare` writes `index.html` and each run's
+/// `view.html` like every other file — a symlink planted there is
+/// replaced, and the file it pointed to is untouched.
+#[cfg(unix)]
+#[test]
+fn regression_viewer_pages_followed_symlinks_out_of_out() {
+    use std::os::unix::fs::symlink;
+    let root = scratch("viewer-symlink");
+    let victim = root.join("victim.html");
+    std::fs::write(&victim, "precious").unwrap();
+    let out = root.join("out");
+    let run_dir = out.join("circle-constant").join("frontal");
+    std::fs::create_dir_all(&run_dir).unwrap();
+    symlink(&victim, out.join("index.html")).unwrap();
+    symlink(&victim, run_dir.join("view.html")).unwrap();
+    expect(
+        &[
+            "compare",
+            "harmony",
+            "--points",
+            "8",
+            "--size",
+            "0.05",
+            "--out",
+            &text(&out),
+        ],
+        0,
+    );
+    assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious");
+    for f in [out.join("index.html"), run_dir.join("view.html")] {
+        let m = std::fs::symlink_metadata(&f).unwrap();
+        assert!(
+            m.is_file() && !m.file_type().is_symlink(),
+            "{}",
+            f.display()
+        );
+        assert!(std::fs::read_to_string(&f).unwrap().contains("<html"));
+    }
+}

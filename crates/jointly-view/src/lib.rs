@@ -114,15 +114,21 @@ pub fn build_labelled_page(
 /// `reproduce --out` write them) and `out/index.html` linking each viewer
 /// and the plots beside it. Returns the warnings (once per distinct text).
 ///
+/// Every file goes through `write(relative path, bytes)` (a path relative
+/// to `out`, `/`-separated): the caller decides how files are written —
+/// the CLI replaces each atomically and never follows a symlink
+/// (`jointly_eval::files::OutDir`).
+///
 /// # Errors
 /// A run directory that does not match the model, or a file that cannot
-/// be written.
+/// be written (the writer's message, naming the file).
 pub fn write_viewers(
     out: &Path,
     spec: &str,
     model: &Model,
     robot: &Robot,
     options: &SceneOptions,
+    write: &mut dyn FnMut(&str, &[u8]) -> Result<(), String>,
 ) -> Result<Vec<String>, ViewError> {
     let io = |path: &Path, e: std::io::Error| ViewError::Io {
         path: path.display().to_string(),
@@ -137,8 +143,15 @@ pub fn write_viewers(
         let entry = index::Entry::from_dir(out, rel).map_err(|e| io(&dir, e))?;
         let label = (!entry.path.is_empty()).then_some(entry.path.as_str());
         let page = build_labelled_page(spec, model, robot, Some(&dir), label, options)?;
-        let file = dir.join("view.html");
-        std::fs::write(&file, &page.html).map_err(|e| io(&file, e))?;
+        let file = if rel.as_os_str().is_empty() {
+            "view.html".to_string()
+        } else {
+            format!("{}/view.html", rel.display())
+        };
+        write(&file, page.html.as_bytes()).map_err(|message| ViewError::Io {
+            path: out.join(&file).display().to_string(),
+            message,
+        })?;
         name = page.model_name;
         for w in page.warnings {
             if !warnings.contains(&w) {
@@ -152,12 +165,18 @@ pub fn write_viewers(
     } else {
         format!("jointly — {name}")
     };
-    let file = out.join("index.html");
     let top: Vec<String> = ["table.md", "metrics.json"]
         .iter()
         .filter(|f| out.join(f).is_file())
         .map(|f| (*f).to_string())
         .collect();
-    std::fs::write(&file, index::index_html(&title, &top, &entries)).map_err(|e| io(&file, e))?;
+    write(
+        "index.html",
+        index::index_html(&title, &top, &entries).as_bytes(),
+    )
+    .map_err(|message| ViewError::Io {
+        path: out.join("index.html").display().to_string(),
+        message,
+    })?;
     Ok(warnings)
 }
