@@ -109,6 +109,10 @@ pub fn build_labelled_page(
     })
 }
 
+/// How [`write_viewers`] writes a file: `(path relative to out, bytes)`,
+/// an error message naming what went wrong.
+pub type WriteFile<'a> = dyn FnMut(&str, &[u8]) -> Result<(), String> + 'a;
+
 /// Writes `view.html` into every run directory under `out` (a directory
 /// holding `target.csv`, at most two levels down, as `compare` and
 /// `reproduce --out` write them) and `out/index.html` linking each viewer
@@ -128,7 +132,7 @@ pub fn write_viewers(
     model: &Model,
     robot: &Robot,
     options: &SceneOptions,
-    write: &mut dyn FnMut(&str, &[u8]) -> Result<(), String>,
+    write: &mut WriteFile<'_>,
 ) -> Result<Vec<String>, ViewError> {
     let io = |path: &Path, e: std::io::Error| ViewError::Io {
         path: path.display().to_string(),
