@@ -103,6 +103,14 @@ pub enum ModelError {
         /// The bound.
         max: f64,
     },
+    /// A negative velocity limit.
+    #[error("joint '{joint}' has a negative velocity limit {velocity}")]
+    NegativeVelocity {
+        /// The joint.
+        joint: String,
+        /// The limit given.
+        velocity: f64,
+    },
     /// Lower limit above upper limit.
     #[error("joint '{joint}' has lower limit {lower} > upper limit {upper}")]
     InvertedLimits {
@@ -259,6 +267,14 @@ pub enum SolveError {
         what: &'static str,
         /// How many.
         requested: usize,
+    },
+    /// A NaN or infinity computed from finite inputs: a constraint's residual or
+    /// gradient, a task's error or Jacobian (e.g. a user constraint returning NaN, or a
+    /// target so far away that its error overflows). `origin` names it.
+    #[error("non-finite value in {origin}")]
+    NonFiniteData {
+        /// What produced it, e.g. `the residual of constraint 'j4'`.
+        origin: String,
     },
     /// A kinematic state used with a chain it was not built for.
     #[error("the kinematic state was built for another chain ({got} joints, expected {expected})")]

@@ -319,6 +319,12 @@ fn validate_joint(j: &Joint) -> Result<()> {
     if (l.lower.is_infinite() && l.lower > 0.0) || (l.upper.is_infinite() && l.upper < 0.0) {
         return Err(non_finite("limit"));
     }
+    if l.velocity < 0.0 {
+        return Err(Error::NegativeVelocity {
+            joint: j.name.clone(),
+            velocity: l.velocity,
+        });
+    }
     if l.lower > l.upper {
         return Err(Error::InvertedLimits {
             joint: j.name.clone(),

@@ -62,6 +62,12 @@ pub trait StepRule: Send {
         false
     }
 
+    /// Called when a solve starts and before every single [`Solver::step`]: a rule that
+    /// learns from its own iterations (an adaptive damping, a memory of the last step)
+    /// forgets them here, so a new target never meets an old one's history. Default:
+    /// nothing.
+    fn reset(&mut self) {}
+
     /// Writes the step dθ for the evaluated `ws` at `q` into `dtheta`. The
     /// loop scales it to `max_step` and clamps q into the limits afterwards
     /// (see [`StepRule::plans_within_bounds`]).
@@ -353,6 +359,7 @@ impl<R: StepRule> Solver for IkSolver<R> {
         let jacobian = self.rule.needs_constraint_jacobian();
         self.ws
             .evaluate_with(&self.model, q, target, true, jacobian)?;
+        self.rule.reset();
         let step_norm = self.advance(q).unwrap_or(0.0);
         Ok(StepInfo {
             position_error: self.ws.position_error,
@@ -379,6 +386,7 @@ impl<R: StepRule> Solver for IkSolver<R> {
         self.best.fill(f64::INFINITY);
         self.best_progress = f64::INFINITY;
         self.best_q.copy_from_slice(q);
+        self.rule.reset();
         let status = loop {
             self.ws
                 .evaluate_with(&self.model, q, target, true, jacobian)?;

@@ -370,6 +370,76 @@ impl Workspace {
         } else {
             constraints.residuals_into(chain, &self.state, &mut self.residuals);
         }
+        self.check_finite(model, jacobians, jacobians && constraint_jacobian)
+    }
+
+    /// Checks that what the last evaluation computed is finite: constraint residuals
+    /// (and gradients), task errors (and Jacobian rows). A NaN or infinity here comes from
+    /// finite inputs (a user constraint returning NaN, an error that overflows) and would
+    /// otherwise turn into a meaningless step; the error names its origin.
+    fn check_finite(
+        &self,
+        model: &Model,
+        task_rows: bool,
+        constraint_rows: bool,
+    ) -> Result<(), SolveError> {
+        // v·0 is NaN exactly for a non-finite v, and a sum of zeros cannot overflow.
+        let zero = |s: &[f64]| s.iter().fold(0.0, |acc, v| acc + v * 0.0) == 0.0;
+        let rows = self.rows.rows();
+        let ok = zero(&self.residuals)
+            && zero(&self.error[..rows])
+            && (!task_rows || zero(self.rows.view().as_slice()))
+            && (!constraint_rows || zero(self.constraint_rows.view().as_slice()));
+        if ok {
+            return Ok(());
+        }
+        let names = model.constraints().names();
+        let joint = |j: usize| model.chain().variable_joint(j).name.clone();
+        let task_of = |row: usize| {
+            self.task_rows
+                .iter()
+                .position(|r| r.contains(&row))
+                .map_or_else(String::new, |t| model.tasks()[t].name().to_string())
+        };
+        let bad = |origin: String| Err(SolveError::NonFiniteData { origin });
+        if let Some(k) = self.residuals.iter().position(|v| !v.is_finite()) {
+            return bad(format!("the residual of constraint '{}'", names[k]));
+        }
+        if let Some(i) = self.error[..rows].iter().position(|v| !v.is_finite()) {
+            return bad(format!(
+                "the error of task '{}' (check the target)",
+                task_of(i)
+            ));
+        }
+        let n = self.n.max(1);
+        if task_rows
+            && let Some(x) = self
+                .rows
+                .view()
+                .as_slice()
+                .iter()
+                .position(|v| !v.is_finite())
+        {
+            return bad(format!(
+                "the Jacobian of task '{}' at joint '{}'",
+                task_of(x / n),
+                joint(x % n)
+            ));
+        }
+        if constraint_rows
+            && let Some(x) = self
+                .constraint_rows
+                .view()
+                .as_slice()
+                .iter()
+                .position(|v| !v.is_finite())
+        {
+            return bad(format!(
+                "the gradient of constraint '{}' at joint '{}'",
+                names[x / n],
+                joint(x % n)
+            ));
+        }
         Ok(())
     }
 }
