@@ -1,36 +1,46 @@
-//! QP differential inverse kinematics for `jointly`, on the Clarabel interior-point solver.
+//! QP differential inverse kinematics for `jointly`: three formulations behind the common
+//! [`Solver`](jointly_core::solver::Solver) API, an exact closed-form path, and Clarabel
+//! for the steps where a joint bound is active.
 //!
 //! One IK step solves, over the joint step `d` (`n` variables),
 //!
 //! ```text
-//! minimise    ½‖W(J d − dx)‖² + ½ μ ‖d‖²
+//! minimise    ½‖J d − dx‖² + ½ μ ‖d‖²
 //! subject to  C d = −c            (p hard joint-coupling rows, p may be 0)
-//!             lo ≤ d ≤ hi         (joint position and velocity limits, see [`box_bounds`])
+//!             lo ≤ d ≤ hi         (joint position limits; velocity limits × dt with a time step)
 //! ```
 //!
-//! with `J` the `m×n` task Jacobian, `dx` the task error and `W = diag(w)` per-row task
-//! weights. [`QpStep`] keeps one Clarabel solver alive and overwrites its data in place on
-//! every step; the returned `d` is clamped to the box, so joint limits are never violated,
-//! and failures (infeasible constraint sets with the rows involved, iteration limits,
-//! numerical trouble, bad input) come back as [`QpError`].
+//! (`qp`), or the same with the couplings as a weighted task (`qp-soft`), or level by level
+//! with the couplings first (`hqp`); see [`QpKind`] and the `solver` module docs.
 //!
-//! Clarabel settings: `verbose(false)`; `presolve_enable(false)` and
-//! `input_sparse_dropzeros(false)` (otherwise Clarabel refuses in-place data updates);
-//! equilibration on (computed once, from the first solve's data); `tol_feas`,
-//! `tol_gap_abs`, `tol_gap_rel` = `1e-11` so `|C d + c| < 1e-10`; `max_iter = 100`.
-//! See [`QpOptions`].
+//! **How a step is solved** (`engine.rs`):
+//! 1. the equality-constrained least-squares solution in closed form (`kkt.rs`: a block
+//!    factorisation of `R Rᵀ + D` with the sparse coupling rows first, skipping their zeros;
+//!    nothing n × n, no allocation). When it is inside the box it is the QP optimum and
+//!    Clarabel is not called;
+//! 2. otherwise Clarabel on the *lifted* QP (`lifted.rs`: `y = J d − dx` as variables, so
+//!    `P` is diagonal and `A` as sparse as the couplings), one solver kept alive and updated
+//!    in place;
+//! 3. then a polish: the bounds Clarabel found active are fixed and the rest solved exactly;
+//!    when the result verifies the optimality conditions it replaces the interior-point
+//!    answer (which sits ~1e-9 inside its bounds and drifted near joint limits).
 //!
-//! Cost (n = 8, m = 3, p = 2, `benches/qp_step.rs`): about 45 µs per in-place solve
-//! (about 8 interior-point iterations) against about 62 µs when the solver is rebuilt.
-//! Heap allocations: an in-place [`QpStep::solve`] allocates nothing in this crate;
-//! Clarabel 0.11.1 allocates 1 block per solve internally (first solve, which builds the
-//! solver: 114), measured by `tests/alloc_count.rs`.
+//! [`QpStep`] is the stand-alone one-step API on dense column-major data (always through
+//! Clarabel, then polished). Failures are typed: [`QpError`] for the QP, and in a solve
+//! [`Status::Infeasible`](jointly_core::solver::Status) naming the couplings and joint
+//! bounds involved, or `Status::Failed { solver: "clarabel", reason }`.
 #![forbid(unsafe_code)]
 
+mod damping;
+mod engine;
 mod error;
+mod kkt;
+mod lifted;
+mod newton;
 mod solver;
 mod step;
 
+pub use engine::{PathCounts, QpPath};
 pub use error::QpError;
-pub use solver::{QpIk, QpKind, QpRule, QpSettings, qp_solver};
-pub use step::{INFINITE_BOUND, QpOptions, QpProblem, QpStats, QpStep, box_bounds};
+pub use solver::{QpIk, QpKind, QpRule, QpSettings, qp_solver, qp_solver_of};
+pub use step::{INFINITE_BOUND, LinearSolver, QpOptions, QpProblem, QpStats, QpStep, box_bounds};

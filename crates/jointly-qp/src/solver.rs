@@ -1,28 +1,58 @@
-//! The QP step rule behind the common [`Solver`](jointly_core::solver::Solver)
-//! API: each iteration solves
-//! min ½‖J dθ − dx‖² + ½μ‖dθ‖² s.t. C dθ = −c, q_min ≤ q + dθ ≤ q_max, and
-//! |dθ| ≤ v_max·dt when the loop has a time step, with one [`QpStep`] kept
-//! alive.
+//! The QP step rules behind the common [`Solver`](jointly_core::solver::Solver) API.
+//!
+//! Each iteration solves, over the joint step dθ, a damped least-squares QP with the joint
+//! box `lo ≤ dθ ≤ hi` (position limits, and velocity limits × dt when the loop has a time
+//! step) at every level:
+//!
+//! * **`qp`** — hard couplings: min ½‖J dθ − dx‖² + ½μ‖dθ‖² s.t. C dθ = −c.
+//! * **`qp-soft`** — the couplings as a weighted task, the way mink treats equality
+//!   constraints: min ½‖J dθ − dx‖² + ½w‖C dθ + c‖² + ½μ‖dθ‖² (w =
+//!   [`QpSettings::coupling_weight`]).
+//! * **`hqp`** — lexicographic: the couplings first, then each task level in turn, every
+//!   level keeping what the levels above achieved (as equalities) and the box. When the
+//!   couplings cannot hold within the box, the first level is their least-squares best
+//!   instead of an infeasibility.
+//!
+//! Every level is solved by the same engine (`engine.rs`): the closed-form KKT solution
+//! when it lies in the box (no Clarabel call, no allocation), else Clarabel on the lifted
+//! problem, polished to the exact optimum on the active bounds.
 
 use std::sync::Arc;
 
-use jointly_core::solver::linalg::GramPinv;
-use jointly_core::solver::{IkSolver, Infeasibility, Pinv, Settings, Status, StepRule, Workspace};
+use jointly_core::solver::{
+    IkSolver, Infeasibility, Rows, Settings, SplitMix64, Status, StepRule, Workspace,
+    sample_within_limits,
+};
 use jointly_core::{Model, ModelError};
 
-use crate::{QpError, QpOptions, QpProblem, QpStep};
+use crate::QpError;
+use crate::damping::{Damping, StepInput};
+use crate::engine::{Engine, PathCounts};
+use crate::lifted::{Layout, LiftedData};
+use crate::newton::Newton;
+use crate::step::{QpOptions, QpStats};
 
-/// Settings of the QP rule.
+/// Settings of the QP rules.
 #[derive(Debug, Clone, PartialEq)]
 pub struct QpSettings {
-    /// Damping μ of the objective ½μ‖dθ‖². Default 1e-4: large enough that
-    /// the interior-point solution is the minimum-norm step, small enough
-    /// that the task converges by ~1e-3 per iteration.
+    /// Damping μ of the objective ½μ‖dθ‖² (> 0). Default 1e-4: small enough that a task
+    /// converges by about μ/σ² per iteration, large enough to keep steps bounded near
+    /// singularities. It does not move the solution a solve converges to (a step of zero
+    /// is optimal exactly where the task gradient vanishes on the couplings).
     pub damping: f64,
     /// Largest |c| (rad or m) at convergence. Default 1e-10.
     pub constraint_tolerance: f64,
-    /// Options of the inner QP (Clarabel). Default tolerance 1e-9: the IK
-    /// loop re-linearises and re-solves every iteration.
+    /// Weight w of the couplings in `qp-soft` (relative to task rows of weight 1, in the
+    /// task's units: 1 rad of coupling costs as much as √w m of position error). Default
+    /// 1e6.
+    pub coupling_weight: f64,
+    /// Largest |c| at convergence for `qp-soft` (its couplings are a task, so out of reach
+    /// they give way by about (task error × lever arm)/w). Default 1e-6.
+    pub soft_tolerance: f64,
+    /// Try the closed-form solution first and call Clarabel only when it leaves the box.
+    /// Default true; false calls Clarabel on every step (for comparison).
+    pub exact_first: bool,
+    /// Options of the bounded solves (Clarabel).
     pub options: QpOptions,
 }
 
@@ -31,10 +61,10 @@ impl Default for QpSettings {
         Self {
             damping: 1e-4,
             constraint_tolerance: 1e-10,
-            options: QpOptions {
-                tolerance: 1e-9,
-                ..QpOptions::default()
-            },
+            coupling_weight: 1e6,
+            soft_tolerance: 1e-6,
+            exact_first: true,
+            options: QpOptions::default(),
         }
     }
 }
@@ -45,42 +75,166 @@ impl QpSettings {
     /// # Errors
     /// [`ModelError::InvalidSetting`] naming the first bad field.
     pub fn validate(&self) -> Result<(), ModelError> {
-        if !(self.damping.is_finite() && self.damping >= 0.0) {
+        let positive = |field: &'static str, value: f64, finite: bool| {
+            if value.is_nan() || value <= 0.0 || (finite && !value.is_finite()) {
+                Err(ModelError::InvalidSetting {
+                    field,
+                    value,
+                    expected: if finite {
+                        "a finite number > 0"
+                    } else {
+                        "a number > 0"
+                    },
+                })
+            } else {
+                Ok(())
+            }
+        };
+        positive("damping", self.damping, true)?;
+        positive("constraint_tolerance", self.constraint_tolerance, false)?;
+        positive("coupling_weight", self.coupling_weight, true)?;
+        positive("soft_tolerance", self.soft_tolerance, false)?;
+        let o = &self.options;
+        positive("options.tolerance", o.tolerance, true)?;
+        let non_negative = |field: &'static str, value: f64| {
+            if value.is_finite() && value >= 0.0 {
+                Ok(())
+            } else {
+                Err(ModelError::InvalidSetting {
+                    field,
+                    value,
+                    expected: "a finite number >= 0",
+                })
+            }
+        };
+        non_negative("options.almost_solved_tolerance", o.almost_solved_tolerance)?;
+        non_negative("options.certificate_threshold", o.certificate_threshold)?;
+        non_negative("options.static_regularization", o.static_regularization)?;
+        if o.max_iter == 0 {
             return Err(ModelError::InvalidSetting {
-                field: "damping",
-                value: self.damping,
-                expected: "a finite number >= 0",
-            });
-        }
-        if self.constraint_tolerance.is_nan() || self.constraint_tolerance <= 0.0 {
-            return Err(ModelError::InvalidSetting {
-                field: "constraint_tolerance",
-                value: self.constraint_tolerance,
-                expected: "a number > 0",
+                field: "options.max_iter",
+                value: 0.0,
+                expected: "at least 1",
             });
         }
         Ok(())
     }
+
+    /// Sets [`QpSettings::damping`].
+    pub fn with_damping(mut self, damping: f64) -> Self {
+        self.damping = damping;
+        self
+    }
+
+    /// Sets [`QpSettings::coupling_weight`].
+    pub fn with_coupling_weight(mut self, weight: f64) -> Self {
+        self.coupling_weight = weight;
+        self
+    }
+
+    /// Sets [`QpSettings::exact_first`].
+    pub fn with_exact_first(mut self, on: bool) -> Self {
+        self.exact_first = on;
+        self
+    }
 }
 
-/// The QP step rule (see the module docs). Converges when the task error and
-/// every |c| < `QpSettings::constraint_tolerance`.
+/// The QP formulations by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum QpKind {
+    /// Hard couplings, joint limits (and velocity limits × dt) as bounds.
+    Qp,
+    /// Couplings as a weighted task (mink's equality-constraint task), bounds hard.
+    QpSoft,
+    /// Lexicographic: couplings, then each task level; bounds at every level.
+    Hqp,
+}
+
+impl QpKind {
+    /// Every QP formulation.
+    pub const ALL: [QpKind; 3] = [Self::Qp, Self::QpSoft, Self::Hqp];
+
+    /// Short name (`qp`, `qp-soft`, `hqp`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Qp => "qp",
+            Self::QpSoft => "qp-soft",
+            Self::Hqp => "hqp",
+        }
+    }
+
+    /// The name in tables.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Qp => "QP",
+            Self::QpSoft => "QP-soft",
+            Self::Hqp => "HQP",
+        }
+    }
+
+    /// Builds the solver for `model`.
+    ///
+    /// # Errors
+    /// As [`QpRule::new`] and [`IkSolver::with_rule`].
+    pub fn build(
+        self,
+        model: Arc<Model>,
+        rule: &QpSettings,
+        settings: Settings,
+    ) -> Result<Box<dyn jointly_core::solver::Solver>, ModelError> {
+        Ok(Box::new(qp_solver_of(self, model, rule.clone(), settings)?))
+    }
+}
+
+impl std::fmt::Display for QpKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// A task error whose largest entry exceeds this (m or rad) is scaled down to it before
+/// the QP: the step is capped far below anyway, and Clarabel's residual norms would
+/// overflow on a target 1e300 m away.
+const MAX_ERROR: f64 = 1e6;
+
+fn inf_norm(v: &[f64]) -> f64 {
+    v.iter().fold(0.0_f64, |m, x| m.max(x.abs()))
+}
+
+/// The QP step rule of one [`QpKind`] (module docs).
 #[derive(Debug)]
 pub struct QpRule {
+    kind: QpKind,
     settings: QpSettings,
-    qp: QpStep,
-    m: usize,
-    jac: Vec<f64>,
-    err: Vec<f64>,
-    eq: Vec<f64>,
-    lower: Vec<f64>,
-    upper: Vec<f64>,
-    eq_pinv: GramPinv,
-    eq_residual: Vec<f64>,
-    correction: Vec<f64>,
+    /// qp / qp-soft: one engine. hqp: one per task level, then the relaxed couplings.
+    engines: Vec<Engine>,
+    /// Row capacity of each task level (hqp pads its levels to these).
+    level_caps: Vec<usize>,
+    n: usize,
+    ones: Vec<f64>,
+    rhs_c: Vec<f64>,
+    error: Vec<f64>,
+    /// hqp: the padded rows and right-hand sides of the current level.
+    rows: Vec<f64>,
+    rhs: Vec<f64>,
+    achieved_c: Vec<f64>,
+    /// The adaptive damping, the trust box and the remembered iterate.
+    lm: Damping,
+    /// The second-order step, for models with a position task and one level.
+    newton: Option<Newton>,
+    /// μ of the step being computed.
+    mu_now: f64,
+    trial: Vec<f64>,
+    /// The box of the step: the loop's (joint and velocity limits) within the trust
+    /// region.
+    lo: Vec<f64>,
+    hi: Vec<f64>,
     /// The last error of the QP, if the last step failed.
-    pub last_error: Option<QpError>,
+    last_error: Option<QpError>,
 }
+
+/// A Gauss-Newton step shorter than this (rad or m) means a stationary point.
+const STATIONARY: f64 = 1e-9;
 
 /// The QP solver: [`IkSolver`] running [`QpRule`].
 ///
@@ -106,65 +260,401 @@ pub struct QpRule {
 /// ```
 pub type QpIk = IkSolver<QpRule>;
 
+/// The structural non-zeros of the coupling Jacobian: the union over the home posture and
+/// 16 random postures within the limits (a non-zero found later widens it, see
+/// `lifted.rs`).
+fn coupling_pattern(model: &Model) -> Vec<Vec<usize>> {
+    let chain = model.chain();
+    let (n, p) = (model.dof(), model.constraints().len());
+    let mut pattern = vec![Vec::new(); n];
+    if p == 0 {
+        return pattern;
+    }
+    let mut state = chain.state();
+    let mut residuals = vec![0.0; p];
+    let mut rows = vec![0.0; p * n];
+    let mut q = model.home().to_vec();
+    let mut rng = SplitMix64::new(0x5eed_c0de);
+    let mut hit = vec![false; p * n];
+    for draw in 0..17 {
+        if draw > 0 {
+            sample_within_limits(chain.limits(), &mut rng, &mut q);
+        }
+        if chain.update(&mut state, &q).is_err() {
+            continue;
+        }
+        model
+            .constraints()
+            .jacobian_into(chain, &state, &mut residuals, &mut rows);
+        for (h, v) in hit.iter_mut().zip(&rows) {
+            *h |= *v != 0.0;
+        }
+    }
+    for (j, col) in pattern.iter_mut().enumerate() {
+        col.extend((0..p).filter(|&k| hit[k * n + j]));
+    }
+    pattern
+}
+
 impl QpRule {
-    /// Buffers for `model`.
+    /// The rule of `kind` for `model`.
     ///
     /// # Errors
-    /// Invalid settings, a model with several task levels (use `hqp` or
-    /// `priority`), or a QP that cannot be set up.
-    pub fn new(model: &Model, settings: QpSettings) -> Result<Self, ModelError> {
+    /// Invalid settings, or a model with several task levels for `qp` / `qp-soft` (use
+    /// `hqp` or `priority`).
+    pub fn new(kind: QpKind, model: &Model, settings: QpSettings) -> Result<Self, ModelError> {
         settings.validate()?;
-        if model.levels() > 1 {
+        let levels = model.levels();
+        if levels > 1 && kind != QpKind::Hqp {
             return Err(ModelError::Unsupported {
-                solver: "qp",
+                solver: kind.as_str(),
                 message: format!(
-                    "the model has {} priority levels; `qp` solves one level (use `hqp` or `priority`)",
-                    model.levels()
+                    "the model has {levels} priority levels; `{}` solves one level (use `hqp` or `priority`)",
+                    kind.as_str()
                 ),
             });
         }
         let n = model.dof();
         let p = model.constraints().len();
-        let m: usize = model
-            .tasks()
-            .iter()
-            .map(|t| t.max_rows(model.chain()))
-            .sum::<usize>()
-            .max(1);
-        let qp = QpStep::with_options(n, m, p, settings.options.clone()).map_err(|e| {
-            ModelError::Unsupported {
-                solver: "qp",
-                message: e.to_string(),
+        let chain = model.chain();
+        let mut level_caps = vec![0; levels.max(1)];
+        for t in model.tasks() {
+            if let Some(c) = level_caps.get_mut(t.priority().saturating_sub(1)) {
+                *c += t.max_rows(chain);
             }
-        })?;
+        }
+        let m: usize = level_caps.iter().sum();
+        let pattern = coupling_pattern(model);
+        let layout = |dense_soft: Vec<bool>, sparse_soft: bool| Layout {
+            n,
+            dense_soft,
+            p,
+            sparse_soft,
+            pattern: pattern.clone(),
+        };
+        let options = settings.options.clone();
+        let engines = match kind {
+            QpKind::Qp => vec![Engine::new(layout(vec![true; m], false), options)],
+            QpKind::QpSoft => vec![Engine::new(layout(vec![true; m], true), options)],
+            QpKind::Hqp => {
+                let mut v = Vec::with_capacity(levels + 1);
+                let mut above = 0;
+                for &cap in &level_caps {
+                    let mut soft = vec![false; above];
+                    soft.extend(std::iter::repeat_n(true, cap));
+                    v.push(Engine::new(layout(soft, false), options.clone()));
+                    above += cap;
+                }
+                v.push(Engine::new(layout(Vec::new(), true), options));
+                v
+            }
+        };
+        let mut lm = Damping::new(settings.damping, n, m, p, levels.max(1));
+        if kind == QpKind::QpSoft {
+            lm.set_manifold(settings.soft_tolerance);
+        }
+        lm.set_may_switch(levels <= 1 && Newton::new(model).is_some());
         Ok(Self {
+            kind,
+            engines,
+            level_caps,
+            n,
+            ones: vec![1.0; m.max(1)],
+            rhs_c: vec![0.0; p],
+            error: vec![0.0; m],
+            rows: vec![0.0; m * n],
+            rhs: vec![0.0; m],
+            achieved_c: vec![0.0; p],
+            lm,
+            newton: if levels <= 1 {
+                Newton::new(model)
+            } else {
+                None
+            },
+            mu_now: settings.damping,
+            trial: vec![0.0; n],
+            lo: vec![0.0; n],
+            hi: vec![0.0; n],
             settings,
-            qp,
-            m,
-            jac: vec![0.0; m * n],
-            err: vec![0.0; m],
-            eq: vec![0.0; p * n],
-            lower: vec![0.0; n],
-            upper: vec![0.0; n],
-            eq_pinv: GramPinv::new(p),
-            eq_residual: vec![0.0; p],
-            correction: vec![0.0; n],
             last_error: None,
         })
     }
 
-    /// Statistics of the underlying QP (solves, in-place updates, …).
-    pub fn stats(&self) -> crate::QpStats {
-        self.qp.stats()
+    /// Bounds every step component to ±`step_box` (rad or m) inside the QP: the box trust
+    /// region of the step (the solvers built by [`qp_solver_of`] use the loop's
+    /// `Settings::max_step`, which the loop would otherwise apply by scaling the whole step
+    /// down). Infinite by default.
+    pub fn set_step_box(&mut self, step_box: f64) {
+        let b = if step_box.is_nan() || step_box <= 0.0 {
+            f64::INFINITY
+        } else {
+            step_box
+        };
+        self.lm.set_max_radius(b);
+    }
+
+    /// The formulation.
+    pub fn kind(&self) -> QpKind {
+        self.kind
     }
 
     /// The settings.
     pub fn settings(&self) -> &QpSettings {
         &self.settings
     }
+
+    /// Counters of the Clarabel solves, summed over the levels.
+    pub fn stats(&self) -> QpStats {
+        let mut s = QpStats::default();
+        for e in &self.engines {
+            let t = e.stats();
+            s.solves += t.solves;
+            s.solver_builds += t.solver_builds;
+            s.in_place_updates += t.in_place_updates;
+            s.almost_solved += t.almost_solved;
+            s.total_iterations += t.total_iterations;
+            s.last_iterations = s.last_iterations.max(t.last_iterations);
+        }
+        s
+    }
+
+    /// How often each path (closed form, polished Clarabel, interior-point Clarabel) gave
+    /// a level's step, summed over the levels.
+    pub fn paths(&self) -> PathCounts {
+        let mut c = PathCounts::default();
+        for e in &self.engines {
+            let t = e.counts();
+            c.exact += t.exact;
+            c.polished += t.polished;
+            c.interior += t.interior;
+        }
+        c
+    }
+
+    /// Steps the damping control rejected (each cost one iteration, never a step back).
+    pub fn rejections(&self) -> u64 {
+        self.lm.rejections()
+    }
+
+    /// The error of the last step's QP, when it failed.
+    pub fn last_error(&self) -> Option<&QpError> {
+        self.last_error.as_ref()
+    }
+
+    /// The task error, scaled down to [`MAX_ERROR`] when larger.
+    fn scaled_error(&mut self, e: &[f64]) {
+        let big = e.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        let s = if big > MAX_ERROR {
+            MAX_ERROR / big
+        } else {
+            1.0
+        };
+        for (d, v) in self.error.iter_mut().zip(e) {
+            *d = v * s;
+        }
+    }
+
+    fn status(&mut self, model: &Model, e: QpError) -> Status {
+        let status = match &e {
+            QpError::Infeasible {
+                equality_rows,
+                lower_bound_vars,
+                upper_bound_vars,
+            } => {
+                let names = model.constraints().names();
+                let joint = |i: &usize| model.chain().variable_joint(*i).name.clone();
+                Status::Infeasible(Infeasibility {
+                    equalities: equality_rows
+                        .iter()
+                        .filter_map(|&k| names.get(k).cloned())
+                        .collect(),
+                    lower_bounds: lower_bound_vars.iter().map(joint).collect(),
+                    upper_bounds: upper_bound_vars.iter().map(joint).collect(),
+                })
+            }
+            other => Status::Failed {
+                solver: "clarabel".into(),
+                reason: other.to_string(),
+            },
+        };
+        self.last_error = Some(e);
+        status
+    }
+
+    /// qp and qp-soft: one level.
+    fn single(&mut self, input: &StepInput<'_>, dtheta: &mut [f64]) -> Result<(), QpError> {
+        let r = input.rows.rows();
+        self.scaled_error(input.error);
+        let data = LiftedData {
+            dense: input.rows,
+            dense_rhs: &self.error[..r],
+            dense_weight: &self.ones,
+            sparse: input.crows,
+            sparse_rhs: &self.rhs_c,
+            sparse_weight: self.settings.coupling_weight,
+            lower: &self.lo,
+            upper: &self.hi,
+            damping: self.mu_now,
+        };
+        let engine = &mut self.engines[0];
+        engine.solve(&data, self.settings.exact_first)?;
+        dtheta.copy_from_slice(engine.d());
+        Ok(())
+    }
+
+    /// hqp: the levels in turn (module docs).
+    fn lexicographic(&mut self, input: &StepInput<'_>, dtheta: &mut [f64]) -> Result<(), QpError> {
+        let n = self.n;
+        let crows = input.crows;
+        self.achieved_c.copy_from_slice(&self.rhs_c);
+        self.scaled_error(input.error);
+        dtheta.fill(0.0);
+        let mut relaxed = false;
+        let mut above = 0; // padded rows of the levels above
+        let mut level = 0;
+        while level < input.levels.len().min(self.level_caps.len()) {
+            let cap = self.level_caps[level];
+            let range = input.levels[level].clone();
+            // Rows of this level, padded to its capacity; right-hand side = its error.
+            for t in 0..cap {
+                let at = (above + t) * n;
+                let src = range.start + t;
+                if src < range.end {
+                    self.rows[at..at + n].copy_from_slice(input.rows.row(src));
+                    self.rhs[above + t] = self.error[src];
+                } else {
+                    self.rows[at..at + n].fill(0.0);
+                    self.rhs[above + t] = 0.0;
+                }
+            }
+            let total = above + cap;
+            let Some(dense) = Rows::new(&self.rows, total, n) else {
+                return Err(QpError::Solver("internal buffer sizes".into()));
+            };
+            let data = LiftedData {
+                dense,
+                dense_rhs: &self.rhs[..total],
+                dense_weight: &self.ones,
+                sparse: crows,
+                sparse_rhs: &self.achieved_c,
+                sparse_weight: 1.0,
+                lower: &self.lo,
+                upper: &self.hi,
+                damping: self.mu_now,
+            };
+            match self.engines[level].solve(&data, self.settings.exact_first) {
+                Ok(_) => {}
+                Err(QpError::Infeasible { .. }) if !relaxed && crows.rows() > 0 => {
+                    // The couplings cannot hold within the box: their least-squares best
+                    // becomes the first level, and the task levels start again.
+                    relaxed = true;
+                    self.relax(crows)?;
+                    above = 0;
+                    level = 0;
+                    continue;
+                }
+                Err(e) => return Err(e),
+            }
+            let d = self.engines[level].d();
+            dtheta.copy_from_slice(d);
+            // What this level achieved becomes an equality for the levels below.
+            for t in 0..cap {
+                let at = (above + t) * n;
+                self.rhs[above + t] = jointly_core::solver::linalg::dot(&self.rows[at..at + n], d);
+            }
+            above = total;
+            level += 1;
+        }
+        Ok(())
+    }
+
+    /// The couplings' least-squares best within the box, as the right-hand side the task
+    /// levels keep.
+    fn relax(&mut self, crows: Rows<'_>) -> Result<(), QpError> {
+        let Some(engine) = self.engines.last_mut() else {
+            return Err(QpError::Solver("no relaxation level".into()));
+        };
+        let Some(empty) = Rows::new(&[], 0, self.n) else {
+            return Err(QpError::Solver("internal buffer sizes".into()));
+        };
+        let data = LiftedData {
+            dense: empty,
+            dense_rhs: &[],
+            dense_weight: &self.ones,
+            sparse: crows,
+            sparse_rhs: &self.rhs_c,
+            sparse_weight: 1.0,
+            lower: &self.lo,
+            upper: &self.hi,
+            damping: self.mu_now,
+        };
+        engine.solve(&data, self.settings.exact_first)?;
+        let d = engine.d();
+        for k in 0..crows.rows() {
+            self.achieved_c[k] = crows.dot_row(k, d);
+        }
+        Ok(())
+    }
+
+    /// The second-order term at the evaluated workspace (the remembered iterate).
+    fn second_order(&mut self, model: &Model, ws: &Workspace) {
+        if let Some(newton) = self.newton.as_mut() {
+            newton.second_order(model, ws);
+            self.lm.w_prev.copy_from_slice(&newton.w);
+            self.lm.w_known = true;
+        }
+    }
+
+    /// The step from the remembered iterate (the snapshot) with the current damping and
+    /// trust box, into `d`.
+    fn step_from_snapshot(&mut self, d: &mut [f64]) -> Result<(), QpError> {
+        let lm = std::mem::replace(&mut self.lm, Damping::new(1.0, 0, 0, 0, 0));
+        let out = match lm.snapshot.input() {
+            Some(input) => self.step_at(&lm, &input, d),
+            None => Err(QpError::Solver("internal buffer sizes".into())),
+        };
+        let second = out.as_ref().is_ok_and(|s| *s);
+        self.lm = lm;
+        self.lm.second_prev = second;
+        self.lm.step_norm = inf_norm(d);
+        out.map(|_| ())
+    }
+
+    /// One step at `input` with the damping and box of `lm`; `Ok(true)` when it is second
+    /// order.
+    fn step_at(
+        &mut self,
+        lm: &Damping,
+        input: &StepInput<'_>,
+        d: &mut [f64],
+    ) -> Result<bool, QpError> {
+        for (r, c) in self.rhs_c.iter_mut().zip(input.residuals) {
+            *r = -c;
+        }
+        self.mu_now = lm.mu;
+        let r = lm.radius;
+        for j in 0..self.n {
+            let (lo, hi) = (input.lower[j], input.upper[j]);
+            self.lo[j] = lo.max(-r).min(lo.max(0.0));
+            self.hi[j] = hi.min(r).max(hi.min(0.0));
+        }
+        let soft = (self.kind == QpKind::QpSoft).then_some(self.settings.coupling_weight);
+        if lm.newton
+            && lm.w_known
+            && let Some(newton) = self.newton.as_mut()
+            && newton.step(input, &self.lo, &self.hi, soft, lm.mu, lm.escape(), d)
+        {
+            return Ok(true);
+        }
+        match self.kind {
+            QpKind::Qp | QpKind::QpSoft => self.single(input, d)?,
+            QpKind::Hqp => self.lexicographic(input, d)?,
+        }
+        Ok(false)
+    }
 }
 
-/// A QP solver for `model`.
+/// A `qp` solver for `model`.
 ///
 /// # Errors
 /// As [`QpRule::new`] and [`IkSolver::with_rule`].
@@ -173,150 +663,201 @@ pub fn qp_solver(
     rule: QpSettings,
     settings: Settings,
 ) -> Result<QpIk, ModelError> {
-    let model = model.into();
-    let rule = QpRule::new(&model, rule)?;
-    IkSolver::with_rule(model, rule, settings)
+    qp_solver_of(QpKind::Qp, model, rule, settings)
 }
 
-fn names(idx: &[usize], f: impl Fn(usize) -> String) -> Vec<String> {
-    idx.iter().map(|&i| f(i)).collect()
+/// A solver of the formulation `kind` for `model`.
+///
+/// # Errors
+/// As [`QpRule::new`] and [`IkSolver::with_rule`].
+pub fn qp_solver_of(
+    kind: QpKind,
+    model: impl Into<Arc<Model>>,
+    rule: QpSettings,
+    settings: Settings,
+) -> Result<QpIk, ModelError> {
+    let model = model.into();
+    let mut rule = QpRule::new(kind, &model, rule)?;
+    rule.set_step_box(settings.max_step);
+    IkSolver::with_rule(model, rule, settings)
 }
 
 impl StepRule for QpRule {
     fn name(&self) -> &'static str {
-        "qp"
+        self.kind.as_str()
     }
 
     fn constraint_tolerance(&self) -> Option<f64> {
-        Some(self.settings.constraint_tolerance)
+        Some(match self.kind {
+            QpKind::QpSoft => self.settings.soft_tolerance,
+            _ => self.settings.constraint_tolerance,
+        })
+    }
+
+    fn reset(&mut self) {
+        self.lm.reset();
     }
 
     fn compute(
         &mut self,
         model: &Model,
         ws: &Workspace,
-        _q: &[f64],
+        q: &[f64],
         dtheta: &mut [f64],
     ) -> Result<(), Status> {
-        let p = model.constraints().len();
-        let m = self.m;
-        let rows = ws.task_rows();
-        let r = rows.rows().min(m);
-        // task rows: row-major r×n -> column-major m×n, zero-padded
-        self.jac.fill(0.0);
-        self.err.fill(0.0);
-        for i in 0..r {
-            for (j, v) in rows.row(i).iter().enumerate() {
-                self.jac[j * m + i] = *v;
+        if self.lm.reject(ws, q) {
+            // A new step from the remembered iterate, with more damping and a smaller box;
+            // the loop goes there straight from this rejected point.
+            let mut trial = std::mem::take(&mut self.trial);
+            let out = self.step_from_snapshot(&mut trial);
+            for ((d, t), (a, b)) in dtheta
+                .iter_mut()
+                .zip(&trial)
+                .zip(self.lm.snapshot.q.iter().zip(q))
+            {
+                *d = a + t - b;
             }
-        }
-        self.err[..r].copy_from_slice(&ws.task_error()[..r]);
-        let crows = ws.constraint_rows();
-        for k in 0..p {
-            for (j, v) in crows.row(k).iter().enumerate() {
-                self.eq[j * p + k] = *v;
-            }
-        }
-        self.lower.copy_from_slice(&ws.lower);
-        self.upper.copy_from_slice(&ws.upper);
-        let problem = QpProblem {
-            jacobian: &self.jac,
-            task_error: &self.err,
-            weights: None,
-            eq_jacobian: &self.eq,
-            eq_residual: &ws.residuals,
-            lower: &self.lower,
-            upper: &self.upper,
-            damping: self.settings.damping,
-        };
-        match self.qp.solve(&problem) {
-            Ok(d) => {
-                dtheta.copy_from_slice(d);
-                // An interior-point solution meets C d = −c only to the
-                // solver's tolerance (~1e-9 on Harmony with long steps), above
-                // the 1e-10 rad exit test: remove the equality residual with
-                // a minimum-norm correction d −= C⁺(C d + c) (≈ 1e-9 rad, so
-                // the box is kept up to the final clamp).
-                if p > 0 {
-                    for (k, r) in self.eq_residual.iter_mut().enumerate() {
-                        *r = crows.dot_row(k, dtheta) + ws.residuals[k];
-                    }
-                    self.eq_pinv.factor(crows, Pinv::Svd { threshold: 1e-12 });
-                    self.eq_pinv
-                        .apply(crows, &self.eq_residual, &mut self.correction);
-                    for ((d, c), (lo, hi)) in dtheta
-                        .iter_mut()
-                        .zip(&self.correction)
-                        .zip(self.lower.iter().zip(&self.upper))
-                    {
-                        *d = (*d - c).clamp(*lo, *hi);
-                    }
+            self.trial = trial;
+            return match out {
+                Ok(()) => {
+                    self.last_error = None;
+                    Ok(())
                 }
+                Err(e) => {
+                    dtheta.fill(0.0);
+                    Err(self.status(model, e))
+                }
+            };
+        }
+        self.lm.remember(ws, q);
+        if self.lm.wants_second_order() {
+            self.second_order(model, ws);
+        }
+        match self.step_from_snapshot(dtheta) {
+            Ok(()) => {
                 self.last_error = None;
+                // Gauss-Newton sees a stationary point with the task unmet: it cannot tell
+                // a minimum from a saddle or a maximum; the second-order model can.
+                if self.lm.step_norm < STATIONARY
+                    && self.lm.may_switch()
+                    && !self.lm.newton
+                    && self.lm.phi_prev() > 0.0
+                    && let Some(newton) = self.newton.as_mut()
+                {
+                    self.lm.newton = true;
+                    newton.second_order(model, ws);
+                    self.lm.w_prev.copy_from_slice(&newton.w);
+                    self.lm.w_known = true;
+                    let mut trial = std::mem::take(&mut self.trial);
+                    if self.step_from_snapshot(&mut trial).is_ok() && self.lm.second_prev {
+                        dtheta.copy_from_slice(&trial);
+                    }
+                    self.trial = trial;
+                }
                 Ok(())
             }
-            Err(QpError::Infeasible {
-                equality_rows,
-                lower_bound_vars,
-                upper_bound_vars,
-            }) => {
-                let cname = |i: usize| model.constraints().names()[i].clone();
-                let jname = |i: usize| model.chain().variable_joint(i).name.clone();
-                Err(Status::Infeasible(Infeasibility {
-                    equalities: names(&equality_rows, cname),
-                    lower_bounds: names(&lower_bound_vars, jname),
-                    upper_bounds: names(&upper_bound_vars, jname),
-                }))
-            }
             Err(e) => {
-                let reason = e.to_string();
-                self.last_error = Some(e);
-                Err(Status::Failed {
-                    solver: "clarabel".into(),
-                    reason,
-                })
+                dtheta.fill(0.0);
+                Err(self.status(model, e))
             }
         }
     }
 }
 
-/// The QP solvers by name.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum QpKind {
-    /// Hard couplings, joint limits (and velocity limits × dt) as bounds.
-    Qp,
-}
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use super::*;
+    use jointly_core::constraint::Linear;
+    use jointly_core::{Frame, Joint, JointKind, MimicMode, Robot};
 
-impl QpKind {
-    /// Every QP solver.
-    pub const ALL: [QpKind; 1] = [Self::Qp];
+    fn model() -> Model {
+        let o = |x: f64| Frame::from_xyz_rpy([x, 0.0, 0.0], [0.0; 3]);
+        let mut r = Robot::new("r").with_link("l0");
+        for i in 0..3 {
+            r = r.with_link(&format!("l{}", i + 1)).with_joint(
+                Joint::new(
+                    &format!("j{}", i + 1),
+                    JointKind::Revolute,
+                    &format!("l{i}"),
+                    &format!("l{}", i + 1),
+                )
+                .with_origin(o(0.3)),
+            );
+        }
+        let chain = r.chain(None, "l3", MimicMode::Constraint).unwrap();
+        let c = Linear::new(&chain, "j3", &[("j2", 0.5)], 0.0).unwrap();
+        Model::builder(chain).constraint(c).build().unwrap()
+    }
 
-    /// Short name (`qp`).
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Self::Qp => "qp",
+    #[test]
+    fn qp_errors_become_the_statuses_they_mean() {
+        let model = model();
+        let mut rule = QpRule::new(QpKind::Qp, &model, QpSettings::default()).unwrap();
+        let inf = QpError::Infeasible {
+            equality_rows: vec![0],
+            lower_bound_vars: vec![1],
+            upper_bound_vars: vec![2],
+        };
+        match rule.status(&model, inf.clone()) {
+            Status::Infeasible(i) => {
+                assert_eq!(i.equalities, vec!["j3".to_string()]);
+                assert_eq!(i.lower_bounds, vec!["j2".to_string()]);
+                assert_eq!(i.upper_bounds, vec!["j3".to_string()]);
+            }
+            s => panic!("{s}"),
+        }
+        assert_eq!(rule.last_error(), Some(&inf));
+        for e in [
+            QpError::Unbounded,
+            QpError::MaxIterations { iterations: 3 },
+            QpError::NumericalError { iterations: 3 },
+            QpError::InsufficientProgress { iterations: 3 },
+            QpError::AlmostSolved {
+                equality_residual: 1e-3,
+            },
+            QpError::Solver("setup failed".into()),
+        ] {
+            match rule.status(&model, e.clone()) {
+                Status::Failed { solver, reason } => {
+                    assert_eq!(solver, "clarabel");
+                    assert_eq!(reason, e.to_string());
+                }
+                s => panic!("{e:?}: {s}"),
+            }
         }
     }
 
-    /// The name in tables.
-    pub fn label(self) -> &'static str {
-        match self {
-            Self::Qp => "QP",
-        }
-    }
-
-    /// Builds the solver for `model`.
-    ///
-    /// # Errors
-    /// As [`qp_solver`].
-    pub fn build(
-        self,
-        model: Arc<Model>,
-        rule: &QpSettings,
-        settings: Settings,
-    ) -> Result<Box<dyn jointly_core::solver::Solver>, ModelError> {
-        match self {
-            Self::Qp => Ok(Box::new(qp_solver(model, rule.clone(), settings)?)),
+    #[test]
+    fn settings_are_validated() {
+        let model = model();
+        for (s, field) in [
+            (QpSettings::default().with_damping(0.0), "damping"),
+            (QpSettings::default().with_damping(f64::NAN), "damping"),
+            (
+                QpSettings::default().with_coupling_weight(-1.0),
+                "coupling_weight",
+            ),
+            (
+                QpSettings {
+                    soft_tolerance: 0.0,
+                    ..QpSettings::default()
+                },
+                "soft_tolerance",
+            ),
+            (
+                QpSettings {
+                    options: QpOptions {
+                        tolerance: f64::INFINITY,
+                        ..QpOptions::default()
+                    },
+                    ..QpSettings::default()
+                },
+                "tolerance",
+            ),
+        ] {
+            let err = QpRule::new(QpKind::Qp, &model, s).unwrap_err();
+            assert!(err.to_string().contains(field), "{err}");
         }
     }
 }

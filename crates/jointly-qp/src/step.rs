@@ -1,29 +1,20 @@
-//! The QP differential-IK step on Clarabel.
-//!
-//! Clarabel solves `min ½xᵀPx + qᵀx  s.t.  Ax + s = b, s ∈ K`. This module maps
+//! The QP differential-IK step on Clarabel, as a stand-alone API on dense data.
 //!
 //! ```text
 //! minimise ½‖W(J d − dx)‖² + ½μ‖d‖²   s.t.  C d = −c,  lo ≤ d ≤ hi
 //! ```
 //!
-//! onto it with
-//!
-//! * `P = JᵀW²J + μI` (upper triangle, dense pattern, `n(n+1)/2` stored entries),
-//! * `q = −JᵀW²dx`,
-//! * `A = [C; −I; I]`, `b = [−c; −lo; hi]`, `K = {0}ᵖ × ℝ₊²ⁿ`.
-//!
-//! The row layout is fixed: row `k < p` is equality row `k`, row `p + i` is the
-//! lower bound of variable `i`, row `p + n + i` its upper bound. An infinite bound
-//! keeps its row but with a zero coefficient and `b = 1` (`0·d ≤ 1`, always
-//! satisfied), so that the sparsity pattern of `A` never changes and Clarabel's
-//! in-place data updates (`update_P`, `update_q`, `update_A`, `update_b`) stay valid.
+//! is given to Clarabel in lifted form (`y = J d − dx` as extra variables, so `P` is
+//! diagonal and `A` sparse, see `lifted.rs`), one solver kept alive and updated in place.
+//! [`QpStep`] always runs the interior-point solver (it is the reference the IK rules'
+//! exact path is checked against) and then polishes its answer: the bounds found active are
+//! fixed and the rest solved exactly (see [`QpOptions::polish`]).
 
-use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
+use jointly_core::solver::Rows;
 
+use crate::engine::{Engine, PathCounts, QpPath};
 use crate::error::QpError;
+use crate::lifted::Layout;
 
 /// Bounds whose magnitude is at least this value are treated as absent (infinite).
 ///
@@ -107,18 +98,53 @@ impl QpProblem<'_> {
     }
 }
 
-/// Options of a [`QpStep`]; [`Default`] gives the recommended values.
+/// The sparse LDLᵀ factorisation Clarabel uses for its KKT systems.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LinearSolver {
+    /// Clarabel's choice (`"auto"`; QDLDL in this build).
+    #[default]
+    Auto,
+    /// QDLDL (`"qdldl"`).
+    Qdldl,
+}
+
+impl LinearSolver {
+    /// Clarabel's name for it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Auto => "auto",
+            Self::Qdldl => "qdldl",
+        }
+    }
+}
+
+/// Options of the Clarabel solves; [`Default`] gives the recommended values (measured in
+/// the README).
 #[derive(Debug, Clone, PartialEq)]
 pub struct QpOptions {
     /// Clarabel `max_iter` (default 100; these small QPs converge in about 8–15).
     pub max_iter: u32,
-    /// Clarabel `tol_feas`, `tol_gap_abs`, `tol_gap_rel` (default `1e-11`), so that
-    /// `|C d + c| < 1e-10` on well-conditioned problems. Clarabel's relative
-    /// residual is normalised by `max(1, ‖b‖ + ‖x‖ + ‖s‖)`.
+    /// Clarabel `tol_feas`, `tol_gap_abs`, `tol_gap_rel` (default `1e-11`). Clarabel's
+    /// residuals are relative (normalised by `max(1, ‖b‖ + ‖x‖ + ‖s‖)`); the polish step
+    /// makes the answer exact whatever this is, so it mostly decides how close to the bounds
+    /// the interior point gets before the active set is read.
     pub tolerance: f64,
     /// Clarabel Ruiz equilibration (default `true`). The scaling is computed once, from
     /// the data of the first solve, and re-applied to every in-place update.
     pub equilibrate: bool,
+    /// Clarabel presolve (default `false`). The lifted problem encodes an absent bound as
+    /// `0·d ≤ 1`, so there is nothing to remove; on, it only costs its check.
+    pub presolve: bool,
+    /// Clarabel `direct_solve_method` (default [`LinearSolver::Auto`]).
+    pub linear_solver: LinearSolver,
+    /// Clarabel `static_regularization_constant` (default `1e-8`, Clarabel's).
+    pub static_regularization: f64,
+    /// Clarabel iterative refinement of each KKT solve (default `true`).
+    pub iterative_refinement: bool,
+    /// After Clarabel, fix the bounds it found active and solve the rest exactly; keep that
+    /// point when it verifies the QP's optimality conditions (default `true`). Needs a
+    /// damping μ > 0 (the closed form divides by it); with μ = 0 Clarabel's answer is kept.
+    pub polish: bool,
     /// Accept Clarabel's `AlmostSolved` (reduced accuracy) as a solution, provided the
     /// equality residual of the clamped step is at most
     /// [`almost_solved_tolerance`](Self::almost_solved_tolerance) (default `true`).
@@ -144,12 +170,49 @@ impl Default for QpOptions {
             max_iter: 100,
             tolerance: 1e-11,
             equilibrate: true,
+            presolve: false,
+            linear_solver: LinearSolver::Auto,
+            static_regularization: 1e-8,
+            iterative_refinement: true,
+            polish: true,
             accept_almost_solved: true,
             almost_solved_tolerance: 1e-8,
             certificate_threshold: 1e-6,
             minimize_infeasible_set: true,
             reuse_solver: true,
         }
+    }
+}
+
+impl QpOptions {
+    /// Checks every number.
+    ///
+    /// # Errors
+    /// [`QpError::InvalidParameter`] naming the first bad option.
+    pub fn validate(&self) -> Result<(), QpError> {
+        let bad = |what| QpError::InvalidParameter {
+            what,
+            reason: "must be finite and > 0 (or >= 0 where noted)",
+        };
+        if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
+            return Err(bad("tolerance"));
+        }
+        if !(self.almost_solved_tolerance >= 0.0) {
+            return Err(bad("almost_solved_tolerance"));
+        }
+        if !(self.certificate_threshold.is_finite() && self.certificate_threshold >= 0.0) {
+            return Err(bad("certificate_threshold"));
+        }
+        if !(self.static_regularization.is_finite() && self.static_regularization >= 0.0) {
+            return Err(bad("static_regularization"));
+        }
+        if self.max_iter == 0 {
+            return Err(QpError::InvalidParameter {
+                what: "max_iter",
+                reason: "must be >= 1",
+            });
+        }
+        Ok(())
     }
 }
 
@@ -208,23 +271,13 @@ pub struct QpStep {
     n: usize,
     m: usize,
     p: usize,
-    options: QpOptions,
-    solver: Option<DefaultSolver<f64>>,
-    stats: QpStats,
-    // CSC structure (fixed) and values (rewritten every solve).
-    p_colptr: Vec<usize>,
-    p_rowval: Vec<usize>,
-    p_nz: Vec<f64>,
-    q: Vec<f64>,
-    a_colptr: Vec<usize>,
-    a_rowval: Vec<usize>,
-    a_nz: Vec<f64>,
-    b: Vec<f64>,
-    cones: Vec<SupportedConeT<f64>>,
-    // scratch
-    wj: Vec<f64>,
-    wdx: Vec<f64>,
-    d: Vec<f64>,
+    engine: Engine,
+    /// J row-major (m × n) and C row-major (p × n).
+    j_rows: Vec<f64>,
+    c_rows: Vec<f64>,
+    w2: Vec<f64>,
+    c_rhs: Vec<f64>,
+    last_path: Option<QpPath>,
 }
 
 impl std::fmt::Debug for QpStep {
@@ -233,9 +286,7 @@ impl std::fmt::Debug for QpStep {
             .field("n", &self.n)
             .field("m", &self.m)
             .field("p", &self.p)
-            .field("options", &self.options)
-            .field("solver_built", &self.solver.is_some())
-            .field("stats", &self.stats)
+            .field("engine", &self.engine)
             .finish_non_exhaustive()
     }
 }
@@ -243,11 +294,17 @@ impl std::fmt::Debug for QpStep {
 impl QpStep {
     /// A step for `n ≥ 1` variables, `m ≥ 1` task rows and `p ≥ 0` equality rows, with
     /// [`QpOptions::default`].
+    ///
+    /// # Errors
+    /// A zero `n` or `m`, or sizes whose buffers overflow.
     pub fn new(n: usize, m: usize, p: usize) -> Result<Self, QpError> {
         Self::with_options(n, m, p, QpOptions::default())
     }
 
     /// Like [`new`](Self::new) with explicit options.
+    ///
+    /// # Errors
+    /// As [`new`](Self::new), and invalid options.
     pub fn with_options(n: usize, m: usize, p: usize, options: QpOptions) -> Result<Self, QpError> {
         if n == 0 {
             return Err(QpError::Dimension {
@@ -267,75 +324,32 @@ impl QpStep {
             what,
             reason: "size overflows usize",
         };
-        let wj_len = m.checked_mul(n).ok_or(overflow("m*n"))?;
-        let p_nnz = n
-            .checked_add(1)
-            .and_then(|n1| n1.checked_mul(n))
-            .map(|x| x / 2)
-            .ok_or(overflow("n(n+1)/2"))?;
-        let rows = n
-            .checked_mul(2)
-            .and_then(|x| x.checked_add(p))
-            .ok_or(overflow("p+2n"))?;
-        let a_nnz = p
-            .checked_add(2)
-            .and_then(|x| x.checked_mul(n))
-            .ok_or(overflow("(p+2)n"))?;
-        let opt_ok = options.tolerance.is_finite()
-            && options.tolerance > 0.0
-            && options.almost_solved_tolerance >= 0.0
-            && options.certificate_threshold.is_finite()
-            && options.certificate_threshold >= 0.0;
-        if !opt_ok {
-            return Err(QpError::InvalidParameter {
-                what: "options",
-                reason: "tolerances must be finite and non-negative (tolerance > 0)",
-            });
-        }
-
-        // P: upper triangle, column j holds rows 0..=j.
-        let mut p_colptr = Vec::with_capacity(n + 1);
-        let mut p_rowval = Vec::with_capacity(p_nnz);
-        p_colptr.push(0);
-        for j in 0..n {
-            p_rowval.extend(0..=j);
-            p_colptr.push(p_rowval.len());
-        }
-        // A = [C; -I; I]: column j holds rows 0..p, p+j, p+n+j.
-        let mut a_colptr = Vec::with_capacity(n + 1);
-        let mut a_rowval = Vec::with_capacity(a_nnz);
-        a_colptr.push(0);
-        for j in 0..n {
-            a_rowval.extend(0..p);
-            a_rowval.push(p + j);
-            a_rowval.push(p + n + j);
-            a_colptr.push(a_rowval.len());
-        }
-        let mut cones = Vec::with_capacity(2);
-        if p > 0 {
-            cones.push(SupportedConeT::ZeroConeT(p));
-        }
-        cones.push(SupportedConeT::NonnegativeConeT(2 * n));
-
+        let mn = m.checked_mul(n).ok_or(overflow("m*n"))?;
+        let pn = p.checked_mul(n).ok_or(overflow("p*n"))?;
+        // The KKT buffers hold p² and (p + m)·n entries.
+        p.checked_mul(p)
+            .and_then(|x| x.checked_add(mn))
+            .and_then(|x| x.checked_add(pn))
+            .filter(|&x| x < (1usize << 40))
+            .ok_or(overflow("(p+m)·n + p²"))?;
+        options.validate()?;
+        let layout = Layout {
+            n,
+            dense_soft: vec![true; m],
+            p,
+            sparse_soft: false,
+            pattern: vec![(0..p).collect(); n],
+        };
         Ok(Self {
             n,
             m,
             p,
-            options,
-            solver: None,
-            stats: QpStats::default(),
-            p_colptr,
-            p_rowval,
-            p_nz: vec![0.0; p_nnz],
-            q: vec![0.0; n],
-            a_colptr,
-            a_rowval,
-            a_nz: vec![0.0; a_nnz],
-            b: vec![0.0; rows],
-            cones,
-            wj: vec![0.0; wj_len],
-            wdx: vec![0.0; m],
-            d: vec![0.0; n],
+            engine: Engine::new(layout, options),
+            j_rows: vec![0.0; mn],
+            c_rows: vec![0.0; pn],
+            w2: vec![1.0; m],
+            c_rhs: vec![0.0; p],
+            last_path: None,
         })
     }
 
@@ -354,136 +368,68 @@ impl QpStep {
         self.p
     }
 
-    /// The options in use.
-    pub fn options(&self) -> &QpOptions {
-        &self.options
-    }
-
     /// Counters (solves, solver builds, in-place updates, iterations).
     pub fn stats(&self) -> QpStats {
-        self.stats
+        self.engine.stats()
     }
 
-    /// Drops the Clarabel solver: the next solve rebuilds it (and recomputes the
-    /// equilibration from that solve's data). Useful after the data scale changed a lot.
-    pub fn reset(&mut self) {
-        self.solver = None;
+    /// How often the polished (exact) and the interior-point answers were returned.
+    pub fn paths(&self) -> PathCounts {
+        self.engine.counts()
+    }
+
+    /// How the last successful solve was answered.
+    pub fn last_path(&self) -> Option<QpPath> {
+        self.last_path
     }
 
     /// Solves one step and returns `d` (length `n`), valid until the next call.
     ///
     /// `d` lies inside `[lower, upper]` exactly (it is clamped after the solve) and
-    /// satisfies `C d = −c` to Clarabel's tolerance. Never panics; see [`QpError`] for the
-    /// failures. After a Clarabel `AlmostSolved` the step is accepted when
-    /// [`QpOptions::accept_almost_solved`] is set and its equality residual is at most
-    /// [`QpOptions::almost_solved_tolerance`].
+    /// satisfies `C d = −c` to rounding when polished, to Clarabel's tolerance otherwise.
+    /// Never panics; see [`QpError`] for the failures. After a Clarabel `AlmostSolved` the
+    /// step is accepted when [`QpOptions::accept_almost_solved`] is set and its equality
+    /// residual is at most [`QpOptions::almost_solved_tolerance`].
     ///
-    /// Heap use: in-place solves allocate nothing in this crate; Clarabel itself
-    /// allocates a small, fixed number of blocks per solve (see the crate docs).
+    /// # Errors
+    /// Bad input (dimensions, non-finite values, negative damping), an empty box or an
+    /// infeasible set of rows ([`QpError::Infeasible`], with the rows involved), and
+    /// Clarabel's failures.
     pub fn solve(&mut self, problem: &QpProblem<'_>) -> Result<&[f64], QpError> {
         self.validate(problem)?;
         self.check_boxes(problem)?;
-        self.assemble(problem);
-
-        let updated = match (&mut self.solver, self.options.reuse_solver) {
-            (Some(solver), true) => {
-                let r = solver
-                    .update_P(&self.p_nz)
-                    .and_then(|()| solver.update_q(&self.q))
-                    .and_then(|()| solver.update_A(&self.a_nz))
-                    .and_then(|()| solver.update_b(&self.b));
-                match r {
-                    Ok(()) => true,
-                    // Cannot happen with our settings; fall back to a rebuild.
-                    Err(_) => false,
-                }
+        let (n, m, p) = (self.n, self.m, self.p);
+        for k in 0..m {
+            for j in 0..n {
+                self.j_rows[k * n + j] = problem.jacobian[j * m + k];
             }
-            _ => false,
+            let w = problem.weights.map_or(1.0, |w| w[k]);
+            self.w2[k] = w * w;
+        }
+        for k in 0..p {
+            for j in 0..n {
+                self.c_rows[k * n + j] = problem.eq_jacobian[j * p + k];
+            }
+            self.c_rhs[k] = -problem.eq_residual[k];
+        }
+        let (Some(dense), Some(sparse)) =
+            (Rows::new(&self.j_rows, m, n), Rows::new(&self.c_rows, p, n))
+        else {
+            return Err(QpError::Solver("internal buffer sizes".into()));
         };
-        if updated {
-            self.stats.in_place_updates += 1;
-        } else {
-            self.solver = None;
-            let settings = self.settings()?;
-            let pm = CscMatrix::new(
-                self.n,
-                self.n,
-                self.p_colptr.clone(),
-                self.p_rowval.clone(),
-                self.p_nz.clone(),
-            );
-            let am = CscMatrix::new(
-                self.b.len(),
-                self.n,
-                self.a_colptr.clone(),
-                self.a_rowval.clone(),
-                self.a_nz.clone(),
-            );
-            let solver = DefaultSolver::new(&pm, &self.q, &am, &self.b, &self.cones, settings)
-                .map_err(|e| QpError::Solver(format!("setup failed: {e}")))?;
-            self.solver = Some(solver);
-            self.stats.solver_builds += 1;
-        }
-        let Some(solver) = self.solver.as_mut() else {
-            return Err(QpError::Solver("solver missing after setup".into()));
+        let data = crate::lifted::LiftedData {
+            dense,
+            dense_rhs: problem.task_error,
+            dense_weight: &self.w2,
+            sparse,
+            sparse_rhs: &self.c_rhs,
+            sparse_weight: 1.0,
+            lower: problem.lower,
+            upper: problem.upper,
+            damping: problem.damping,
         };
-
-        solver.solve();
-        self.stats.solves += 1;
-        let iterations = solver.solution.iterations;
-        self.stats.last_iterations = iterations;
-        self.stats.total_iterations += u64::from(iterations);
-
-        let status = solver.solution.status;
-        match status {
-            SolverStatus::Solved | SolverStatus::AlmostSolved => {}
-            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
-                return Err(self.certificate(problem));
-            }
-            SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => {
-                return Err(QpError::Unbounded);
-            }
-            SolverStatus::MaxIterations => return Err(QpError::MaxIterations { iterations }),
-            SolverStatus::NumericalError => return Err(QpError::NumericalError { iterations }),
-            SolverStatus::InsufficientProgress => {
-                return Err(QpError::InsufficientProgress { iterations });
-            }
-            other => return Err(QpError::Solver(format!("unexpected status {other:?}"))),
-        }
-
-        for (i, (di, &xi)) in self.d.iter_mut().zip(&solver.solution.x).enumerate() {
-            if !xi.is_finite() {
-                return Err(QpError::NumericalError { iterations });
-            }
-            // max/min (not clamp): never panics; infinite bounds are no-ops.
-            *di = xi.max(problem.lower[i]).min(problem.upper[i]);
-        }
-        if status == SolverStatus::AlmostSolved {
-            let equality_residual = problem.equality_residual(&self.d);
-            if !self.options.accept_almost_solved
-                || equality_residual.is_nan()
-                || equality_residual > self.options.almost_solved_tolerance
-            {
-                return Err(QpError::AlmostSolved { equality_residual });
-            }
-            self.stats.almost_solved += 1;
-        }
-        Ok(&self.d)
-    }
-
-    fn settings(&self) -> Result<DefaultSettings<f64>, QpError> {
-        let tol = self.options.tolerance;
-        DefaultSettingsBuilder::default()
-            .verbose(false)
-            .presolve_enable(false)
-            .input_sparse_dropzeros(false)
-            .equilibrate_enable(self.options.equilibrate)
-            .max_iter(self.options.max_iter)
-            .tol_feas(tol)
-            .tol_gap_abs(tol)
-            .tol_gap_rel(tol)
-            .build()
-            .map_err(|e| QpError::Solver(format!("settings rejected: {e}")))
+        self.last_path = Some(self.engine.solve(&data, false)?);
+        Ok(self.engine.d())
     }
 
     fn validate(&self, pr: &QpProblem<'_>) -> Result<(), QpError> {
@@ -499,12 +445,12 @@ impl QpStep {
                 })
             }
         };
-        len("jacobian", pr.jacobian, self.wj.len())?;
+        len("jacobian", pr.jacobian, self.j_rows.len())?;
         len("task_error", pr.task_error, m)?;
         if let Some(w) = pr.weights {
             len("weights", w, m)?;
         }
-        len("eq_jacobian", pr.eq_jacobian, self.a_nz.len() - 2 * n)?;
+        len("eq_jacobian", pr.eq_jacobian, self.c_rows.len())?;
         len("eq_residual", pr.eq_residual, p)?;
         len("lower", pr.lower, n)?;
         len("upper", pr.upper, n)?;
@@ -566,176 +512,6 @@ impl QpStep {
             lower_bound_vars: vars.clone(),
             upper_bound_vars: vars,
         })
-    }
-
-    fn assemble(&mut self, pr: &QpProblem<'_>) {
-        let (n, m, p) = (self.n, self.m, self.p);
-        // W J and W dx.
-        for k in 0..m {
-            let w = pr.weights.map_or(1.0, |w| w[k]);
-            self.wdx[k] = w * pr.task_error[k];
-            for j in 0..n {
-                self.wj[j * m + k] = w * pr.jacobian[j * m + k];
-            }
-        }
-        // P = (WJ)ᵀ(WJ) + μI, upper triangle by columns; q = −(WJ)ᵀ(W dx).
-        let mut idx = 0;
-        for j in 0..n {
-            let cj = &self.wj[j * m..(j + 1) * m];
-            for i in 0..=j {
-                let ci = &self.wj[i * m..(i + 1) * m];
-                let mut v: f64 = ci.iter().zip(cj).map(|(a, b)| a * b).sum();
-                if i == j {
-                    v += pr.damping;
-                }
-                self.p_nz[idx] = v;
-                idx += 1;
-            }
-            self.q[j] = -cj.iter().zip(&self.wdx).map(|(a, b)| a * b).sum::<f64>();
-        }
-        // A = [C; −I; I] and b = [−c; −lo; hi]; absent bounds become 0·d ≤ 1.
-        let mut idx = 0;
-        for j in 0..n {
-            self.a_nz[idx..idx + p].copy_from_slice(&pr.eq_jacobian[j * p..(j + 1) * p]);
-            idx += p;
-            let lo = pr.lower[j];
-            let hi = pr.upper[j];
-            let (a_lo, b_lo) = if lo > -INFINITE_BOUND {
-                (-1.0, -lo)
-            } else {
-                (0.0, 1.0)
-            };
-            let (a_hi, b_hi) = if hi < INFINITE_BOUND {
-                (1.0, hi)
-            } else {
-                (0.0, 1.0)
-            };
-            self.a_nz[idx] = a_lo;
-            self.a_nz[idx + 1] = a_hi;
-            idx += 2;
-            self.b[p + j] = b_lo;
-            self.b[p + n + j] = b_hi;
-        }
-        for (bk, ck) in self.b[..p].iter_mut().zip(pr.eq_residual) {
-            *bk = -ck;
-        }
-    }
-
-    /// Reads the rows involved in a primal-infeasibility certificate from the duals `z`.
-    ///
-    /// 1. Rows of absent bounds are ignored, and for each variable the common part
-    ///    `min(z_lo, z_hi)` of its two bound multipliers is removed (it cancels in `Aᵀz`
-    ///    and only weakens `bᵀz`, so the reduced vector is still a certificate).
-    /// 2. Rows with `|z_i| > certificate_threshold · max|z|` are the candidates.
-    /// 3. With [`QpOptions::minimize_infeasible_set`], a deletion filter re-solves with
-    ///    only the candidate rows enabled, then drops each candidate whose removal keeps
-    ///    the problem infeasible (bounds first, smallest multiplier first), leaving an
-    ///    irreducible infeasible set. This costs a few extra solves, on the error path only.
-    fn certificate(&mut self, pr: &QpProblem<'_>) -> QpError {
-        let (n, p) = (self.n, self.p);
-        let rows = p + 2 * n;
-        let mut z: Vec<f64> = match self.solver.as_ref() {
-            Some(s) => s.solution.z.clone(),
-            None => Vec::new(),
-        };
-        z.resize(rows, 0.0);
-        for zr in &mut z {
-            if !zr.is_finite() {
-                *zr = 0.0;
-            }
-        }
-        for i in 0..n {
-            if pr.lower[i] <= -INFINITE_BOUND {
-                z[p + i] = 0.0;
-            }
-            if pr.upper[i] >= INFINITE_BOUND {
-                z[p + n + i] = 0.0;
-            }
-            let common = z[p + i].min(z[p + n + i]).max(0.0);
-            z[p + i] -= common;
-            z[p + n + i] -= common;
-        }
-        let zmax = z.iter().fold(0.0_f64, |acc, zr| acc.max(zr.abs()));
-        let thr = self.options.certificate_threshold * zmax;
-        let mut keep: Vec<bool> = z.iter().map(|zr| zmax > 0.0 && zr.abs() > thr).collect();
-
-        if self.options.minimize_infeasible_set && zmax > 0.0 {
-            // Disable all non-candidates; the candidates alone must still be infeasible.
-            for (r, &k) in keep.iter().enumerate() {
-                if !k {
-                    self.set_row_enabled(r, false, pr);
-                }
-            }
-            if self.resolve_is_infeasible() {
-                let mut order: Vec<usize> = (0..rows).filter(|&r| keep[r]).collect();
-                // bounds before equality rows, each by increasing multiplier
-                order.sort_by(|&a, &b| {
-                    (a < p)
-                        .cmp(&(b < p))
-                        .then(z[a].abs().total_cmp(&z[b].abs()))
-                });
-                for r in order {
-                    self.set_row_enabled(r, false, pr);
-                    if self.resolve_is_infeasible() {
-                        keep[r] = false;
-                    } else {
-                        self.set_row_enabled(r, true, pr);
-                    }
-                }
-            }
-        }
-        QpError::Infeasible {
-            equality_rows: (0..p).filter(|&k| keep[k]).collect(),
-            lower_bound_vars: (0..n).filter(|&i| keep[p + i]).collect(),
-            upper_bound_vars: (0..n).filter(|&i| keep[p + n + i]).collect(),
-        }
-    }
-
-    /// Enables (with the data of `pr`) or disables (`0·d = 0`, resp. `0·d ≤ 1`) row `r`
-    /// in the assembled `A`, `b`.
-    fn set_row_enabled(&mut self, r: usize, enabled: bool, pr: &QpProblem<'_>) {
-        let (n, p) = (self.n, self.p);
-        let stride = p + 2;
-        if r < p {
-            for j in 0..n {
-                self.a_nz[j * stride + r] = if enabled {
-                    pr.eq_jacobian[j * p + r]
-                } else {
-                    0.0
-                };
-            }
-            self.b[r] = if enabled { -pr.eq_residual[r] } else { 0.0 };
-        } else if r < p + n {
-            let i = r - p;
-            let on = enabled && pr.lower[i] > -INFINITE_BOUND;
-            self.a_nz[i * stride + p] = if on { -1.0 } else { 0.0 };
-            self.b[r] = if on { -pr.lower[i] } else { 1.0 };
-        } else if r < p + 2 * n {
-            let i = r - p - n;
-            let on = enabled && pr.upper[i] < INFINITE_BOUND;
-            self.a_nz[i * stride + p + 1] = if on { 1.0 } else { 0.0 };
-            self.b[r] = if on { pr.upper[i] } else { 1.0 };
-        }
-    }
-
-    /// Pushes the current `A`, `b` into the solver, solves, and reports whether Clarabel
-    /// proved primal infeasibility (any failure counts as "not proven").
-    fn resolve_is_infeasible(&mut self) -> bool {
-        let Some(solver) = self.solver.as_mut() else {
-            return false;
-        };
-        if solver
-            .update_A(&self.a_nz)
-            .and_then(|()| solver.update_b(&self.b))
-            .is_err()
-        {
-            return false;
-        }
-        solver.solve();
-        matches!(
-            solver.solution.status,
-            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible
-        )
     }
 }
 

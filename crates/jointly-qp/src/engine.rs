@@ -1,0 +1,401 @@
+//! One bounded, equality-constrained damped least-squares step, solved the fastest exact
+//! way available:
+//!
+//! 1. **Exact path** ([`crate::kkt`]): the closed-form KKT solution without the bounds.
+//!    When it lies within the box (to 1e-12), it *is* the QP optimum: Clarabel is not
+//!    called and nothing is allocated.
+//! 2. **Bounded path** ([`crate::lifted`]): Clarabel on the lifted QP.
+//! 3. **Polish**: the bounds Clarabel found active (dual above slack) are fixed at their
+//!    values and the exact solver is run on the rest. When that point is feasible and every
+//!    fixed bound's multiplier has the right sign, it satisfies the QP's KKT conditions
+//!    exactly, so it is the optimum to rounding, without the interior-point solution's
+//!    offset from the bounds (which made tracking near a limit drift by ~1e-4 rad per
+//!    iteration and left the couplings ~3e-10 off). Otherwise the interior-point step is
+//!    kept, with a minimum-norm correction of the hard rows' residual on the joints that
+//!    are not at a bound.
+
+use jointly_core::solver::Rows;
+
+use crate::error::QpError;
+use crate::kkt::{DenseRows, Kkt, KktFailure, SparseRows};
+use crate::lifted::{Layout, Lifted, LiftedData, Row};
+use crate::step::{QpOptions, QpStats};
+
+/// A step within the box by this much (relative to 1 + |bound|) is clamped, not refused.
+const BOUND_SLACK: f64 = 1e-12;
+/// Largest hard-row residual (relative to 1 + |rhs|) of an exact solution.
+const EXACT_RESIDUAL: f64 = 1e-11;
+/// A fixed bound's multiplier may have the wrong sign by this much (in units of the step).
+const MULTIPLIER_SLACK: f64 = 1e-10;
+/// Active-set rounds of the polish.
+const POLISH_ROUNDS: usize = 8;
+
+/// How the last step was found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum QpPath {
+    /// The closed-form solution: no bound active.
+    Exact,
+    /// Clarabel, then the exact solution on the bounds it found active.
+    Polished,
+    /// Clarabel's interior-point solution (polishing did not verify), corrected onto the
+    /// hard rows.
+    Interior,
+}
+
+/// How often each path ran.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct PathCounts {
+    /// Steps solved in closed form.
+    pub exact: u64,
+    /// Steps solved by Clarabel and polished.
+    pub polished: u64,
+    /// Steps where Clarabel's solution was kept.
+    pub interior: u64,
+}
+
+/// The three-stage solver of the module docs for one [`Layout`].
+#[derive(Debug)]
+pub(crate) struct Engine {
+    n: usize,
+    /// Leading dense rows that are hard (the rest are soft).
+    hard_dense: usize,
+    kkt: Kkt,
+    lifted: Lifted,
+    d: Vec<f64>,
+    free: Vec<bool>,
+    diag: Vec<f64>,
+    residual: Vec<f64>,
+    delta: Vec<f64>,
+    counts: PathCounts,
+    options: QpOptions,
+    /// Per joint: the bound the closed-form solution crossed (−1 lower, +1 upper, 0 none).
+    crossed: Vec<i8>,
+    crossed_known: bool,
+    /// Per joint: the bound it is fixed at in the polish (−1, +1) or free (0).
+    side: Vec<i8>,
+}
+
+impl Engine {
+    /// An engine for `layout` (its hard dense rows must come first).
+    pub(crate) fn new(layout: Layout, options: QpOptions) -> Self {
+        let n = layout.n;
+        let md = layout.md();
+        let p = layout.p;
+        let hard_dense = layout.dense_soft.iter().take_while(|s| !**s).count();
+        Self {
+            n,
+            hard_dense,
+            kkt: Kkt::new(n, p, md),
+            lifted: Lifted::new(layout, options.clone()),
+            d: vec![0.0; n],
+            free: vec![true; n],
+            diag: vec![0.0; md],
+            residual: vec![0.0; p + md],
+            delta: vec![0.0; n],
+            counts: PathCounts::default(),
+            options,
+            crossed: vec![0; n],
+            crossed_known: false,
+            side: vec![0; n],
+        }
+    }
+
+    /// The step of the last successful solve.
+    pub(crate) fn d(&self) -> &[f64] {
+        &self.d
+    }
+
+    /// Counters of the Clarabel solver.
+    pub(crate) fn stats(&self) -> QpStats {
+        self.lifted.stats()
+    }
+
+    /// How often each path ran.
+    pub(crate) fn counts(&self) -> PathCounts {
+        self.counts
+    }
+
+    fn set_diag(&mut self, data: &LiftedData<'_>) {
+        let md = self.lifted.layout().md();
+        for i in 0..md.min(data.dense.rows()) {
+            let soft = self.lifted.layout().dense_soft[i];
+            self.diag[i] = if soft {
+                data.damping / data.dense_weight.get(i).copied().unwrap_or(1.0)
+            } else {
+                0.0
+            };
+        }
+    }
+
+    fn sparse_diag(&self, data: &LiftedData<'_>) -> f64 {
+        if self.lifted.layout().sparse_soft {
+            data.damping / data.sparse_weight
+        } else {
+            0.0
+        }
+    }
+
+    fn exact(&mut self, data: &LiftedData<'_>) -> Result<(), KktFailure> {
+        let dr = data.dense.rows();
+        let sparse = SparseRows {
+            rows: data.sparse,
+            rhs: data.sparse_rhs,
+            diag: self.sparse_diag(data),
+        };
+        let dense = DenseRows {
+            rows: data.dense,
+            rhs: &data.dense_rhs[..dr],
+            diag: &self.diag[..dr],
+        };
+        self.kkt.solve(sparse, dense, &self.free, &mut self.d)
+    }
+
+    /// Largest hard-row residual of `self.d`, relative to 1 + |rhs|.
+    fn hard_residual(&self, data: &LiftedData<'_>) -> f64 {
+        let mut worst = 0.0_f64;
+        if !self.lifted.layout().sparse_soft {
+            for k in 0..data.sparse.rows() {
+                let r = data.sparse.dot_row(k, &self.d) - data.sparse_rhs[k];
+                worst = worst.max(r.abs() / (1.0 + data.sparse_rhs[k].abs()));
+            }
+        }
+        for i in 0..self.hard_dense.min(data.dense.rows()) {
+            let r = data.dense.dot_row(i, &self.d) - data.dense_rhs[i];
+            worst = worst.max(r.abs() / (1.0 + data.dense_rhs[i].abs()));
+        }
+        worst
+    }
+
+    /// Clamps `d` into the box when it is within [`BOUND_SLACK`] of it; false otherwise.
+    fn clamp_if_inside(&mut self, data: &LiftedData<'_>) -> bool {
+        for j in 0..self.n {
+            let (lo, hi, v) = (data.lower[j], data.upper[j], self.d[j]);
+            if v < lo - BOUND_SLACK * (1.0 + lo.abs()) || v > hi + BOUND_SLACK * (1.0 + hi.abs()) {
+                return false;
+            }
+        }
+        for j in 0..self.n {
+            self.d[j] = self.d[j].max(data.lower[j]).min(data.upper[j]);
+        }
+        true
+    }
+
+    /// Solves one step (module docs); `exact_first = false` goes to Clarabel directly.
+    ///
+    /// # Errors
+    /// Clarabel's failures as [`QpError`]; an infeasible step as [`QpError::Infeasible`]
+    /// with the rows of the certificate (sparse rows as equality rows).
+    pub(crate) fn solve(
+        &mut self,
+        data: &LiftedData<'_>,
+        exact_first: bool,
+    ) -> Result<QpPath, QpError> {
+        self.set_diag(data);
+        self.crossed_known = false;
+        // The closed form divides by μ (module docs of `kkt.rs`): without damping only
+        // Clarabel answers.
+        let closed_form = data.damping > 0.0;
+        if exact_first && closed_form {
+            self.free.fill(true);
+            if self.exact(data).is_ok() {
+                if self.hard_residual(data) <= EXACT_RESIDUAL && self.clamp_if_inside(data) {
+                    self.counts.exact += 1;
+                    return Ok(QpPath::Exact);
+                }
+                self.mark_crossed(data);
+            }
+        }
+        match self.lifted.solve(data) {
+            Ok(()) => {}
+            Err(QpError::Infeasible { .. }) => {
+                let rows = self.lifted.certificate(data);
+                let mut equality_rows = Vec::new();
+                let mut lower_bound_vars = Vec::new();
+                let mut upper_bound_vars = Vec::new();
+                for r in rows {
+                    match r {
+                        Row::Sparse(k) => equality_rows.push(k),
+                        Row::Lower(j) => lower_bound_vars.push(j),
+                        Row::Upper(j) => upper_bound_vars.push(j),
+                        Row::Dense => {}
+                    }
+                }
+                return Err(QpError::Infeasible {
+                    equality_rows,
+                    lower_bound_vars,
+                    upper_bound_vars,
+                });
+            }
+            Err(e) => return Err(e),
+        }
+        if self.options.polish && closed_form && self.polish(data) {
+            self.counts.polished += 1;
+            return Ok(QpPath::Polished);
+        }
+        self.interior(data);
+        if self.lifted.almost() {
+            let equality_residual = self.hard_residual(data);
+            if !self.options.accept_almost_solved
+                || equality_residual > self.options.almost_solved_tolerance
+            {
+                return Err(QpError::AlmostSolved { equality_residual });
+            }
+        }
+        self.counts.interior += 1;
+        Ok(QpPath::Interior)
+    }
+
+    /// The exact solution on an active set, seeded with the bounds Clarabel found active
+    /// (dual above slack) and those the closed-form solution crossed (a bound that is
+    /// active with a tiny multiplier, where the interior point stays ~1e-5 inside it), then
+    /// refined primal-dual style: a free joint beyond a bound is fixed there, a fixed joint
+    /// whose multiplier has the wrong sign is freed. True when a set verifies (feasible,
+    /// couplings exact, every multiplier of the right sign) within a few rounds.
+    fn polish(&mut self, data: &LiftedData<'_>) -> bool {
+        let n = self.n;
+        // The crossed bounds of the closed-form solution (computed here if it was not).
+        if !self.crossed_known {
+            self.free.fill(true);
+            if self.exact(data).is_ok() {
+                self.mark_crossed(data);
+            } else {
+                self.crossed.fill(0);
+            }
+        }
+        self.crossed_known = false;
+        let mut fixed = 0;
+        for j in 0..n {
+            let side = if self.lifted.bound_active(Row::Lower(j)) {
+                -1
+            } else if self.lifted.bound_active(Row::Upper(j)) {
+                1
+            } else {
+                self.crossed[j]
+            };
+            self.side[j] = side;
+            fixed += usize::from(side != 0);
+        }
+        if fixed == 0 {
+            // Clarabel found no bound active and the closed form crossed none: the closed
+            // form is the optimum (its solve is still in `d` when it succeeded).
+            self.free.fill(true);
+            return self.exact(data).is_ok()
+                && self.hard_residual(data) <= EXACT_RESIDUAL
+                && self.clamp_if_inside(data);
+        }
+        for _round in 0..POLISH_ROUNDS {
+            for j in 0..n {
+                self.free[j] = self.side[j] == 0;
+                if self.side[j] < 0 {
+                    self.d[j] = data.lower[j];
+                } else if self.side[j] > 0 {
+                    self.d[j] = data.upper[j];
+                }
+            }
+            if self.exact(data).is_err() || self.hard_residual(data) > EXACT_RESIDUAL {
+                break;
+            }
+            let mut changed = false;
+            for j in 0..n {
+                let (lo, hi) = (data.lower[j], data.upper[j]);
+                if self.side[j] == 0 {
+                    if self.d[j] > hi + BOUND_SLACK * (1.0 + hi.abs()) {
+                        self.side[j] = 1;
+                        changed = true;
+                    } else if self.d[j] < lo - BOUND_SLACK * (1.0 + lo.abs()) {
+                        self.side[j] = -1;
+                        changed = true;
+                    }
+                    continue;
+                }
+                if lo == hi {
+                    continue; // pinned: either sign holds it
+                }
+                let want = self.kkt.desired(data.sparse, data.dense, j) - self.d[j];
+                let slack = MULTIPLIER_SLACK * (1.0 + self.d[j].abs());
+                if (self.side[j] > 0 && want < -slack) || (self.side[j] < 0 && want > slack) {
+                    self.side[j] = 0;
+                    changed = true;
+                }
+            }
+            if !changed {
+                self.free.fill(true);
+                return self.clamp_if_inside(data);
+            }
+        }
+        self.free.fill(true);
+        false
+    }
+
+    /// `crossed[j]`: −1 / +1 when the closed-form `d` is below / above joint j's box.
+    fn mark_crossed(&mut self, data: &LiftedData<'_>) {
+        for j in 0..self.n {
+            let (lo, hi, v) = (data.lower[j], data.upper[j], self.d[j]);
+            self.crossed[j] = if v < lo - BOUND_SLACK * (1.0 + lo.abs()) {
+                -1
+            } else if v > hi + BOUND_SLACK * (1.0 + hi.abs()) {
+                1
+            } else {
+                0
+            };
+        }
+        self.crossed_known = true;
+    }
+
+    /// Clarabel's step, with the hard rows' residual removed by a minimum-norm correction
+    /// on the joints away from their bounds.
+    fn interior(&mut self, data: &LiftedData<'_>) {
+        self.d.copy_from_slice(self.lifted.x());
+        let p = data.sparse.rows();
+        let hard_sparse = !self.lifted.layout().sparse_soft;
+        let hd = self.hard_dense.min(data.dense.rows());
+        if (!hard_sparse || p == 0) && hd == 0 {
+            return;
+        }
+        for j in 0..self.n {
+            let (lo, hi, v) = (data.lower[j], data.upper[j], self.d[j]);
+            self.free[j] = v > lo && v < hi;
+            self.delta[j] = 0.0;
+        }
+        let ps = if hard_sparse { p } else { 0 };
+        for k in 0..ps {
+            self.residual[k] = data.sparse_rhs[k] - data.sparse.dot_row(k, &self.d);
+        }
+        for i in 0..hd {
+            self.residual[ps + i] = data.dense_rhs[i] - data.dense.dot_row(i, &self.d);
+        }
+        self.diag[..hd].fill(0.0);
+        let (sparse_rows, _) = split_rows(data.sparse, ps);
+        let (dense_rows, _) = split_rows(data.dense, hd);
+        let sparse = SparseRows {
+            rows: sparse_rows,
+            rhs: &self.residual[..ps],
+            diag: 0.0,
+        };
+        let dense = DenseRows {
+            rows: dense_rows,
+            rhs: &self.residual[ps..ps + hd],
+            diag: &self.diag[..hd],
+        };
+        if self
+            .kkt
+            .solve(sparse, dense, &self.free, &mut self.delta)
+            .is_ok()
+        {
+            for j in 0..self.n {
+                if self.free[j] {
+                    self.d[j] = (self.d[j] + self.delta[j])
+                        .max(data.lower[j])
+                        .min(data.upper[j]);
+                }
+            }
+        }
+        self.set_diag(data);
+        self.free.fill(true);
+    }
+}
+
+/// The first `k` rows of `rows`, and the rest.
+fn split_rows(rows: Rows<'_>, k: usize) -> (Rows<'_>, Rows<'_>) {
+    (rows.range(0..k), rows.range(k..rows.rows()))
+}

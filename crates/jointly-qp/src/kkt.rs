@@ -1,0 +1,666 @@
+//! The exact path: equality-constrained damped least squares in closed form.
+//!
+//! Over the step `d` (n variables, some of them possibly fixed at given values),
+//!
+//! ```text
+//! minimise  ½ μ ‖d‖² + ½ Σ_soft w_i (R_i d − r_i)²      subject to  R_k d = r_k  (hard rows)
+//! ```
+//!
+//! with two groups of rows: *sparse* rows `C` (joint couplings: a few non-zeros each,
+//! possibly as many rows as joints) and *dense* rows `J` (task rows: few, every entry set).
+//! Each row is hard (an equality) or soft (weight `w`). Lifting the soft residuals
+//! `y_i = R_i d − r_i` and eliminating `d = Rᵀ λ̃` gives the (p + m)×(p + m) system
+//!
+//! ```text
+//! (R Rᵀ + D) λ̃ = r,      D = diag(μ / w_i for a soft row, 0 for a hard row),      d = Rᵀ λ̃,
+//! ```
+//!
+//! solved by a block factorisation that puts the sparse rows first: `C Cᵀ + D_C = L Lᵀ`
+//! (a Cholesky factorisation that skips zero entries, so a banded or block-diagonal
+//! coupling Gram matrix costs what its non-zeros cost), `W = L⁻¹ C Jᵀ`, and the small dense
+//! Schur complement `J Jᵀ + D_J − Wᵀ W`. Nothing of size n × n is formed: the cost is
+//! O(p·n) to read the coupling rows, O(nnz) for the sparse factor and O(m²·n) for the task
+//! rows, so it grows at most quadratically with the number of joints.
+//!
+//! Hard rows that are linearly dependent (a zero pivot) are dropped, as a truncated
+//! pseudo-inverse would; the caller checks the hard residual afterwards. Everything is
+//! allocated at construction: a solve allocates nothing.
+//!
+//! For a fixed variable `j` the unconstrained optimum would move it by `R_{:,j}ᵀ λ̃`
+//! ([`Kkt::desired`]); the sign of `R_{:,j}ᵀ λ̃ − d_j` is the sign of the multiplier of the
+//! bound that holds it, which is what the active-set checks read.
+
+use jointly_core::solver::Rows;
+
+/// Relative size of a pivot below which a hard row counts as dependent on the rows before.
+const DROP: f64 = 1e-12;
+
+/// The sparse rows of one solve: `C d = rhs` (hard, `diag = 0`) or soft with
+/// `diag = μ / w` on every row.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SparseRows<'a> {
+    /// The rows, `p × n` row-major (zeros are skipped).
+    pub rows: Rows<'a>,
+    /// Right-hand side, length p.
+    pub rhs: &'a [f64],
+    /// Regularisation of every row (0 for hard rows).
+    pub diag: f64,
+}
+
+/// The dense rows of one solve, each with its own regularisation (0 = hard).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct DenseRows<'a> {
+    /// The rows, `m × n` row-major.
+    pub rows: Rows<'a>,
+    /// Right-hand side, length m.
+    pub rhs: &'a [f64],
+    /// Regularisation per row, length m.
+    pub diag: &'a [f64],
+}
+
+/// Why the exact path gave no answer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum KktFailure {
+    /// The task block is not positive definite (a hard dense row dependent on the others
+    /// beyond the drop threshold, or non-finite data).
+    Singular,
+}
+
+/// Buffers of the exact solver for up to `cap_sparse` sparse rows and `cap_dense` dense
+/// rows on `n` variables.
+#[derive(Debug, Clone)]
+pub(crate) struct Kkt {
+    n: usize,
+    cap_sparse: usize,
+    cap_dense: usize,
+    /// Column lists of the sparse rows over the free variables: column j holds
+    /// `col_row/col_val[col_ptr[j]..col_ptr[j+1]]`.
+    col_ptr: Vec<usize>,
+    col_row: Vec<usize>,
+    col_val: Vec<f64>,
+    /// `C Cᵀ + D_C`, lower triangle, `p × p` row-major; overwritten by the factor.
+    kcc: Vec<f64>,
+    /// The strictly lower part of `L` by columns (row indices and values).
+    l_ptr: Vec<usize>,
+    l_row: Vec<usize>,
+    l_val: Vec<f64>,
+    l_diag: Vec<f64>,
+    dropped: Vec<bool>,
+    /// `W = L⁻¹ C Jᵀ`, one length-p column per dense row.
+    w: Vec<f64>,
+    /// The dense Schur complement, `m × m` row-major, overwritten by its factor.
+    s: Vec<f64>,
+    s_dropped: Vec<bool>,
+    /// Solution `λ̃` (sparse rows first, then dense rows).
+    lam: Vec<f64>,
+    y: Vec<f64>,
+    rhs: Vec<f64>,
+    p: usize,
+    m: usize,
+    dropped_rows: usize,
+}
+
+impl Kkt {
+    /// Buffers for `n` variables, up to `cap_sparse` sparse and `cap_dense` dense rows.
+    pub(crate) fn new(n: usize, cap_sparse: usize, cap_dense: usize) -> Self {
+        Self {
+            n,
+            cap_sparse,
+            cap_dense,
+            col_ptr: vec![0; n + 1],
+            col_row: vec![0; cap_sparse * n],
+            col_val: vec![0.0; cap_sparse * n],
+            kcc: vec![0.0; cap_sparse * cap_sparse],
+            l_ptr: vec![0; cap_sparse + 1],
+            l_row: vec![0; cap_sparse * cap_sparse.saturating_sub(1) / 2],
+            l_val: vec![0.0; cap_sparse * cap_sparse.saturating_sub(1) / 2],
+            l_diag: vec![0.0; cap_sparse],
+            dropped: vec![false; cap_sparse],
+            w: vec![0.0; cap_sparse * cap_dense],
+            s: vec![0.0; cap_dense * cap_dense],
+            s_dropped: vec![false; cap_dense],
+            lam: vec![0.0; cap_sparse + cap_dense],
+            y: vec![0.0; cap_sparse],
+            rhs: vec![0.0; cap_sparse + cap_dense],
+            p: 0,
+            m: 0,
+            dropped_rows: 0,
+        }
+    }
+
+    /// Hard rows dropped as dependent in the last solve.
+    #[cfg(test)]
+    pub(crate) fn dropped_rows(&self) -> usize {
+        self.dropped_rows
+    }
+
+    /// Solves the problem of the module docs. `free[j] = false` keeps `d[j]` at the value
+    /// it holds on entry; the free entries of `d` are overwritten.
+    ///
+    /// # Errors
+    /// [`KktFailure::Singular`] when the dense block cannot be factored.
+    pub(crate) fn solve(
+        &mut self,
+        sparse: SparseRows<'_>,
+        dense: DenseRows<'_>,
+        free: &[bool],
+        d: &mut [f64],
+    ) -> Result<(), KktFailure> {
+        let n = self.n;
+        let p = sparse.rows.rows().min(self.cap_sparse);
+        let m = dense.rows.rows().min(self.cap_dense);
+        self.p = p;
+        self.m = m;
+        self.dropped_rows = 0;
+        let all_free = free.iter().all(|f| *f);
+
+        // Right-hand sides minus the fixed variables' share.
+        for k in 0..p {
+            let mut r = sparse.rhs[k];
+            if !all_free {
+                let row = sparse.rows.row(k);
+                for j in 0..n {
+                    if !free[j] {
+                        r -= row[j] * d[j];
+                    }
+                }
+            }
+            self.rhs[k] = r;
+        }
+        for i in 0..m {
+            let mut r = dense.rhs[i];
+            if !all_free {
+                let row = dense.rows.row(i);
+                for j in 0..n {
+                    if !free[j] {
+                        r -= row[j] * d[j];
+                    }
+                }
+            }
+            self.rhs[p + i] = r;
+        }
+
+        if p > 0 {
+            self.factor_sparse(sparse, free);
+            self.schur_columns(dense, free);
+        }
+        self.factor_dense(dense, free)?;
+
+        // Forward: y_C = L⁻¹ r_C; r_D −= Wᵀ y_C.
+        if p > 0 {
+            self.y[..p].copy_from_slice(&self.rhs[..p]);
+            self.forward();
+            for i in 0..m {
+                let wi = &self.w[i * p..(i + 1) * p];
+                self.rhs[p + i] -= dot(wi, &self.y[..p]);
+            }
+        }
+        // Dense: S λ_D = r_D.
+        self.lam[p..p + m].copy_from_slice(&self.rhs[p..p + m]);
+        dense_solve(
+            &self.s[..m * m],
+            &self.s_dropped[..m],
+            &mut self.lam[p..p + m],
+            m,
+        );
+        // Back: λ_C = L⁻ᵀ (y_C − W λ_D).
+        if p > 0 {
+            for i in 0..m {
+                let li = self.lam[p + i];
+                if li != 0.0 {
+                    for (yk, wk) in self.y[..p].iter_mut().zip(&self.w[i * p..(i + 1) * p]) {
+                        *yk -= wk * li;
+                    }
+                }
+            }
+            self.backward();
+        }
+        // d = Rᵀ λ̃ on the free variables.
+        for j in 0..n {
+            if !free[j] {
+                continue;
+            }
+            let mut v = 0.0;
+            for t in self.col_ptr[j]..self.col_ptr[j + 1] {
+                v += self.col_val[t] * self.lam[self.col_row[t]];
+            }
+            for i in 0..m {
+                v += dense.rows.get(i, j) * self.lam[p + i];
+            }
+            d[j] = v;
+        }
+        if d.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(KktFailure::Singular)
+        }
+    }
+
+    /// `R_{:,j}ᵀ λ̃` of the last solve: how far the optimum without variable j's bound would
+    /// move it (module docs). The rows must be those of the last solve.
+    pub(crate) fn desired(&self, sparse: Rows<'_>, dense: Rows<'_>, j: usize) -> f64 {
+        let mut v = 0.0;
+        for k in 0..self.p {
+            v += sparse.get(k, j) * self.lam[k];
+        }
+        for i in 0..self.m {
+            v += dense.get(i, j) * self.lam[self.p + i];
+        }
+        v
+    }
+
+    /// Column lists of C over the free variables, `C Cᵀ + D_C` and its factor.
+    fn factor_sparse(&mut self, sparse: SparseRows<'_>, free: &[bool]) {
+        let (n, p) = (self.n, self.p);
+        // Column lists (row indices increasing).
+        let mut t = 0;
+        self.col_ptr[0] = 0;
+        for j in 0..n {
+            if free[j] {
+                for k in 0..p {
+                    let v = sparse.rows.get(k, j);
+                    if v != 0.0 {
+                        self.col_row[t] = k;
+                        self.col_val[t] = v;
+                        t += 1;
+                    }
+                }
+            }
+            self.col_ptr[j + 1] = t;
+        }
+        // K = C Cᵀ + D (lower triangle).
+        let k_mat = &mut self.kcc[..p * p];
+        k_mat.fill(0.0);
+        for j in 0..n {
+            let (a, b) = (self.col_ptr[j], self.col_ptr[j + 1]);
+            for x in a..b {
+                let (rx, vx) = (self.col_row[x], self.col_val[x]);
+                for y in a..=x {
+                    k_mat[rx * p + self.col_row[y]] += vx * self.col_val[y];
+                }
+            }
+        }
+        for k in 0..p {
+            k_mat[k * p + k] += sparse.diag;
+        }
+        // Right-looking Cholesky skipping zeros; column lists of L as it goes.
+        let mut nnz = 0;
+        self.l_ptr[0] = 0;
+        for k in 0..p {
+            let start = nnz;
+            // The pivot (already updated by the columns before).
+            let piv = self.kcc[k * p + k];
+            let reference = row_norm2(sparse.rows.row(k), free) + sparse.diag;
+            if !(piv > DROP * reference) || !piv.is_finite() {
+                self.dropped[k] = true;
+                self.dropped_rows += 1;
+                self.l_diag[k] = 1.0;
+                self.l_ptr[k + 1] = nnz;
+                continue;
+            }
+            self.dropped[k] = false;
+            let l = piv.sqrt();
+            self.l_diag[k] = l;
+            for i in k + 1..p {
+                let v = self.kcc[i * p + k];
+                if v != 0.0 {
+                    self.l_row[nnz] = i;
+                    self.l_val[nnz] = v / l;
+                    nnz += 1;
+                }
+            }
+            self.l_ptr[k + 1] = nnz;
+            for x in start..nnz {
+                let (ix, vx) = (self.l_row[x], self.l_val[x]);
+                for y in start..=x {
+                    self.kcc[ix * p + self.l_row[y]] -= vx * self.l_val[y];
+                }
+            }
+        }
+    }
+
+    /// `W = L⁻¹ C Jᵀ` (one column per dense row).
+    fn schur_columns(&mut self, dense: DenseRows<'_>, free: &[bool]) {
+        let (n, p, m) = (self.n, self.p, self.m);
+        for i in 0..m {
+            let row = dense.rows.row(i);
+            self.y[..p].fill(0.0);
+            for j in 0..n {
+                if !free[j] || row[j] == 0.0 {
+                    continue;
+                }
+                let rj = row[j];
+                for t in self.col_ptr[j]..self.col_ptr[j + 1] {
+                    self.y[self.col_row[t]] += self.col_val[t] * rj;
+                }
+            }
+            self.forward();
+            self.w[i * p..(i + 1) * p].copy_from_slice(&self.y[..p]);
+        }
+    }
+
+    /// `S = J Jᵀ + D_J − Wᵀ W` and its Cholesky factor (dependent hard rows dropped).
+    fn factor_dense(&mut self, dense: DenseRows<'_>, free: &[bool]) -> Result<(), KktFailure> {
+        let (n, p, m) = (self.n, self.p, self.m);
+        let all_free = free.iter().all(|f| *f);
+        for a in 0..m {
+            let ra = dense.rows.row(a);
+            for b in 0..=a {
+                let rb = dense.rows.row(b);
+                let mut v = 0.0;
+                if all_free {
+                    v = dot(ra, rb);
+                } else {
+                    for j in 0..n {
+                        if free[j] {
+                            v += ra[j] * rb[j];
+                        }
+                    }
+                }
+                if p > 0 {
+                    v -= dot(&self.w[a * p..(a + 1) * p], &self.w[b * p..(b + 1) * p]);
+                }
+                self.s[a * m + b] = v;
+            }
+            self.s[a * m + a] += dense.diag[a];
+        }
+        for k in 0..m {
+            let reference = row_norm2(dense.rows.row(k), free) + dense.diag[k];
+            let piv = self.s[k * m + k];
+            if !piv.is_finite() {
+                return Err(KktFailure::Singular);
+            }
+            if !(piv > DROP * reference) {
+                if dense.diag[k] > 0.0 {
+                    // A soft row always has a positive pivot; anything else is rounding gone wrong.
+                    return Err(KktFailure::Singular);
+                }
+                self.s_dropped[k] = true;
+                self.dropped_rows += 1;
+                for i in k..m {
+                    self.s[i * m + k] = 0.0;
+                }
+                self.s[k * m + k] = 1.0;
+                continue;
+            }
+            self.s_dropped[k] = false;
+            let l = piv.sqrt();
+            self.s[k * m + k] = l;
+            for i in k + 1..m {
+                self.s[i * m + k] /= l;
+            }
+            for i in k + 1..m {
+                let lik = self.s[i * m + k];
+                if lik == 0.0 {
+                    continue;
+                }
+                for j in k + 1..=i {
+                    self.s[i * m + j] -= lik * self.s[j * m + k];
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// `y ← L⁻¹ y` over the sparse rows (dropped rows give 0).
+    fn forward(&mut self) {
+        for k in 0..self.p {
+            if self.dropped[k] {
+                self.y[k] = 0.0;
+                continue;
+            }
+            let yk = self.y[k] / self.l_diag[k];
+            self.y[k] = yk;
+            if yk != 0.0 {
+                for t in self.l_ptr[k]..self.l_ptr[k + 1] {
+                    self.y[self.l_row[t]] -= self.l_val[t] * yk;
+                }
+            }
+        }
+    }
+
+    /// `λ_C ← L⁻ᵀ y` (dropped rows give 0).
+    fn backward(&mut self) {
+        for k in (0..self.p).rev() {
+            if self.dropped[k] {
+                self.lam[k] = 0.0;
+                continue;
+            }
+            let mut v = self.y[k];
+            for t in self.l_ptr[k]..self.l_ptr[k + 1] {
+                v -= self.l_val[t] * self.lam[self.l_row[t]];
+            }
+            self.lam[k] = v / self.l_diag[k];
+        }
+    }
+}
+
+/// Solves `L Lᵀ x = b` in place with the dense factor of [`Kkt::factor_dense`].
+fn dense_solve(l: &[f64], dropped: &[bool], b: &mut [f64], m: usize) {
+    for k in 0..m {
+        if dropped[k] {
+            b[k] = 0.0;
+            continue;
+        }
+        let mut v = b[k];
+        for j in 0..k {
+            v -= l[k * m + j] * b[j];
+        }
+        b[k] = v / l[k * m + k];
+    }
+    for k in (0..m).rev() {
+        if dropped[k] {
+            b[k] = 0.0;
+            continue;
+        }
+        let mut v = b[k];
+        for i in k + 1..m {
+            v -= l[i * m + k] * b[i];
+        }
+        b[k] = v / l[k * m + k];
+    }
+}
+
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+fn row_norm2(row: &[f64], free: &[bool]) -> f64 {
+    row.iter()
+        .zip(free)
+        .filter(|(_, f)| **f)
+        .map(|(v, _)| v * v)
+        .sum::<f64>()
+        .max(f64::MIN_POSITIVE)
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use super::*;
+    use nalgebra::{DMatrix, DVector};
+
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        }
+    }
+
+    /// Dense reference: the full KKT system of min ½μ‖d‖² + ½Σ w (J d − e)² s.t. C d = c,
+    /// d_fixed = given.
+    #[allow(clippy::too_many_arguments)]
+    fn reference(
+        n: usize,
+        c: &[f64],
+        c_rhs: &[f64],
+        c_soft: Option<f64>,
+        j: &[f64],
+        j_rhs: &[f64],
+        j_diag: &[f64],
+        mu: f64,
+        fixed: &[(usize, f64)],
+    ) -> DVector<f64> {
+        let p = c_rhs.len();
+        let m = j_rhs.len();
+        // Objective ½ dᵀ H d − gᵀ d.
+        let mut h = DMatrix::<f64>::identity(n, n) * mu;
+        let mut g = DVector::<f64>::zeros(n);
+        let mut eq: Vec<(Vec<f64>, f64)> = Vec::new();
+        let add_soft = |row: &[f64], r: f64, w: f64, h: &mut DMatrix<f64>, g: &mut DVector<f64>| {
+            for a in 0..n {
+                g[a] += w * row[a] * r;
+                for b in 0..n {
+                    h[(a, b)] += w * row[a] * row[b];
+                }
+            }
+        };
+        for k in 0..p {
+            let row = &c[k * n..(k + 1) * n];
+            match c_soft {
+                Some(w) => add_soft(row, c_rhs[k], w, &mut h, &mut g),
+                None => eq.push((row.to_vec(), c_rhs[k])),
+            }
+        }
+        for i in 0..m {
+            let row = &j[i * n..(i + 1) * n];
+            if j_diag[i] > 0.0 {
+                add_soft(row, j_rhs[i], mu / j_diag[i], &mut h, &mut g);
+            } else {
+                eq.push((row.to_vec(), j_rhs[i]));
+            }
+        }
+        for &(jj, v) in fixed {
+            let mut row = vec![0.0; n];
+            row[jj] = 1.0;
+            eq.push((row, v));
+        }
+        let ne = eq.len();
+        let mut k = DMatrix::<f64>::zeros(n + ne, n + ne);
+        let mut rhs = DVector::<f64>::zeros(n + ne);
+        k.view_mut((0, 0), (n, n)).copy_from(&h);
+        rhs.rows_mut(0, n).copy_from(&g);
+        for (e, (row, r)) in eq.iter().enumerate() {
+            for a in 0..n {
+                k[(n + e, a)] = row[a];
+                k[(a, n + e)] = row[a];
+            }
+            rhs[n + e] = *r;
+        }
+        let sol = k.lu().solve(&rhs).unwrap();
+        sol.rows(0, n).into_owned()
+    }
+
+    fn run(n: usize, p: usize, m: usize, soft: Option<f64>, fixed: &[(usize, f64)], seed: u64) {
+        let mut rng = Rng(seed);
+        let mu = 1e-3;
+        // sparse-ish C: each row couples two or three joints
+        let mut c = vec![0.0; p * n];
+        for k in 0..p {
+            c[k * n + (k + 1) % n] = 1.0;
+            c[k * n + k % n] = -0.7 + 0.2 * rng.next();
+            if k % 3 == 0 {
+                c[k * n + (k + 3) % n] = rng.next();
+            }
+        }
+        let c_rhs: Vec<f64> = (0..p).map(|_| 0.01 * rng.next()).collect();
+        let j: Vec<f64> = (0..m * n).map(|_| rng.next()).collect();
+        let j_rhs: Vec<f64> = (0..m).map(|_| 0.1 * rng.next()).collect();
+        let j_diag = vec![mu; m];
+        let expected = reference(n, &c, &c_rhs, soft, &j, &j_rhs, &j_diag, mu, fixed);
+        let mut kkt = Kkt::new(n, p, m);
+        let mut free = vec![true; n];
+        let mut d = vec![0.0; n];
+        for &(jj, v) in fixed {
+            free[jj] = false;
+            d[jj] = v;
+        }
+        let sparse = SparseRows {
+            rows: Rows::new(&c, p, n).unwrap(),
+            rhs: &c_rhs,
+            diag: soft.map_or(0.0, |w| mu / w),
+        };
+        let dense = DenseRows {
+            rows: Rows::new(&j, m, n).unwrap(),
+            rhs: &j_rhs,
+            diag: &j_diag,
+        };
+        kkt.solve(sparse, dense, &free, &mut d).unwrap();
+        for a in 0..n {
+            assert!(
+                (d[a] - expected[a]).abs() < 1e-9 * (1.0 + expected[a].abs()),
+                "n {n} p {p} m {m}: d[{a}] = {} vs {}",
+                d[a],
+                expected[a]
+            );
+        }
+    }
+
+    #[test]
+    fn matches_the_dense_kkt_system() {
+        for seed in 1..20 {
+            run(8, 2, 3, None, &[], seed);
+            run(8, 0, 3, None, &[], seed);
+            run(12, 5, 6, None, &[], seed);
+            run(12, 5, 6, Some(1e4), &[], seed);
+            run(10, 4, 3, None, &[(2, 0.05), (7, -0.02)], seed);
+            run(40, 30, 3, None, &[(0, 0.01)], seed);
+        }
+    }
+
+    #[test]
+    fn dependent_hard_rows_are_dropped() {
+        // Two identical coupling rows: the second is dropped, the first still holds.
+        let n = 4;
+        let c = [1.0, -1.0, 0.0, 0.0, 1.0, -1.0, 0.0, 0.0];
+        let c_rhs = [0.1, 0.1];
+        let j = [0.0, 0.0, 1.0, 1.0];
+        let mut kkt = Kkt::new(n, 2, 1);
+        let mut d = vec![0.0; n];
+        kkt.solve(
+            SparseRows {
+                rows: Rows::new(&c, 2, n).unwrap(),
+                rhs: &c_rhs,
+                diag: 0.0,
+            },
+            DenseRows {
+                rows: Rows::new(&j, 1, n).unwrap(),
+                rhs: &[0.2],
+                diag: &[1e-6],
+            },
+            &[true; 4],
+            &mut d,
+        )
+        .unwrap();
+        assert_eq!(kkt.dropped_rows(), 1);
+        assert!((d[0] - d[1] - 0.1).abs() < 1e-12, "{d:?}");
+    }
+
+    #[test]
+    fn desired_gives_the_multiplier_sign_of_a_fixed_variable() {
+        // min ½μ‖d‖² + ½(d0 + d1 − 1)², d0 fixed at 0: the free optimum pushes d0 up.
+        let n = 2;
+        let j = [1.0, 1.0];
+        let mu = 1e-6;
+        let mut kkt = Kkt::new(n, 0, 1);
+        let mut d = vec![0.0, 0.0];
+        let dense = DenseRows {
+            rows: Rows::new(&j, 1, n).unwrap(),
+            rhs: &[1.0],
+            diag: &[mu],
+        };
+        let none = SparseRows {
+            rows: Rows::new(&[], 0, n).unwrap(),
+            rhs: &[],
+            diag: 0.0,
+        };
+        kkt.solve(none, dense, &[false, true], &mut d).unwrap();
+        assert!((d[1] - 1.0).abs() < 1e-5);
+        let want = kkt.desired(none.rows, dense.rows, 0);
+        assert!(want > 0.5, "{want}");
+    }
+}

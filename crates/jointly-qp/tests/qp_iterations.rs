@@ -1,0 +1,141 @@
+//! One-shot solves (no time step, so no velocity bounds): the QP formulations take no
+//! more iterations than `priority` + 2 on the same targets from the same seed, on the
+//! public UR5 URDF (tip `ee_link`, position and pose) and the shipped Panda (pose):
+//! target by target for goals within ±0.3 rad of the home posture per joint, on average
+//! (+1) for goals within ±1 rad (there the two take different paths through capped steps
+//! and single targets differ either way).
+#![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
+
+use std::sync::Arc;
+
+use jointly_core::solver::{
+    PriorityIk, PrioritySettings, Settings, Solver, SplitMix64, Target, sample_within_limits,
+};
+use jointly_core::{Model, TaskKind};
+use jointly_qp::{QpKind, QpSettings, qp_solver_of};
+use jointly_urdf::LoadOptions;
+
+fn ur5(task: TaskKind) -> Arc<Model> {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/ur5.urdf");
+    let options = LoadOptions {
+        tip: Some("ee_link".into()),
+        task: Some(task),
+        ..LoadOptions::default()
+    };
+    Arc::new(jointly_urdf::load(path, &options).unwrap().model)
+}
+
+fn panda() -> Arc<Model> {
+    Arc::new(
+        jointly_urdf::load("panda", &LoadOptions::default())
+            .unwrap()
+            .model,
+    )
+}
+
+/// 100 targets: the tip pose at the home posture moved by up to ±`spread` rad per joint
+/// (uniform), within the limits.
+fn targets(model: &Model, spread: f64, seed: u64) -> Vec<Target> {
+    let chain = model.chain();
+    let mut rng = SplitMix64::new(seed);
+    let mut q = model.home().to_vec();
+    let mut d = vec![0.0; q.len()];
+    let box_: Vec<jointly_core::Limits> = chain
+        .limits()
+        .iter()
+        .map(|_| jointly_core::Limits {
+            lower: -spread,
+            upper: spread,
+            velocity: f64::INFINITY,
+        })
+        .collect();
+    (0..100)
+        .map(|_| {
+            sample_within_limits(&box_, &mut rng, &mut d);
+            for ((qi, h), (di, l)) in q
+                .iter_mut()
+                .zip(model.home())
+                .zip(d.iter().zip(chain.limits()))
+            {
+                *qi = (h + di).max(l.lower).min(l.upper);
+            }
+            let f = chain.fk(&q).unwrap();
+            match model.task_kind() {
+                TaskKind::Pose => Target::frame(&f),
+                _ => Target::position(f.translation.into()),
+            }
+        })
+        .collect()
+}
+
+/// Solves the 100 targets with priority and each QP formulation from the home posture.
+/// Every target priority converges on, the QP converges on too; with `per_target`, in at
+/// most priority's iterations + 2 each, else in at most priority's + 1 on average.
+fn compare(name: &str, model: &Arc<Model>, spread: f64, per_target: bool) {
+    let settings = Settings::default();
+    let mut priority =
+        PriorityIk::new(Arc::clone(model), PrioritySettings::default(), settings).unwrap();
+    for kind in QpKind::ALL {
+        let mut qp =
+            qp_solver_of(kind, Arc::clone(model), QpSettings::default(), settings).unwrap();
+        let (mut sum_p, mut sum_q, mut both, mut only_qp, mut worst) = (0, 0, 0, 0, i64::MIN);
+        for (k, t) in targets(model, spread, 7).iter().enumerate() {
+            let mut qa = model.home().to_vec();
+            let mut qb = model.home().to_vec();
+            let a = priority.solve(&mut qa, t).unwrap();
+            let b = qp.solve(&mut qb, t).unwrap();
+            if !a.status.is_converged() {
+                only_qp += usize::from(b.status.is_converged());
+                continue;
+            }
+            assert!(
+                b.status.is_converged(),
+                "{name} {kind} target {k}: {}",
+                b.status
+            );
+            let extra = b.iterations as i64 - a.iterations as i64;
+            worst = worst.max(extra);
+            if per_target {
+                assert!(
+                    extra <= 2,
+                    "{name} {kind} target {k}: {} iterations, priority {}",
+                    b.iterations,
+                    a.iterations
+                );
+            }
+            sum_p += a.iterations;
+            sum_q += b.iterations;
+            both += 1;
+        }
+        let (mean_q, mean_p) = (sum_q as f64 / both as f64, sum_p as f64 / both as f64);
+        eprintln!(
+            "{name} ±{spread} rad, {kind}: priority converged on {both}/100, the QP on those and {only_qp} more; mean iterations {mean_q:.2} (priority {mean_p:.2}), largest excess {worst}"
+        );
+        assert!(both >= 50, "{name}: priority converged on {both} of 100");
+        assert!(
+            mean_q <= mean_p + 1.0,
+            "{name} {kind}: mean {mean_q} vs {mean_p}"
+        );
+    }
+}
+
+#[test]
+fn ur5_position() {
+    let model = ur5(TaskKind::Position);
+    compare("ur5 position", &model, 0.3, true);
+    compare("ur5 position", &model, 1.0, false);
+}
+
+#[test]
+fn ur5_pose() {
+    let model = ur5(TaskKind::Pose);
+    compare("ur5 pose", &model, 0.3, true);
+    compare("ur5 pose", &model, 1.0, false);
+}
+
+#[test]
+fn panda_pose() {
+    let model = panda();
+    compare("panda pose", &model, 0.3, true);
+    compare("panda pose", &model, 1.0, false);
+}
