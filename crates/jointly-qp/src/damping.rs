@@ -11,8 +11,9 @@
 //!   snapshot, and the loop is sent from the rejected point straight to its end (no
 //!   iteration is spent going back);
 //! * ratio < 1/4: μ ×4;
-//! * ratio > 3/4: μ ÷10 (down to μ₀·1e-8, unless the loop cut the step: then the damping
-//!   was not what limited it) and the box doubles (up to the loop's `max_step`).
+//! * ratio > 3/4: μ ÷4 (down to μ₀·1e-8, unless the loop cut the step: then the damping
+//!   was not what limited it) and the box doubles (it never exceeds the loop's box, which
+//!   holds `max_step`).
 //!
 //! The rule goes second order (`newton.rs`) when the Gauss-Newton model is persistently
 //! poor (the damping has had to grow to 100 μ₀), when, from the fifth step of a solve on,
@@ -197,12 +198,6 @@ impl Damping {
         self.may_switch = on;
     }
 
-    /// The largest trust box (the loop's `max_step`).
-    pub(crate) fn set_max_radius(&mut self, r: f64) {
-        self.max_radius = r;
-        self.radius = r;
-    }
-
     /// Whether second order is allowed.
     pub(crate) fn may_switch(&self) -> bool {
         self.may_switch
@@ -317,7 +312,7 @@ impl Damping {
             self.switch_if_poor();
         } else if ratio > 0.75 {
             if !capped {
-                self.mu = (self.mu / 10.0).max(self.mu0 * MIN_DAMPING_RATIO);
+                self.mu = (self.mu / 4.0).max(self.mu0 * MIN_DAMPING_RATIO);
             }
             self.radius = (2.0 * self.radius.max(applied)).min(self.max_radius);
         }

@@ -235,6 +235,8 @@ pub struct QpRule {
 
 /// A Gauss-Newton step shorter than this (rad or m) means a stationary point.
 const STATIONARY: f64 = 1e-9;
+/// A trust box smaller than this (rad or m) has collapsed.
+const MIN_RADIUS: f64 = 1e-9;
 
 /// The QP solver: [`IkSolver`] running [`QpRule`].
 ///
@@ -272,7 +274,7 @@ fn coupling_pattern(model: &Model) -> Vec<Vec<usize>> {
     }
     let mut state = chain.state();
     let mut residuals = vec![0.0; p];
-    let mut rows = vec![0.0; p * n];
+    let mut rows = jointly_core::solver::RowMatrix::zeros(p, n);
     let mut q = model.home().to_vec();
     let mut rng = SplitMix64::new(0x5eed_c0de);
     let mut hit = vec![false; p * n];
@@ -286,7 +288,7 @@ fn coupling_pattern(model: &Model) -> Vec<Vec<usize>> {
         model
             .constraints()
             .jacobian_into(chain, &state, &mut residuals, &mut rows);
-        for (h, v) in hit.iter_mut().zip(&rows) {
+        for (h, v) in hit.iter_mut().zip(rows.view().as_slice()) {
             *h |= *v != 0.0;
         }
     }
@@ -378,19 +380,6 @@ impl QpRule {
             settings,
             last_error: None,
         })
-    }
-
-    /// Bounds every step component to ±`step_box` (rad or m) inside the QP: the box trust
-    /// region of the step (the solvers built by [`qp_solver_of`] use the loop's
-    /// `Settings::max_step`, which the loop would otherwise apply by scaling the whole step
-    /// down). Infinite by default.
-    pub fn set_step_box(&mut self, step_box: f64) {
-        let b = if step_box.is_nan() || step_box <= 0.0 {
-            f64::INFINITY
-        } else {
-            step_box
-        };
-        self.lm.set_max_radius(b);
     }
 
     /// The formulation.
@@ -632,7 +621,16 @@ impl QpRule {
             *r = -c;
         }
         self.mu_now = lm.mu;
-        let r = lm.radius;
+        if lm.radius < MIN_RADIUS {
+            // The trust box has collapsed: no step of a nanoradian improves the merit, the
+            // iterate is a local optimum as far as the model can tell. A zero step ends the
+            // solve (the loop's vanishing step: `Unreachable`).
+            d.fill(0.0);
+            return Ok(false);
+        }
+        // The box always leaves room to restore the couplings.
+        let c_max = input.residuals.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        let r = lm.radius.max(10.0 * c_max);
         for j in 0..self.n {
             let (lo, hi) = (input.lower[j], input.upper[j]);
             self.lo[j] = lo.max(-r).min(lo.max(0.0));
@@ -677,8 +675,7 @@ pub fn qp_solver_of(
     settings: Settings,
 ) -> Result<QpIk, ModelError> {
     let model = model.into();
-    let mut rule = QpRule::new(kind, &model, rule)?;
-    rule.set_step_box(settings.max_step);
+    let rule = QpRule::new(kind, &model, rule)?;
     IkSolver::with_rule(model, rule, settings)
 }
 
@@ -696,6 +693,12 @@ impl StepRule for QpRule {
 
     fn reset(&mut self) {
         self.lm.reset();
+    }
+
+    /// The QP keeps every step within the loop's box, which then also holds the step cap
+    /// `max_step` (a box trust region, instead of the whole step scaled down).
+    fn plans_within_bounds(&self) -> bool {
+        true
     }
 
     fn compute(
