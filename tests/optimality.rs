@@ -70,11 +70,14 @@ fn constraint_jacobian(model: &Model, q: &[f64]) -> (DMatrix<f64>, DVector<f64>)
     let mut state = model.chain().state();
     model.chain().update(&mut state, q).unwrap();
     let mut res = vec![0.0; p];
-    let mut rows = vec![0.0; p * n];
+    let mut rows = jointly::solver::RowMatrix::zeros(p, n);
     model
         .constraints()
         .jacobian_into(model.chain(), &state, &mut res, &mut rows);
-    (DMatrix::from_row_slice(p, n, &rows), DVector::from_vec(res))
+    (
+        DMatrix::from_row_slice(p, n, rows.view().as_slice()),
+        DVector::from_vec(res),
+    )
 }
 
 fn reduced(model: &Model) -> Reduced {

@@ -1,9 +1,10 @@
 //! One-shot solves (no time step, so no velocity bounds): the QP formulations take no
 //! more iterations than `priority` + 2 on the same targets from the same seed, on the
 //! public UR5 URDF (tip `ee_link`, position and pose) and the shipped Panda (pose):
-//! target by target for goals within ±0.3 rad of the home posture per joint, on average
-//! (+1) for goals within ±1 rad (there the two take different paths through capped steps
-//! and single targets differ either way).
+//! target by target for goals within ±0.3 rad and ±1 rad of the UR5's ready posture per
+//! joint and ±0.3 rad of the Panda's home; on average (+1) for ±1 rad on the Panda and
+//! from the UR5's singular zero posture, where the two take different paths through
+//! capped steps and single targets differ either way (printed with `--nocapture`).
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
 use std::sync::Arc;
@@ -15,14 +16,27 @@ use jointly_core::{Model, TaskKind};
 use jointly_qp::{QpKind, QpSettings, qp_solver_of};
 use jointly_urdf::LoadOptions;
 
-fn ur5(task: TaskKind) -> Arc<Model> {
+/// The UR5 with its usual ready posture as home, or (`singular`) the URDF's zero posture:
+/// the arm stretched out horizontally, a singularity from which both solvers wander.
+fn ur5(task: TaskKind, singular: bool) -> Arc<Model> {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/ur5.urdf");
     let options = LoadOptions {
         tip: Some("ee_link".into()),
         task: Some(task),
         ..LoadOptions::default()
     };
-    Arc::new(jointly_urdf::load(path, &options).unwrap().model)
+    let loaded = jointly_urdf::load(path, &options).unwrap().model;
+    if singular {
+        return Arc::new(loaded);
+    }
+    let ready = vec![0.0, -1.2, 1.5, -1.9, -1.57, 0.0];
+    let model = Model::builder(loaded.chain().clone())
+        .name("ur5")
+        .task(loaded.tasks()[0].clone())
+        .home(ready)
+        .build()
+        .unwrap();
+    Arc::new(model)
 }
 
 fn panda() -> Arc<Model> {
@@ -121,18 +135,27 @@ fn compare(name: &str, model: &Arc<Model>, spread: f64, per_target: bool) {
 
 #[test]
 fn ur5_position() {
-    let model = ur5(TaskKind::Position);
+    let model = ur5(TaskKind::Position, false);
     compare("ur5 position", &model, 0.3, true);
-    compare("ur5 position", &model, 1.0, false);
+    compare("ur5 position", &model, 1.0, true);
 }
 
 #[test]
 fn ur5_pose() {
-    let model = ur5(TaskKind::Pose);
+    let model = ur5(TaskKind::Pose, false);
     compare("ur5 pose", &model, 0.3, true);
-    compare("ur5 pose", &model, 1.0, false);
+    compare("ur5 pose", &model, 1.0, true);
 }
 
+/// From the singular zero posture the paths of the two solvers differ a lot: on average
+/// only (a few targets take up to 3 more iterations than priority, others fewer).
+#[test]
+fn ur5_pose_from_its_singular_zero_posture() {
+    let model = ur5(TaskKind::Pose, true);
+    compare("ur5 pose from zero", &model, 0.3, false);
+}
+
+/// ±1 rad on the Panda: on average (one target of 100 takes priority's 5 + 3).
 #[test]
 fn panda_pose() {
     let model = panda();
