@@ -29,6 +29,8 @@ const EXACT_RESIDUAL: f64 = 1e-11;
 const MULTIPLIER_SLACK: f64 = 1e-10;
 /// Active-set rounds of the polish.
 const POLISH_ROUNDS: usize = 8;
+/// Fraction of a box's width within which a crossed bound counts as active.
+const NEAR_BOUND: f64 = 1e-3;
 
 /// How the last step was found.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -197,7 +199,8 @@ impl Engine {
         let closed_form = data.damping > 0.0;
         if exact_first && closed_form {
             self.free.fill(true);
-            if self.exact(data).is_ok() {
+            let ok = self.exact(data);
+            if ok.is_ok() {
                 if self.hard_residual(data) <= EXACT_RESIDUAL && self.clamp_if_inside(data) {
                     self.counts.exact += 1;
                     return Ok(QpPath::Exact);
@@ -265,12 +268,21 @@ impl Engine {
         self.crossed_known = false;
         let mut fixed = 0;
         for j in 0..n {
+            // A bound the closed form crossed joins when Clarabel's point is close to it
+            // (within 1e-3 of the box's width): active with a tiny multiplier.
+            let x = self.lifted.x()[j];
+            let (lo, hi) = (data.lower[j], data.upper[j]);
+            let near = NEAR_BOUND * (hi - lo).min(1.0);
             let side = if self.lifted.bound_active(Row::Lower(j)) {
                 -1
             } else if self.lifted.bound_active(Row::Upper(j)) {
                 1
-            } else {
+            } else if (self.crossed[j] < 0 && x - lo <= near)
+                || (self.crossed[j] > 0 && hi - x <= near)
+            {
                 self.crossed[j]
+            } else {
+                0
             };
             self.side[j] = side;
             fixed += usize::from(side != 0);

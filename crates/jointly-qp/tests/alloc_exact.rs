@@ -1,0 +1,116 @@
+//! The exact path allocates nothing: once a QP solver is built and has run once, a
+//! `solve_into` or `step` whose steps are all closed-form (no bound active) makes no heap
+//! allocation, on Harmony's frontal circle and on a 100-joint mimic chain. Steps that
+//! reach Clarabel are measured and printed (`--nocapture`): Clarabel allocates inside.
+#![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
+
+use std::sync::Arc;
+
+use jointly_core::solver::{Report, Settings, Solver, Target};
+use jointly_eval::experiment::{Experiment, ExperimentSpec, trajectory};
+use jointly_eval::runner::time_step;
+use jointly_eval::trajectory::Plane;
+use jointly_qp::{QpKind, QpSettings, qp_solver_of};
+
+mod common;
+#[path = "../../jointly-core/tests/common/counting_alloc.rs"]
+mod counting_alloc;
+
+#[global_allocator]
+static GLOBAL: counting_alloc::Counting = counting_alloc::Counting;
+
+#[test]
+fn tracking_harmony_on_the_exact_path_allocates_nothing() {
+    let model = Arc::new(
+        jointly_urdf::load("harmony", &Default::default())
+            .unwrap()
+            .model,
+    );
+    let spec = ExperimentSpec::default();
+    for kind in QpKind::ALL {
+        for plane in [Plane::Frontal, Plane::Sagittal] {
+            let traj = trajectory(&model, Experiment::CircleConstant, plane, &spec).unwrap();
+            let settings = Settings::default().with_dt(time_step(&traj));
+            let mut s =
+                qp_solver_of(kind, Arc::clone(&model), QpSettings::default(), settings).unwrap();
+            let mut q = model.home().to_vec();
+            let mut report = Report::for_model(&model);
+            let targets: Vec<Target> = traj
+                .positions
+                .iter()
+                .map(|p| Target::position(*p))
+                .collect();
+            // One pass to build everything (Clarabel included where a bound is active).
+            for t in &targets {
+                s.solve_into(&mut q, t, &mut report).unwrap();
+            }
+            q.copy_from_slice(model.home());
+            let (mut exact_points, mut exact_allocs, mut bounded_points, mut bounded_allocs) =
+                (0, 0, 0, 0);
+            for t in &targets {
+                let before_paths = s.rule().paths();
+                let a = counting_alloc::allocations();
+                s.solve_into(&mut q, t, &mut report).unwrap();
+                let used = counting_alloc::allocations() - a;
+                let after = s.rule().paths();
+                if after.polished == before_paths.polished
+                    && after.interior == before_paths.interior
+                {
+                    exact_points += 1;
+                    exact_allocs += used;
+                } else {
+                    bounded_points += 1;
+                    bounded_allocs += used;
+                }
+            }
+            println!(
+                "{kind} {plane:?}: {exact_points} closed-form points, {exact_allocs} allocations; \
+                 {bounded_points} points through Clarabel, {:.1} allocations each",
+                bounded_allocs as f64 / bounded_points.max(1) as f64
+            );
+            assert!(exact_points > 150, "{kind} {plane:?}: {exact_points}");
+            assert_eq!(exact_allocs, 0, "{kind} {plane:?}");
+        }
+    }
+}
+
+#[test]
+fn a_step_of_the_100_joint_mimic_chain_allocates_nothing() {
+    let model = common::chains::mimic_chain(100);
+    let target = Target::position(common::chains::target_near_home(&model, 0.002));
+    for kind in QpKind::ALL {
+        let mut s = qp_solver_of(
+            kind,
+            Arc::clone(&model),
+            QpSettings::default(),
+            Settings::default(),
+        )
+        .unwrap();
+        let mut q = model.home().to_vec();
+        s.step(&mut q, &target).unwrap();
+        let steps = 20;
+        let a = counting_alloc::allocations();
+        for _ in 0..steps {
+            q.copy_from_slice(model.home());
+            s.step(&mut q, &target).unwrap();
+        }
+        let used = counting_alloc::allocations() - a;
+        assert_eq!(s.rule().paths().polished + s.rule().paths().interior, 0);
+        assert_eq!(used, 0, "{kind}: {used} allocations in {steps} steps");
+        let mut report = Report::for_model(&model);
+        q.copy_from_slice(model.home());
+        s.solve_into(&mut q, &target, &mut report).unwrap();
+        q.copy_from_slice(model.home());
+        let a = counting_alloc::allocations();
+        s.solve_into(&mut q, &target, &mut report).unwrap();
+        let used = counting_alloc::allocations() - a;
+        println!(
+            "{kind}: solve_into {} in {} iterations, {used} allocations, paths {:?}",
+            report.status,
+            report.iterations,
+            s.rule().paths()
+        );
+        assert!(report.status.is_converged(), "{kind}: {}", report.status);
+        assert_eq!(used, 0, "{kind}: solve_into");
+    }
+}
