@@ -26,9 +26,9 @@ const BOUND_SLACK: f64 = 1e-12;
 /// Largest hard-row residual (relative to 1 + |rhs|) of an exact solution.
 const EXACT_RESIDUAL: f64 = 1e-11;
 /// A fixed bound's multiplier may have the wrong sign by this much (in units of the step).
-const MULTIPLIER_SLACK: f64 = 1e-10;
-/// Active-set rounds of the polish.
-const POLISH_ROUNDS: usize = 8;
+const MULTIPLIER_SLACK: f64 = 1e-8;
+/// Rounds of the polish that change every wrong bound at once (then one a round).
+const POLISH_BULK_ROUNDS: usize = 3;
 /// Fraction of a box's width within which a crossed bound counts as active.
 const NEAR_BOUND: f64 = 1e-3;
 
@@ -295,7 +295,9 @@ impl Engine {
                 && self.hard_residual(data) <= EXACT_RESIDUAL
                 && self.clamp_if_inside(data);
         }
-        for _round in 0..POLISH_ROUNDS {
+        // Bulk changes for a few rounds, then one change a round (the largest violation or
+        // the most wrong-signed multiplier), which cannot cycle the way bulk changes can.
+        for round in 0..POLISH_BULK_ROUNDS + 2 * n {
             for j in 0..n {
                 self.free[j] = self.side[j] == 0;
                 if self.side[j] < 0 {
@@ -305,34 +307,67 @@ impl Engine {
                 }
             }
             if self.exact(data).is_err() || self.hard_residual(data) > EXACT_RESIDUAL {
-                break;
+                // The fixed joints leave the couplings no solution (a degenerate vertex: a
+                // bound Clarabel's point touches within its tolerance but that is not
+                // active): free the fixed joint with the smallest multiplier, try again.
+                let mut weakest = (f64::INFINITY, usize::MAX);
+                for j in 0..n {
+                    if self.side[j] != 0 {
+                        let row = if self.side[j] < 0 {
+                            Row::Lower(j)
+                        } else {
+                            Row::Upper(j)
+                        };
+                        let z = self.lifted.bound_dual(row);
+                        if z < weakest.0 {
+                            weakest = (z, j);
+                        }
+                    }
+                }
+                if weakest.1 >= n {
+                    break;
+                }
+                self.side[weakest.1] = 0;
+                continue;
             }
+            let bulk = round < POLISH_BULK_ROUNDS;
+            let mut worst = (0.0_f64, usize::MAX, 0_i8);
             let mut changed = false;
             for j in 0..n {
                 let (lo, hi) = (data.lower[j], data.upper[j]);
+                let mut change = None;
                 if self.side[j] == 0 {
-                    if self.d[j] > hi + BOUND_SLACK * (1.0 + hi.abs()) {
-                        self.side[j] = 1;
-                        changed = true;
-                    } else if self.d[j] < lo - BOUND_SLACK * (1.0 + lo.abs()) {
-                        self.side[j] = -1;
-                        changed = true;
+                    let (over, under) = (self.d[j] - hi, lo - self.d[j]);
+                    if over > BOUND_SLACK * (1.0 + hi.abs()) {
+                        change = Some((over, 1));
+                    } else if under > BOUND_SLACK * (1.0 + lo.abs()) {
+                        change = Some((under, -1));
                     }
-                    continue;
+                } else if lo != hi {
+                    // (a pinned joint is held by either sign)
+                    let want = self.kkt.desired(data.sparse, data.dense, j) - self.d[j];
+                    let slack = MULTIPLIER_SLACK * (1.0 + self.d[j].abs());
+                    if self.side[j] > 0 && want < -slack {
+                        change = Some((-want, 0));
+                    } else if self.side[j] < 0 && want > slack {
+                        change = Some((want, 0));
+                    }
                 }
-                if lo == hi {
-                    continue; // pinned: either sign holds it
-                }
-                let want = self.kkt.desired(data.sparse, data.dense, j) - self.d[j];
-                let slack = MULTIPLIER_SLACK * (1.0 + self.d[j].abs());
-                if (self.side[j] > 0 && want < -slack) || (self.side[j] < 0 && want > slack) {
-                    self.side[j] = 0;
+                if let Some((size, side)) = change {
                     changed = true;
+                    if bulk {
+                        self.side[j] = side;
+                    } else if size > worst.0 {
+                        worst = (size, j, side);
+                    }
                 }
             }
             if !changed {
                 self.free.fill(true);
                 return self.clamp_if_inside(data);
+            }
+            if !bulk && worst.1 < n {
+                self.side[worst.1] = worst.2;
             }
         }
         self.free.fill(true);

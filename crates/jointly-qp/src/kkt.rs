@@ -34,6 +34,10 @@ use jointly_core::solver::Rows;
 
 /// Relative size of a pivot below which a hard row counts as dependent on the rows before.
 const DROP: f64 = 1e-12;
+/// A hard-row residual (relative to 1 + |rhs|) above which the step is projected back.
+const REFINE: f64 = 1e-15;
+/// At most this many projections (each reuses the factor: two triangular solves).
+const REFINE_STEPS: usize = 2;
 
 /// The sparse rows of one solve: `C d = rhs` (hard, `diag = 0`) or soft with
 /// `diag = μ / w` on every row.
@@ -95,6 +99,8 @@ pub(crate) struct Kkt {
     lam: Vec<f64>,
     y: Vec<f64>,
     rhs: Vec<f64>,
+    /// The right-hand side of the last solve.
+    rhs0: Vec<f64>,
     p: usize,
     m: usize,
     dropped_rows: usize,
@@ -122,6 +128,7 @@ impl Kkt {
             lam: vec![0.0; cap_sparse + cap_dense],
             y: vec![0.0; cap_sparse],
             rhs: vec![0.0; cap_sparse + cap_dense],
+            rhs0: vec![0.0; cap_sparse + cap_dense],
             p: 0,
             m: 0,
             dropped_rows: 0,
@@ -186,6 +193,54 @@ impl Kkt {
         }
         self.factor_dense(dense, free)?;
 
+        self.rhs0[..p + m].copy_from_slice(&self.rhs[..p + m]);
+        self.apply();
+        self.expand(dense, free, d);
+        // Projection back onto the hard coupling rows while they are not met to rounding:
+        // d = Rᵀλ̃ cancels when λ̃ is large (more task rows than free joints and a small μ:
+        // λ̃ grows like 1/μ), which leaves C d off by ~1e-16/μ. The minimum-norm
+        // correction δ = C_Fᵀ (C_F C_Fᵀ)⁻¹ (r − C d) uses the factor L Lᵀ = C_F C_Fᵀ.
+        if p > 0 && sparse.diag == 0.0 {
+            // (λ̃ is kept for `desired`: the corrections go through `lam` and are undone.)
+            self.rhs[..p].copy_from_slice(&self.lam[..p]);
+            for _ in 0..REFINE_STEPS {
+                let mut worst = 0.0_f64;
+                for k in 0..p {
+                    let row = sparse.rows.row(k);
+                    let mut r = self.rhs0[k];
+                    for j in 0..n {
+                        if free[j] {
+                            r -= row[j] * d[j];
+                        }
+                    }
+                    worst = worst.max(r.abs() / (1.0 + self.rhs0[k].abs()));
+                    self.y[k] = r;
+                }
+                if worst <= REFINE {
+                    break;
+                }
+                self.forward();
+                self.backward();
+                for j in 0..n {
+                    if free[j] {
+                        for t in self.col_ptr[j]..self.col_ptr[j + 1] {
+                            d[j] += self.col_val[t] * self.lam[self.col_row[t]];
+                        }
+                    }
+                }
+            }
+            self.lam[..p].copy_from_slice(&self.rhs[..p]);
+        }
+        if d.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(KktFailure::Singular)
+        }
+    }
+
+    /// `λ ← (R Rᵀ + D)⁻¹ rhs` with the factors of the last solve (`rhs` is overwritten).
+    fn apply(&mut self) {
+        let (p, m) = (self.p, self.m);
         // Forward: y_C = L⁻¹ r_C; r_D −= Wᵀ y_C.
         if p > 0 {
             self.y[..p].copy_from_slice(&self.rhs[..p]);
@@ -215,8 +270,12 @@ impl Kkt {
             }
             self.backward();
         }
-        // d = Rᵀ λ̃ on the free variables.
-        for j in 0..n {
+    }
+
+    /// `d = Rᵀ λ` on the free variables.
+    fn expand(&self, dense: DenseRows<'_>, free: &[bool], d: &mut [f64]) {
+        let (p, m) = (self.p, self.m);
+        for j in 0..self.n {
             if !free[j] {
                 continue;
             }
@@ -228,11 +287,6 @@ impl Kkt {
                 v += dense.rows.get(i, j) * self.lam[p + i];
             }
             d[j] = v;
-        }
-        if d.iter().all(|v| v.is_finite()) {
-            Ok(())
-        } else {
-            Err(KktFailure::Singular)
         }
     }
 

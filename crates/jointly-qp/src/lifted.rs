@@ -435,6 +435,22 @@ impl Lifted {
         }
     }
 
+    /// The dual (multiplier) of bound row `row` in the last solution (0 for other rows or
+    /// before a solve).
+    pub(crate) fn bound_dual(&self, row: Row) -> f64 {
+        let (n, eq) = (self.layout.n, self.layout.md() + self.layout.p);
+        let r = match row {
+            Row::Lower(j) => eq + j,
+            Row::Upper(j) => eq + n + j,
+            _ => return 0.0,
+        };
+        self.solver
+            .as_ref()
+            .and_then(|s| s.solution.z.get(r).copied())
+            .filter(|z| z.is_finite())
+            .unwrap_or(0.0)
+    }
+
     /// The rows of an infeasibility certificate of the last solve (see
     /// [`crate::QpStep`]'s documentation): thresholded duals, reduced to an irreducible
     /// set with a deletion filter when [`QpOptions::minimize_infeasible_set`] is set.

@@ -278,6 +278,7 @@ pub struct QpStep {
     w2: Vec<f64>,
     c_rhs: Vec<f64>,
     last_path: Option<QpPath>,
+    exact_first: bool,
 }
 
 impl std::fmt::Debug for QpStep {
@@ -350,6 +351,7 @@ impl QpStep {
             w2: vec![1.0; m],
             c_rhs: vec![0.0; p],
             last_path: None,
+            exact_first: false,
         })
     }
 
@@ -376,6 +378,13 @@ impl QpStep {
     /// How often the polished (exact) and the interior-point answers were returned.
     pub fn paths(&self) -> PathCounts {
         self.engine.counts()
+    }
+
+    /// Tries the closed-form solution first and calls Clarabel only when it leaves the box
+    /// (what the IK rules do). Off by default: a `QpStep` is the interior-point reference.
+    pub fn with_exact_first(mut self, on: bool) -> Self {
+        self.exact_first = on;
+        self
     }
 
     /// How the last successful solve was answered.
@@ -428,7 +437,7 @@ impl QpStep {
             upper: problem.upper,
             damping: problem.damping,
         };
-        self.last_path = Some(self.engine.solve(&data, false)?);
+        self.last_path = Some(self.engine.solve(&data, self.exact_first)?);
         Ok(self.engine.d())
     }
 
