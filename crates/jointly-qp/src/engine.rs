@@ -4,8 +4,13 @@
 //! 1. **Exact path** ([`crate::kkt`]): the closed-form KKT solution without the bounds.
 //!    When it lies within the box (to 1e-12), it *is* the QP optimum: Clarabel is not
 //!    called and nothing is allocated.
-//! 2. **Bounded path** ([`crate::lifted`]): Clarabel on the lifted QP.
-//! 3. **Polish**: the bounds Clarabel found active (dual above slack) are fixed at their
+//! 2. **Active set** (when [`QpOptions::active_set`]): the bounds the closed form crossed
+//!    are fixed at their values and the rest solved in closed form again, then refined
+//!    primal-dual style (a free joint beyond a bound is fixed, a fixed joint whose
+//!    multiplier has the wrong sign is freed) until the optimality conditions hold — a
+//!    few closed-form solves, no allocation. When they do not within a few rounds:
+//! 3. **Bounded path** ([`crate::lifted`]): Clarabel on the lifted QP.
+//! 4. **Polish**: the bounds Clarabel found active (dual above slack) are fixed at their
 //!    values and the exact solver is run on the rest. When that point is feasible and every
 //!    fixed bound's multiplier has the right sign, it satisfies the QP's KKT conditions
 //!    exactly, so it is the optimum to rounding, without the interior-point solution's
@@ -37,6 +42,9 @@ const NEAR_BOUND: f64 = 1e-3;
 pub enum QpPath {
     /// The closed-form solution: no bound active.
     Exact,
+    /// The closed form on an active set found from the bounds it crossed, verified
+    /// optimal, without Clarabel.
+    ActiveSet,
     /// Clarabel, then the exact solution on the bounds it found active.
     Polished,
     /// Clarabel's interior-point solution (polishing did not verify), corrected onto the
@@ -49,6 +57,8 @@ pub enum QpPath {
 pub struct PathCounts {
     /// Steps solved in closed form.
     pub exact: u64,
+    /// Steps solved by the active-set method (no Clarabel).
+    pub active_set: u64,
     /// Steps solved by Clarabel and polished.
     pub polished: u64,
     /// Steps where Clarabel's solution was kept.
@@ -70,8 +80,10 @@ pub(crate) struct Engine {
     delta: Vec<f64>,
     counts: PathCounts,
     options: QpOptions,
-    /// Per joint: the bound the closed-form solution crossed (−1 lower, +1 upper, 0 none).
+    /// Per joint: the bound the closed-form solution crossed (−1 lower, +1 upper, 0 none),
+    /// and by how much.
     crossed: Vec<i8>,
+    cross_amount: Vec<f64>,
     crossed_known: bool,
     /// Per joint: the bound it is fixed at in the polish (−1, +1) or free (0).
     side: Vec<i8>,
@@ -97,6 +109,7 @@ impl Engine {
             counts: PathCounts::default(),
             options,
             crossed: vec![0; n],
+            cross_amount: vec![0.0; n],
             crossed_known: false,
             side: vec![0; n],
         }
@@ -206,6 +219,10 @@ impl Engine {
                     return Ok(QpPath::Exact);
                 }
                 self.mark_crossed(data);
+                if self.options.active_set && self.active_set(data) {
+                    self.counts.active_set += 1;
+                    return Ok(QpPath::ActiveSet);
+                }
             }
         }
         match self.lifted.solve(data) {
@@ -295,6 +312,14 @@ impl Engine {
                 && self.hard_residual(data) <= EXACT_RESIDUAL
                 && self.clamp_if_inside(data);
         }
+        self.active_set_loop(data, true)
+    }
+
+    /// The primal-dual active-set rounds from `side` (module docs); the multipliers that
+    /// rank the fixed joints come from Clarabel (`with_duals`) or from how far the closed
+    /// form crossed each bound.
+    fn active_set_loop(&mut self, data: &LiftedData<'_>, with_duals: bool) -> bool {
+        let n = self.n;
         // Bulk changes for a few rounds, then one change a round (the largest violation or
         // the most wrong-signed multiplier), which cannot cycle the way bulk changes can.
         for round in 0..POLISH_BULK_ROUNDS + 2 * n {
@@ -318,7 +343,11 @@ impl Engine {
                         } else {
                             Row::Upper(j)
                         };
-                        let z = self.lifted.bound_dual(row);
+                        let z = if with_duals {
+                            self.lifted.bound_dual(row)
+                        } else {
+                            self.cross_amount[j]
+                        };
                         if z < weakest.0 {
                             weakest = (z, j);
                         }
@@ -378,15 +407,26 @@ impl Engine {
     fn mark_crossed(&mut self, data: &LiftedData<'_>) {
         for j in 0..self.n {
             let (lo, hi, v) = (data.lower[j], data.upper[j], self.d[j]);
-            self.crossed[j] = if v < lo - BOUND_SLACK * (1.0 + lo.abs()) {
-                -1
+            (self.crossed[j], self.cross_amount[j]) = if v < lo - BOUND_SLACK * (1.0 + lo.abs()) {
+                (-1, lo - v)
             } else if v > hi + BOUND_SLACK * (1.0 + hi.abs()) {
-                1
+                (1, v - hi)
             } else {
-                0
+                (0, 0.0)
             };
         }
         self.crossed_known = true;
+    }
+
+    /// The active-set method without Clarabel: from the bounds the closed form crossed,
+    /// fixed at their values, the rounds of [`Engine::active_set_loop`]. True when a set
+    /// verifies the optimality conditions (then it is the QP's optimum: the QP is strictly
+    /// convex).
+    fn active_set(&mut self, data: &LiftedData<'_>) -> bool {
+        for j in 0..self.n {
+            self.side[j] = self.crossed[j];
+        }
+        self.active_set_loop(data, false)
     }
 
     /// Clarabel's step, with the hard rows' residual removed by a minimum-norm correction

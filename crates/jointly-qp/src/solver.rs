@@ -414,6 +414,7 @@ impl QpRule {
         for e in &self.engines {
             let t = e.counts();
             c.exact += t.exact;
+            c.active_set += t.active_set;
             c.polished += t.polished;
             c.interior += t.interior;
         }

@@ -141,6 +141,10 @@ pub struct QpOptions {
     pub static_regularization: f64,
     /// Clarabel iterative refinement of each KKT solve (default `true`).
     pub iterative_refinement: bool,
+    /// Before Clarabel, try the active-set method from the bounds the closed form crossed
+    /// (when the closed form is tried first; default `true`). `false` sends every step
+    /// that crosses a bound to Clarabel (to measure it).
+    pub active_set: bool,
     /// After Clarabel, fix the bounds it found active and solve the rest exactly; keep that
     /// point when it verifies the QP's optimality conditions (default `true`). Needs a
     /// damping μ > 0 (the closed form divides by it); with μ = 0 Clarabel's answer is kept.
@@ -174,6 +178,7 @@ impl Default for QpOptions {
             linear_solver: LinearSolver::Auto,
             static_regularization: 1e-8,
             iterative_refinement: true,
+            active_set: true,
             polish: true,
             accept_almost_solved: true,
             almost_solved_tolerance: 1e-8,

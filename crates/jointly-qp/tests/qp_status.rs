@@ -112,6 +112,9 @@ fn clarabel_iteration_limit_is_a_failure_named_clarabel() {
     let rule = QpSettings {
         options: QpOptions {
             max_iter: 1,
+            // Straight to Clarabel when a bound is crossed (the active-set method would
+            // answer this one without it).
+            active_set: false,
             ..QpOptions::default()
         },
         ..QpSettings::default()
