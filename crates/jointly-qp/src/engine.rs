@@ -34,6 +34,8 @@ const EXACT_RESIDUAL: f64 = 1e-11;
 const MULTIPLIER_SLACK: f64 = 1e-8;
 /// Rounds of the polish that change every wrong bound at once (then one a round).
 const POLISH_BULK_ROUNDS: usize = 3;
+/// Single-change rounds of the active-set method before it hands over to Clarabel.
+const ACTIVE_SET_SINGLE_ROUNDS: usize = 8;
 /// Fraction of a box's width within which a crossed bound counts as active.
 const NEAR_BOUND: f64 = 1e-3;
 
@@ -322,7 +324,14 @@ impl Engine {
         let n = self.n;
         // Bulk changes for a few rounds, then one change a round (the largest violation or
         // the most wrong-signed multiplier), which cannot cycle the way bulk changes can.
-        for round in 0..POLISH_BULK_ROUNDS + 2 * n {
+        // Before Clarabel the single changes are capped (Clarabel is cheaper than hundreds
+        // of closed-form solves on a long chain); seeded by Clarabel, they are not.
+        let single = if with_duals {
+            2 * n
+        } else {
+            (2 * n).min(ACTIVE_SET_SINGLE_ROUNDS)
+        };
+        for round in 0..POLISH_BULK_ROUNDS + single {
             for j in 0..n {
                 self.free[j] = self.side[j] == 0;
                 if self.side[j] < 0 {
