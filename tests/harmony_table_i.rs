@@ -42,7 +42,7 @@ fn row(rows: &[TableRow], e: Experiment, s: SolverKind) -> &TableRow {
 #[test]
 fn table_i_has_the_papers_shape_and_our_solvers_dominate_cpg() {
     let rows = rows();
-    assert_eq!(rows.len(), 15);
+    assert_eq!(rows.len(), 3 * SolverKind::all().len());
     for e in Experiment::ALL {
         let jik = row(&rows, e, SolverKind::Jik);
         let pg = row(&rows, e, SolverKind::Pg);
@@ -61,7 +61,11 @@ fn table_i_has_the_papers_shape_and_our_solvers_dominate_cpg() {
             "{e}: {cpg:?}"
         );
         assert!(cpg.iterations_median <= 6.0, "{e}: {cpg:?}");
-        for s in [SolverKind::Priority, SolverKind::Qp(QpKind::Qp)] {
+        for s in [
+            SolverKind::Priority,
+            SolverKind::Qp(QpKind::Qp),
+            SolverKind::Qp(QpKind::Hqp),
+        ] {
             let r = row(&rows, e, s);
             assert!(
                 r.e_theta1_deg <= 1e-4 && r.e_theta2_deg <= 1e-4,

@@ -13,6 +13,7 @@
 
 use std::sync::Arc;
 
+use jointly::qp::QpKind;
 use jointly::solver::{
     DiffIk, DiffMethod, DiffSettings, LimitHandling, PgMode, PriorityIk, PrioritySettings, Report,
     Settings, Solver, Target,
@@ -153,7 +154,11 @@ fn solvers(model: &Arc<Model>, settings: Settings) -> Vec<(String, Box<dyn Solve
             ),
         ),
     ];
-    for kind in [SolverKind::Qp, SolverKind::QpSoft, SolverKind::Hqp] {
+    for kind in [
+        SolverKind::Qp(QpKind::Qp),
+        SolverKind::Qp(QpKind::QpSoft),
+        SolverKind::Qp(QpKind::Hqp),
+    ] {
         v.push((
             kind.to_string(),
             kind.build(Arc::clone(model), settings).unwrap(),

@@ -12,6 +12,7 @@
 use std::sync::Arc;
 
 use jointly::constraint::Linear;
+use jointly::qp::QpKind;
 use jointly::solver::{Settings, SplitMix64, Status, Target, sample_within_limits};
 use jointly::{LoadOptions, Model, SolverKind};
 use nalgebra::{DMatrix, DVector, Vector3};
@@ -342,22 +343,22 @@ fn check(model: Arc<Model>, kind: SolverKind, coupling_tolerance: f64) {
 
 #[test]
 fn qp_is_optimal_out_of_reach() {
-    check(human_arm(), SolverKind::Qp, 1e-10);
-    check(talos(), SolverKind::Qp, 1e-10);
+    check(human_arm(), SolverKind::Qp(QpKind::Qp), 1e-10);
+    check(talos(), SolverKind::Qp(QpKind::Qp), 1e-10);
 }
 
 #[test]
 fn hqp_is_optimal_out_of_reach() {
-    check(human_arm(), SolverKind::Hqp, 1e-10);
-    check(talos(), SolverKind::Hqp, 1e-10);
+    check(human_arm(), SolverKind::Qp(QpKind::Hqp), 1e-10);
+    check(talos(), SolverKind::Qp(QpKind::Hqp), 1e-10);
 }
 
 /// qp-soft holds the couplings only as a weighted task: out of reach they give way by
 /// ~1e-7 rad (its tolerance is 1e-6), and its optimum is within 1e-6 m of the hard one.
 #[test]
 fn qp_soft_is_optimal_out_of_reach() {
-    check(human_arm(), SolverKind::QpSoft, 1e-6);
-    check(talos(), SolverKind::QpSoft, 1e-6);
+    check(human_arm(), SolverKind::Qp(QpKind::QpSoft), 1e-6);
+    check(talos(), SolverKind::Qp(QpKind::QpSoft), 1e-6);
 }
 
 /// Fails today: the priority rule (core) takes the damped Gauss-Newton step of its stack
