@@ -345,7 +345,7 @@ impl Kkt {
             // The pivot (already updated by the columns before).
             let piv = self.kcc[k * p + k];
             let reference = row_norm2(sparse.rows.row(k), free) + sparse.diag;
-            if !(piv > DROP * reference) || !piv.is_finite() {
+            if !piv.is_finite() || piv <= DROP * reference {
                 self.dropped[k] = true;
                 self.dropped_rows += 1;
                 self.l_diag[k] = 1.0;
@@ -424,7 +424,8 @@ impl Kkt {
             if !piv.is_finite() {
                 return Err(KktFailure::Singular);
             }
-            if !(piv > DROP * reference) {
+            // `piv` is finite here, and so is `reference` (finite rows, finite damping).
+            if piv <= DROP * reference {
                 if dense.diag[k] > 0.0 {
                     // A soft row always has a positive pivot; anything else is rounding gone wrong.
                     return Err(KktFailure::Singular);

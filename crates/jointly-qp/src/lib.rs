@@ -30,6 +30,9 @@
 //! [`Status::Infeasible`](jointly_core::solver::Status) naming the couplings and joint
 //! bounds involved, or `Status::Failed { solver: "clarabel", reason }`.
 #![forbid(unsafe_code)]
+// Dense numerical kernels index several arrays with one loop variable (rows, columns,
+// multipliers, masks): iterator chains over four slices would read worse, not better.
+#![allow(clippy::needless_range_loop)]
 
 mod damping;
 mod engine;

@@ -240,10 +240,10 @@ impl Newton {
             if !self.escape_direction(ws, hard, k, escape, d) {
                 return false;
             }
-        } else if !(gd > 0.0) {
+        } else if gd.is_nan() || gd <= 0.0 {
             return false;
         }
-        self.into_box(lower, upper, d)
+        self.scale_into_box(lower, upper, d)
     }
 
     /// The negative-curvature direction `k` of the last eigen-decomposition, projected
@@ -281,7 +281,7 @@ impl Newton {
         }
         let norm = v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
         let gv: f64 = self.g.iter().zip(&v).map(|(g, x)| g * x).sum();
-        if !(norm > 0.0) {
+        if norm.is_nan() || norm <= 0.0 {
             self.dir = v;
             return false;
         }
@@ -298,7 +298,7 @@ impl Newton {
     }
 
     /// Scales `d` into the box; true.
-    fn into_box(&self, lower: &[f64], upper: &[f64], d: &mut [f64]) -> bool {
+    fn scale_into_box(&self, lower: &[f64], upper: &[f64], d: &mut [f64]) -> bool {
         let n = self.n;
         let mut alpha: f64 = 1.0;
         for j in 0..n {

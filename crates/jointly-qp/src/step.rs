@@ -202,7 +202,7 @@ impl QpOptions {
         if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
             return Err(bad("tolerance"));
         }
-        if !(self.almost_solved_tolerance >= 0.0) {
+        if self.almost_solved_tolerance.is_nan() || self.almost_solved_tolerance < 0.0 {
             return Err(bad("almost_solved_tolerance"));
         }
         if !(self.certificate_threshold.is_finite() && self.certificate_threshold >= 0.0) {
