@@ -34,11 +34,11 @@ fn track_all(kind: QpKind, rule: &QpSettings) {
             let run = track_with(&model, &mut solver, name, &traj, &mut || {}).unwrap();
             let metrics = run.metrics();
             let failed: Vec<(usize, &str)> = run
-                .statuses
+                .statuses()
                 .iter()
                 .enumerate()
-                .filter(|(_, s)| **s != "converged")
-                .map(|(i, s)| (i, *s))
+                .filter(|(_, s)| *s != "converged")
+                .map(|(i, s)| (i, s.as_str()))
                 .collect();
             let paths = solver.rule().paths();
             eprintln!(
