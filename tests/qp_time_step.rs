@@ -1,0 +1,122 @@
+//! Velocity bounds only when there is time (issue #11, item 4), for every QP formulation:
+//! `track` (and so `compare` and `reproduce`, which run through `runner::track`) builds
+//! the solver with the trajectory's own time step, and the QP then keeps every joint
+//! within velocity × dt per iteration; without a time step (a one-shot `solve` without
+//! `--dt`) no velocity bound applies.
+#![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
+
+use std::sync::{Arc, Mutex};
+
+use jointly::eval::experiment::{Experiment, ExperimentSpec, trajectory};
+use jointly::eval::runner::{SolverName, SolverSpec, time_step, track, track_with};
+use jointly::eval::trajectory::{Plane, Trajectory};
+use jointly::qp::QpKind;
+use jointly::solver::Settings;
+use jointly::{LoadOptions, Model, SolverConfig, SolverKind};
+
+fn harmony() -> Arc<Model> {
+    Arc::new(
+        jointly::urdf::load("harmony", &LoadOptions::default())
+            .unwrap()
+            .model,
+    )
+}
+
+/// Harmony's frontal circle (constant speed, 201 points) played `speedup` times faster.
+fn fast_circle(model: &Model, speedup: f64) -> Trajectory {
+    let mut traj = trajectory(
+        model,
+        Experiment::CircleConstant,
+        Plane::Frontal,
+        &ExperimentSpec::default(),
+    )
+    .unwrap();
+    for t in &mut traj.t {
+        *t /= speedup;
+    }
+    traj
+}
+
+/// The largest ratio, over points and variables, of a variable's move between two
+/// consecutive points to what its velocity limit allows in that point's iterations
+/// (`velocity × dt × iterations`): at most 1 when the bound holds.
+fn worst_speed_ratio(model: &Model, q: &[Vec<f64>], iterations: &[usize], dt: f64) -> f64 {
+    let limits = model.chain().limits();
+    let mut worst: f64 = 0.0;
+    for k in 1..q.len() {
+        for (i, l) in limits.iter().enumerate() {
+            let allowed = l.velocity * dt * iterations[k] as f64;
+            worst = worst.max((q[k][i] - q[k - 1][i]).abs() / allowed);
+        }
+    }
+    worst
+}
+
+#[test]
+fn track_builds_every_qp_formulation_with_the_trajectorys_time_step() {
+    let model = harmony();
+    // 1000× faster than Table I's circle (dt = 50 µs): the steps need more than velocity × dt.
+    let traj = fast_circle(&model, 1000.0);
+    let dt = time_step(&traj).unwrap();
+    let config = SolverConfig::default();
+    for kind in QpKind::ALL {
+        let inner = SolverKind::Qp(kind).spec(&config);
+        let seen: Arc<Mutex<Vec<Option<f64>>>> = Arc::default();
+        let record = Arc::clone(&seen);
+        let spec = SolverSpec::new(kind.as_str(), kind.label(), move |m, s: Settings| {
+            record.lock().unwrap().push(s.dt);
+            (inner.build)(m, s)
+        });
+        let run = track(&model, &spec, Settings::default(), &traj, &mut || {}).unwrap();
+        assert_eq!(*seen.lock().unwrap(), vec![Some(dt)], "{kind}");
+        let bounded = worst_speed_ratio(&model, &run.data.q, &run.data.iterations, dt);
+        assert!(
+            bounded <= 1.0 + 1e-9,
+            "{kind}: a joint moved {bounded}× its velocity bound"
+        );
+        // The same trajectory without a time step: nothing bounds the velocity, and the
+        // solver moves faster than the bound at some point (so the bound above was active).
+        let mut free = SolverKind::Qp(kind)
+            .build(Arc::clone(&model), Settings::default())
+            .unwrap();
+        let name = SolverName::new(kind.as_str(), kind.label());
+        let unbounded = track_with(&model, free.as_mut(), name, &traj, &mut || {}).unwrap();
+        let ratio = worst_speed_ratio(&model, &unbounded.data.q, &unbounded.data.iterations, dt);
+        eprintln!(
+            "{kind}: worst move / (velocity × dt × iterations) {bounded:.3} with the trajectory's dt = {dt} s, {ratio:.3} without"
+        );
+        assert!(
+            ratio > 1.0 + 1e-6,
+            "{kind}: without dt the fastest move is only {ratio}× the bound"
+        );
+    }
+}
+
+#[test]
+fn without_a_time_step_no_velocity_bound_applies() {
+    let model = harmony();
+    // A far target: one iteration without dt moves several joints more than 2 rad/s × 1 ms.
+    let target = jointly::solver::Target::position([0.35, -0.3, 1.0]);
+    for kind in QpKind::ALL {
+        let build = |dt: Option<f64>| {
+            SolverKind::Qp(kind)
+                .build(Arc::clone(&model), Settings::default().with_dt(dt))
+                .unwrap()
+        };
+        let mut q_free = model.home().to_vec();
+        let free = build(None).solve(&mut q_free, &target).unwrap();
+        let mut q_bounded = model.home().to_vec();
+        let bounded = build(Some(0.001)).solve(&mut q_bounded, &target).unwrap();
+        eprintln!(
+            "{kind}: {} iterations without dt, {} with dt = 1 ms ({})",
+            free.iterations, bounded.iterations, bounded.status
+        );
+        assert!(free.status.is_converged(), "{kind}: {}", free.status);
+        assert!(
+            bounded.iterations > free.iterations,
+            "{kind}: {} iterations with dt = 1 ms, {} without",
+            bounded.iterations,
+            free.iterations
+        );
+    }
+}
