@@ -17,8 +17,9 @@
 //!
 //! The rule goes second order (`newton.rs`) when the Gauss-Newton model is persistently
 //! poor (the damping has had to grow to 100 μ₀), when, from the fifth step of a solve on,
-//! the second-order model predicted the actual decrease better than Gauss-Newton (the test
-//! of NL2SOL, Dennis, Gay and Welsch 1981: a large residual, out of reach), or when
+//! the second-order model predicted the actual decrease better than Gauss-Newton and
+//! Gauss-Newton missed it by more than 10% (the test of NL2SOL, Dennis, Gay and Welsch
+//! 1981: a large residual, out of reach), or when
 //! Gauss-Newton stops at a stationary point short of the target. In tracking, where each
 //! point is close to the last and takes two or three steps, every ratio is near 1 and none
 //! of this changes a step.
@@ -124,6 +125,9 @@ const MAX_DAMPING_RATIO: f64 = 1e10;
 const MIN_DAMPING_RATIO: f64 = 1e-8;
 /// A step whose actual/predicted decrease ratio is below this is rejected.
 const REJECT: f64 = 1e-4;
+/// The NL2SOL switch needs Gauss-Newton's prediction to miss the actual decrease by more
+/// than this fraction of it.
+const GN_POOR: f64 = 0.1;
 /// μ / μ₀ at which the rule goes second order.
 const SWITCH: f64 = 100.0;
 /// Length (∞-norm, rad or m) of a step along negative curvature at μ = μ₀.
@@ -291,10 +295,17 @@ impl Damping {
         };
         // NL2SOL's test: the second-order model predicted the actual decrease better than
         // Gauss-Newton did, so the residual's curvature matters here: go second order.
+        // Only where Gauss-Newton itself predicted poorly: when both models are close to
+        // the actual decrease (a reachable target far away, each step held by the box),
+        // a tiny difference would otherwise switch, and the second-order direction scaled
+        // into a velocity box makes a quarter of the progress (UR5 with dt = 0.01 s: 100
+        // iterations without converging, where Gauss-Newton converges in 26).
+        let gn_miss = (actual - predicted_gn).abs();
         if self.may_switch
             && !self.newton
             && self.w_known
-            && (actual - predicted_second).abs() < 0.5 * (actual - predicted_gn).abs()
+            && gn_miss > GN_POOR * actual.abs()
+            && (actual - predicted_second).abs() < 0.5 * gn_miss
         {
             self.newton = true;
         }

@@ -86,7 +86,11 @@ fn targets(model: &Model, spread: f64, seed: u64) -> Vec<Target> {
 /// Every target priority converges on, the QP converges on too; with `per_target`, in at
 /// most priority's iterations + 2 each, else in at most priority's + 1 on average.
 fn compare(name: &str, model: &Arc<Model>, spread: f64, per_target: bool) {
-    let settings = Settings::default();
+    compare_with(name, model, spread, per_target, Settings::default());
+}
+
+/// [`compare`] with `settings` (a time step: velocity bounds for both solvers).
+fn compare_with(name: &str, model: &Arc<Model>, spread: f64, per_target: bool, settings: Settings) {
     let mut priority =
         PriorityIk::new(Arc::clone(model), PrioritySettings::default(), settings).unwrap();
     for kind in QpKind::ALL {
@@ -161,4 +165,16 @@ fn panda_pose() {
     let model = panda();
     compare("panda pose", &model, 0.3, true);
     compare("panda pose", &model, 1.0, false);
+}
+
+/// With a time step both solvers plan within the same velocity box (UR5: 3.15 rad/s ×
+/// 10 ms per iteration), and the QP still takes at most priority's iterations + 2. Before
+/// the NL2SOL switch asked Gauss-Newton to predict poorly first, the QP went second order
+/// on far reachable targets (both models near exact, a tiny difference) and its direction
+/// scaled into the box made a quarter of the progress: 100 iterations against 26.
+#[test]
+fn ur5_position_with_a_velocity_bound() {
+    let model = ur5(TaskKind::Position, false);
+    let settings = Settings::default().with_dt(Some(0.01));
+    compare_with("ur5 position, dt 10 ms", &model, 1.0, true, settings);
 }
