@@ -1,4 +1,4 @@
-//! The QP formulations beside `priority`, in one criterion binary (ratios within a run are
+//! The QP formulations beside `priority` and the paper's PG and CPG, in one criterion binary (ratios within a run are
 //! what to compare on a noisy machine):
 //!
 //! * `harmony_point_free/*`: one point of Harmony's frontal circle (201 points, constant
@@ -21,7 +21,10 @@ use std::sync::Arc;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use jointly_core::Model;
-use jointly_core::solver::{PriorityIk, PrioritySettings, Report, Settings, Solver, Target};
+use jointly_core::solver::{
+    DiffIk, DiffMethod, DiffSettings, PriorityIk, PrioritySettings, Report, Settings, Solver,
+    Target,
+};
 use jointly_eval::experiment::{Experiment, ExperimentSpec, trajectory};
 use jointly_eval::runner::time_step;
 use jointly_eval::trajectory::Plane;
@@ -85,6 +88,16 @@ fn solver(name: &str, model: &Arc<Model>, settings: Settings) -> Box<dyn Solver>
         ..QpSettings::default()
     };
     match name {
+        "pg" | "cpg" => {
+            let method = if name == "pg" {
+                DiffMethod::Pg
+            } else {
+                DiffMethod::Cpg
+            };
+            Box::new(
+                DiffIk::new(Arc::clone(model), method, DiffSettings::default(), settings).unwrap(),
+            )
+        }
         "priority" => Box::new(
             PriorityIk::new(Arc::clone(model), PrioritySettings::default(), settings).unwrap(),
         ),
@@ -157,7 +170,7 @@ fn harmony_points(c: &mut Criterion) {
         &model,
         Plane::Frontal,
         false,
-        &["priority", "qp", "qp-soft", "hqp"],
+        &["pg", "cpg", "priority", "qp", "qp-soft", "hqp"],
     );
     bench_points(
         c,
@@ -165,7 +178,15 @@ fn harmony_points(c: &mut Criterion) {
         &model,
         Plane::Sagittal,
         true,
-        &["priority", "qp", "qp-soft", "hqp", "qp-clarabel"],
+        &[
+            "pg",
+            "cpg",
+            "priority",
+            "qp",
+            "qp-soft",
+            "hqp",
+            "qp-clarabel",
+        ],
     );
 }
 
