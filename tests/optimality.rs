@@ -365,9 +365,10 @@ fn qp_soft_is_optimal_out_of_reach() {
 /// capped at `max_step`, with no line search or damping control and only the Gauss-Newton
 /// curvature. Out of reach the steps overshoot and oscillate at the cap (TALOS target 0:
 /// the error swings between 0.639 and 0.652 m with every step at 0.5 rad) until the stall
-/// detector stops the solve, 1e-4 to 4e-2 m above a local optimum. See the README.
+/// detector stops the solve, above a local optimum (human-arm target 2: 0.41865 m against
+/// 0.41742 m from there). See the README, "PG against QP".
 #[test]
-#[ignore = "priority has no globalisation (README, 'Out of reach')"]
+#[ignore = "priority has no globalisation (README, PG against QP: out of reach)"]
 fn priority_is_optimal_out_of_reach() {
     check(human_arm(), SolverKind::Priority, 1e-10);
     check(talos(), SolverKind::Priority, 1e-10);
