@@ -209,8 +209,9 @@ fn panda_pose_trajectory(dir: &Path) -> PathBuf {
     f
 }
 
-/// Copies a run and gives every solver CSV a last `status` column (the
-/// format `jointly track` is moving to), every 7th sample `max_iterations`.
+/// Copies a run with every solver CSV's last `status` column (added when
+/// missing) saying `max_iterations` on every 7th sample, `converged`
+/// elsewhere.
 fn with_status(from: &Path, to: &Path) {
     std::fs::create_dir_all(to).unwrap();
     for e in std::fs::read_dir(from).unwrap() {
@@ -218,12 +219,23 @@ fn with_status(from: &Path, to: &Path) {
         let name = e.file_name().to_string_lossy().to_string();
         let text = std::fs::read_to_string(e.path()).unwrap();
         let text = if name.ends_with(".csv") && name != "target.csv" {
+            // `jointly track` writes the column already: then only every
+            // 7th status changes.
+            let has = text.lines().next().is_some_and(|h| h.ends_with(",status"));
             text.lines()
                 .enumerate()
-                .map(|(i, l)| match i {
-                    0 => format!("{l},status\n"),
-                    _ if i % 7 == 0 => format!("{l},max_iterations\n"),
-                    _ => format!("{l},converged\n"),
+                .map(|(i, l)| {
+                    let row = if has && i > 0 {
+                        l.rsplit_once(',').map_or(l, |(a, _)| a)
+                    } else {
+                        l
+                    };
+                    match i {
+                        0 if has => format!("{l}\n"),
+                        0 => format!("{l},status\n"),
+                        _ if i % 7 == 0 => format!("{row},max_iterations\n"),
+                        _ => format!("{row},converged\n"),
+                    }
                 })
                 .collect()
         } else {
