@@ -10,6 +10,8 @@ use crate::solver::settings::{non_negative, positive};
 use crate::solver::sns::Stack;
 use crate::solver::workspace::Workspace;
 
+use super::step::{Bounds, ReducedStep};
+
 /// Settings of the [`Levenberg`] rule.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -19,7 +21,7 @@ pub struct LevenbergSettings {
     /// λ = `error_damping`·E + `damping` with E = ½‖e‖² the level's task
     /// error (Sugihara 2011). Default 0.1.
     pub error_damping: f64,
-    /// Constant part of λ (m², rad²). Default 1e-6.
+    /// Constant part of λ (m², rad²). Default 1e-10.
     pub damping: f64,
 }
 
@@ -28,7 +30,7 @@ impl Default for LevenbergSettings {
         Self {
             constraint_tolerance: 1e-10,
             error_damping: 0.1,
-            damping: 1e-6,
+            damping: 1e-10,
         }
     }
 }
@@ -45,20 +47,25 @@ impl LevenbergSettings {
     }
 }
 
-/// Levenberg-Marquardt with the couplings first, as in `priority`:
+/// Levenberg-Marquardt on the tasks with the couplings held to first
+/// order, λ = `error_damping`·½‖e‖² + `damping` (Gauss-Newton near the
+/// solution, gradient-like far away):
 ///
-/// * couplings: dθ₁ = C⁺(−c) (Cholesky of CCᵀ);
-/// * each task level in the null space of the levels above:
-///   dθ += Ĵᵀ(ĴĴᵀ + λI)⁻¹(e − J dθ) with λ = `error_damping`·½‖e‖² +
-///   `damping` (Gauss-Newton near the solution, gradient-like far away).
-///
-/// The null-space rows come from the same prioritised stack as `priority`
-/// (without saturation: the loop clamps into the limits).
+/// * one task level (the usual case): damped least squares in the
+///   independent joints, the dependent ones following the linearised
+///   couplings (`step.rs`: one p × p elimination and an r × r or
+///   (n − p) × (n − p) Cholesky);
+/// * several levels, or a dependent block the couplings cannot move: the
+///   prioritised stack of `priority` — couplings dθ₁ = C⁺(−c), then each
+///   level in the null space of the levels above,
+///   dθ += Ĵᵀ(ĴĴᵀ + λI)⁻¹(e − J dθ) (without saturation: the loop clamps
+///   into the limits).
 #[derive(Debug, Clone)]
 pub struct Levenberg {
     settings: LevenbergSettings,
     stack: Stack,
     rhs: Vec<f64>,
+    reduced: ReducedStep,
 }
 
 impl Levenberg {
@@ -68,8 +75,10 @@ impl Levenberg {
     /// Invalid settings.
     pub fn new(model: &Model, settings: LevenbergSettings) -> Result<Self, ModelError> {
         settings.validate()?;
+        let rows: usize = model.tasks().iter().map(|t| t.max_rows(model.chain())).sum();
         Ok(Self {
             settings,
+            reduced: ReducedStep::new(model, rows),
             stack: Stack::new(model),
             rhs: vec![0.0; model.constraints().len()],
         })
@@ -78,6 +87,11 @@ impl Levenberg {
     /// The settings.
     pub fn settings(&self) -> &LevenbergSettings {
         &self.settings
+    }
+
+    /// λ for a level with error `e`.
+    fn lambda(&self, e: &[f64]) -> f64 {
+        self.settings.error_damping * 0.5 * dot(e, e) + self.settings.damping
     }
 }
 
@@ -97,6 +111,21 @@ impl StepRule for Levenberg {
         _q: &[f64],
         dtheta: &mut [f64],
     ) -> Result<(), Status> {
+        if ws.levels() == 1 {
+            let (rows, e) = ws.level(0);
+            let lambda = self.lambda(e);
+            let c = ws.constraint_rows();
+            let bounds = Bounds {
+                lo: &ws.lower,
+                hi: &ws.upper,
+            };
+            if self
+                .reduced
+                .compute(rows, e, c, &ws.residuals, lambda, bounds, dtheta)
+            {
+                return Ok(());
+            }
+        }
         self.stack.reset();
         dtheta.fill(0.0);
         if !self.rhs.is_empty() {
@@ -121,8 +150,7 @@ impl StepRule for Levenberg {
                 self.stack.last_level();
             }
             let (rows, e) = ws.level(k);
-            let energy = 0.5 * dot(e, e);
-            let lambda = self.settings.error_damping * energy + self.settings.damping;
+            let lambda = self.lambda(e);
             let mode = Pinv::Fixed {
                 damping: lambda.sqrt(),
             };

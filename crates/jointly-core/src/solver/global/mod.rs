@@ -23,6 +23,8 @@
 mod batch;
 mod levenberg;
 mod sampling;
+mod step;
+mod table;
 
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -32,12 +34,13 @@ pub use batch::{Seeds, solve_sequential};
 pub use batch::{solve_batch, solve_batch_on_threads};
 pub use levenberg::{Levenberg, LevenbergSettings};
 pub use sampling::{mid_range, random_reachable_targets, sample_within_limits};
+pub use table::{Neighbours, PostureTable};
 
-use super::Solver;
-use super::driver::IkSolver;
-use super::report::{Report, Status};
+use super::driver::StepRule;
+use super::report::Status;
 use super::settings::Settings;
 use super::target::Target;
+use super::workspace::Workspace;
 use crate::constraint::Projector;
 use crate::error::{ModelError, SolveError, check_input};
 use crate::model::Model;
@@ -70,8 +73,15 @@ pub struct GlobalSettings {
     /// Iteration cap of one attempt (from the seed or one restart).
     /// Default 30.
     pub attempt_iterations: usize,
-    /// Iterations without progress that end an attempt. Default 4.
+    /// Iterations without progress that end an attempt. Default 3.
     pub restart_stall_iterations: usize,
+    /// Relative improvement of an attempt's best error that counts as
+    /// progress (the error: the task errors over their tolerances, plus
+    /// the largest coupling residual over the orientation tolerance).
+    /// Default 0.1: an attempt that gains less than 10% in
+    /// `restart_stall_iterations` iterations is given up for the next
+    /// seed.
+    pub min_progress: f64,
     /// Restarts before giving up (besides the budget). Default 100 000.
     pub max_restarts: usize,
     /// Time or iteration budget per target.
@@ -79,6 +89,11 @@ pub struct GlobalSettings {
     /// RNG seed of the restarts. Batch target `i` uses the stream
     /// `stream_seed(rng_seed, i)`. Default 0.
     pub rng_seed: u64,
+    /// Postures in the table of reachable postures the restarts start
+    /// from ([`PostureTable`]); 0: random restarts only. Default 16 384.
+    pub table_size: usize,
+    /// Nearest table postures tried before random restarts. Default 16.
+    pub table_neighbours: usize,
 }
 
 impl Default for GlobalSettings {
@@ -86,10 +101,13 @@ impl Default for GlobalSettings {
         Self {
             levenberg: LevenbergSettings::default(),
             attempt_iterations: 30,
-            restart_stall_iterations: 4,
+            restart_stall_iterations: 3,
+            min_progress: 0.1,
             max_restarts: 100_000,
             budget: Budget::default(),
             rng_seed: 0,
+            table_size: 16_384,
+            table_neighbours: 16,
         }
     }
 }
@@ -106,6 +124,13 @@ impl GlobalSettings {
                 field: "attempt_iterations",
                 value: 0.0,
                 expected: "at least 1",
+            });
+        }
+        if !(0.0..1.0).contains(&self.min_progress) {
+            return Err(ModelError::InvalidSetting {
+                field: "min_progress",
+                value: self.min_progress,
+                expected: "a number in [0, 1)",
             });
         }
         if self.restart_stall_iterations == 0 {
@@ -175,19 +200,53 @@ pub struct GlobalSolver {
     /// The model, borrowed per solve (cloning the Arc per solve would write
     /// its shared reference count from every thread).
     model: Arc<Model>,
-    inner: IkSolver<Levenberg>,
+    rule: Levenberg,
+    ws: Workspace,
     global: GlobalSettings,
     settings: Settings,
     projector: Projector,
-    attempt: Report,
     q: Vec<f64>,
+    dq: Vec<f64>,
     best_q: Vec<f64>,
+    q_min: Vec<f64>,
+    q_max: Vec<f64>,
+    table: Option<Arc<PostureTable>>,
+    /// The nearest table posture of the target, and the next ones.
+    first: Neighbours,
+    more: Neighbours,
+    /// The key of the last seed (`seed_q`), reused while the seed repeats
+    /// (a batch from one seed).
+    seed_key: Vec<f64>,
+    seed_q: Vec<f64>,
 }
+
+/// Seed of the posture table (the same table for every RNG seed).
+const TABLE_SEED: u64 = 0x7ab1e;
+
+/// What ends the search besides success: a deadline or an iteration count.
+#[derive(Debug, Clone, Copy)]
+enum Clock {
+    Time(Instant),
+    Iterations(usize),
+}
+
+/// How an attempt ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Outcome {
+    Converged,
+    /// Stalled, stuck or at its iteration cap: restart.
+    Restart,
+    /// The budget ran out.
+    OutOfBudget,
+}
+
+/// A step whose ∞-norm is below this (rad or m) does not move.
+const STILL: f64 = 1e-14;
 
 impl GlobalSolver {
     /// A solver for `model` (allocates its buffers once). `settings` gives
-    /// the tolerances; its iteration caps are replaced by the attempt caps
-    /// of `global`.
+    /// the tolerances and the step cap; the iteration caps come from
+    /// `global`.
     ///
     /// # Errors
     /// Invalid settings.
@@ -197,18 +256,28 @@ impl GlobalSolver {
         settings: Settings,
     ) -> Result<Self, ModelError> {
         global.validate()?;
+        settings.validate()?;
         let model = model.into();
         let n = model.dof();
         let rule = Levenberg::new(&model, global.levenberg)?;
-        let attempt = settings
-            .with_max_iterations(global.attempt_iterations)
-            .with_stall_iterations(global.restart_stall_iterations);
+        let limits = model.chain().limits();
+        let samples = global.table_size;
+        let table = (samples > 0).then(|| PostureTable::shared(&model, samples, TABLE_SEED));
+        let dim = table.as_ref().map_or(0, |t| t.key_dim());
         Ok(Self {
+            first: Neighbours::new(1, dim),
+            more: Neighbours::new(global.table_neighbours, dim),
+            seed_key: vec![0.0; dim],
+            seed_q: vec![f64::NAN; n],
+            table,
             projector: Projector::new(model.chain(), model.constraints()),
-            attempt: Report::for_model(&model),
+            ws: Workspace::new(&model),
             q: vec![0.0; n],
+            dq: vec![0.0; n],
             best_q: vec![0.0; n],
-            inner: IkSolver::with_rule(Arc::clone(&model), rule, attempt)?,
+            q_min: limits.iter().map(|l| l.lower).collect(),
+            q_max: limits.iter().map(|l| l.upper).collect(),
+            rule,
             model,
             global,
             settings,
@@ -217,7 +286,7 @@ impl GlobalSolver {
 
     /// The model.
     pub fn model(&self) -> &Model {
-        self.inner.model()
+        &self.model
     }
 
     /// The loop settings (tolerances).
@@ -248,71 +317,78 @@ impl GlobalSolver {
         let n = self.q.len();
         check_input("seed", seed, n)?;
         target.check(&self.model)?;
-        let model = &*self.model;
-        let limits = model.chain().limits();
+        let mut clock = match self.global.budget {
+            Budget::Time(us) => Clock::Time(start + Duration::from_micros(us)),
+            Budget::Iterations(total) => Clock::Iterations(total),
+        };
         let mut rng = SplitMix64::new(rng_seed);
-        for ((q, s), l) in self.q.iter_mut().zip(seed).zip(limits) {
+        for ((q, s), l) in self.q.iter_mut().zip(seed).zip(self.model.chain().limits()) {
             *q = l.clamp(*s);
         }
-        let base = self
-            .settings
-            .with_max_iterations(self.global.attempt_iterations)
-            .with_stall_iterations(self.global.restart_stall_iterations);
-        let s = &self.settings;
-        let tol_c = self.global.levenberg.constraint_tolerance;
-        let mut best = f64::INFINITY;
+        let mut best = (f64::INFINITY, f64::INFINITY);
         let mut iterations = 0;
         let mut restarts = 0;
-        let mut success = false;
-        loop {
-            let attempt = match self.global.budget {
-                Budget::Time(budget) => {
-                    let used = u64::try_from(start.elapsed().as_micros()).unwrap_or(u64::MAX);
-                    base.with_deadline_us(Some(budget.saturating_sub(used)))
+        // Where the attempts start: the seed when it is closer to the
+        // target in task space than the nearest table posture (a good
+        // seed, e.g. the last solution of a trajectory), then the nearest
+        // table postures in order, then the seed when it was not first,
+        // then random postures.
+        let mut seed_tried = true;
+        let mut next_table = 0;
+        let mut more_found = false;
+        if let Some(t) = &self.table {
+            t.set_target(&self.model, target, &mut self.first);
+            t.nearest(&mut self.first);
+            if let Some(near) = t.neighbour(&self.first, 0) {
+                if self.seed_q != self.q {
+                    self.model.chain().update(&mut self.ws.state, &self.q)?;
+                    t.posture_key(&self.model, &self.ws.state, &mut self.seed_key);
+                    self.seed_q.copy_from_slice(&self.q);
                 }
-                Budget::Iterations(total) => base
-                    .with_max_iterations(
-                        self.global
-                            .attempt_iterations
-                            .min(total.saturating_sub(iterations)),
-                    )
-                    .with_deadline_us(None),
-            };
-            // The settings were validated when the solver was built and
-            // only the caps change here.
-            let _ = self.inner.set_settings(attempt);
-            self.inner
-                .solve_into(&mut self.q, target, &mut self.attempt)?;
-            iterations += self.attempt.iterations;
-            if self.attempt.status.is_converged() {
-                success = true;
-                break;
+                let seed_d = t.distance2(&self.seed_key, &self.first);
+                if self.first.distance2(0) < seed_d {
+                    self.q.copy_from_slice(near);
+                    seed_tried = false;
+                    next_table = 1;
+                }
             }
-            let merit = self.attempt.position_error / s.task_tolerance
-                + self.attempt.orientation_error / s.orientation_tolerance
-                + self.attempt.constraint_errors.max_abs() / tol_c;
-            if merit < best {
-                best = merit;
-                self.best_q.copy_from_slice(&self.q);
-            }
-            let out_of_budget = match self.global.budget {
-                Budget::Time(budget) => start.elapsed().as_micros() >= u128::from(budget),
-                Budget::Iterations(total) => iterations >= total,
-            };
-            if restarts >= self.global.max_restarts || out_of_budget {
-                self.q.copy_from_slice(&self.best_q);
-                break;
+        }
+        let success = loop {
+            let outcome = self.attempt(target, &mut clock, &mut iterations, &mut best)?;
+            match outcome {
+                Outcome::Converged => break true,
+                Outcome::OutOfBudget => break false,
+                Outcome::Restart if restarts >= self.global.max_restarts => break false,
+                Outcome::Restart => {}
             }
             restarts += 1;
-            sample_within_limits(limits, &mut rng, &mut self.q);
+            if let Some(t) = &self.table {
+                if !more_found {
+                    more_found = true;
+                    t.set_target(&self.model, target, &mut self.more);
+                    t.nearest(&mut self.more);
+                }
+                if let Some(p) = t.neighbour(&self.more, next_table) {
+                    self.q.copy_from_slice(p);
+                    next_table += 1;
+                    continue;
+                }
+            }
+            if !seed_tried {
+                seed_tried = true;
+                for ((q, s), l) in self.q.iter_mut().zip(seed).zip(self.model.chain().limits()) {
+                    *q = l.clamp(*s);
+                }
+                continue;
+            }
+            let model = &*self.model;
+            sample_within_limits(model.chain().limits(), &mut rng, &mut self.q);
             sampling::project_within_limits(model, &mut self.projector, &mut self.q);
-        }
+        };
         if !success {
-            // errors at the best attempt's answer (one FK)
-            let ws = self.inner.evaluate_errors(&self.q, target)?;
-            self.attempt.position_error = ws.position_error;
-            self.attempt.orientation_error = ws.orientation_error;
-            self.attempt.constraint_errors.set(&ws.residuals);
+            // The best iterate over every attempt, and its errors (one FK).
+            self.q.copy_from_slice(&self.best_q);
+            self.ws.evaluate_errors(&self.model, &self.q, target)?;
         }
         if report.q.len() != n {
             report.q = vec![0.0; n];
@@ -326,11 +402,86 @@ impl GlobalSolver {
         report.success = success;
         report.iterations = iterations;
         report.restarts = restarts;
-        report.position_error = self.attempt.position_error;
-        report.orientation_error = self.attempt.orientation_error;
-        report.constraint_error = self.attempt.constraint_errors.max_abs();
+        report.position_error = self.ws.position_error;
+        report.orientation_error = self.ws.orientation_error;
+        report.constraint_error = self.ws.max_residual();
         report.time = start.elapsed();
         Ok(())
+    }
+
+    /// One Levenberg-Marquardt attempt from `self.q`: evaluate, converged?,
+    /// track the best iterate (lexicographic: couplings beyond their
+    /// tolerance, then the tasks), stalled?, budget?, step, clamp.
+    fn attempt(
+        &mut self,
+        target: &Target,
+        clock: &mut Clock,
+        iterations: &mut usize,
+        best: &mut (f64, f64),
+    ) -> Result<Outcome, SolveError> {
+        let model = &*self.model;
+        let s = &self.settings;
+        let tol_c = self.global.levenberg.constraint_tolerance;
+        let jacobian = !model.constraints().is_empty();
+        let mut attempt_best = f64::INFINITY;
+        let mut stalled = 0;
+        let mut steps = 0;
+        loop {
+            self.ws
+                .evaluate_with(model, &self.q, target, true, jacobian)?;
+            let c = self.ws.max_residual();
+            let mut task = 0.0;
+            let mut within = c < tol_c;
+            for e in &self.ws.link_errors {
+                within &= e.position < s.task_tolerance && e.orientation < s.orientation_tolerance;
+                task += e.position / s.task_tolerance + e.orientation / s.orientation_tolerance;
+            }
+            if within {
+                return Ok(Outcome::Converged);
+            }
+            let excess = if c < tol_c { 0.0 } else { c / tol_c };
+            if excess < best.0 || (excess == best.0 && task < best.1) {
+                *best = (excess, task);
+                self.best_q.copy_from_slice(&self.q);
+            }
+            // Progress of this attempt: the couplings count like an angle.
+            let merit = task + c / s.orientation_tolerance;
+            if merit < attempt_best * (1.0 - self.global.min_progress) {
+                stalled = 0;
+            } else {
+                stalled += 1;
+            }
+            attempt_best = attempt_best.min(merit);
+            if steps >= self.global.attempt_iterations
+                || stalled >= self.global.restart_stall_iterations
+            {
+                return Ok(Outcome::Restart);
+            }
+            match clock {
+                Clock::Iterations(0) => return Ok(Outcome::OutOfBudget),
+                Clock::Iterations(left) => *left -= 1,
+                Clock::Time(deadline) => {
+                    if Instant::now() >= *deadline {
+                        return Ok(Outcome::OutOfBudget);
+                    }
+                }
+            }
+            if s.respect_limits {
+                let rows = self.q.iter().zip(self.q_min.iter().zip(&self.q_max));
+                let bounds = self.ws.lower.iter_mut().zip(self.ws.upper.iter_mut());
+                for ((q, (lo, hi)), (l, u)) in rows.zip(bounds) {
+                    *l = lo - q;
+                    *u = hi - q;
+                }
+            }
+            // The rule never fails (`Levenberg::compute` returns Ok).
+            let _ = self.rule.compute(model, &self.ws, &self.q, &mut self.dq);
+            *iterations += 1;
+            steps += 1;
+            if apply_step(&mut self.q, &self.dq, &self.q_min, &self.q_max, s) <= STILL {
+                return Ok(Outcome::Restart);
+            }
+        }
     }
 
     /// [`GlobalSolver::solve_into`] returning a new report.
@@ -347,4 +498,30 @@ impl GlobalSolver {
         self.solve_into(seed, target, rng_seed, &mut report)?;
         Ok(report)
     }
+}
+
+/// q += dθ scaled to `max_step` (∞-norm) and clamped into the limits (when
+/// respected); returns the ∞-norm of the change (0 for a non-finite step,
+/// which is not taken).
+fn apply_step(q: &mut [f64], dq: &[f64], q_min: &[f64], q_max: &[f64], s: &Settings) -> f64 {
+    let norm = dq.iter().fold(0.0_f64, |m, d| m.max(d.abs()));
+    if !norm.is_finite() {
+        return 0.0;
+    }
+    let scale = if norm > s.max_step {
+        s.max_step / norm
+    } else {
+        1.0
+    };
+    let mut moved = 0.0_f64;
+    for ((q, d), (lo, hi)) in q.iter_mut().zip(dq).zip(q_min.iter().zip(q_max)) {
+        let before = *q;
+        let mut v = before + scale * d;
+        if s.respect_limits {
+            v = v.max(*lo).min(*hi);
+        }
+        *q = v;
+        moved = moved.max((v - before).abs());
+    }
+    moved
 }

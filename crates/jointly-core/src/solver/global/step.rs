@@ -1,0 +1,417 @@
+//! The Levenberg-Marquardt step of the global solver in the coordinates of
+//! the independent joints.
+//!
+//! Every constraint names one dependent joint (validated distinct), so the
+//! linearised couplings `C dθ = −c` split into the dependent block `C_d`
+//! (p × p) and the independent columns `C_i`:
+//! `dθ_d = −C_d⁻¹ (c + C_i dθ_i)`. Substituted into the task rows
+//! `A dθ = e`, the task becomes `B dθ_i = r` with `B = A_i − A_d C_d⁻¹ C_i`
+//! and `r = e + A_d C_d⁻¹ c`, solved by damped least squares over the
+//! n − p independent joints only:
+//!
+//! * `m ≤ n − p` rows: `dθ_i = Bᵀ (BBᵀ + λI)⁻¹ r` (an m × m Cholesky);
+//! * more rows than joints: `dθ_i = (BᵀB + λI)⁻¹ Bᵀ r`.
+//!
+//! So a coupled robot costs one p × p elimination and a small reduced
+//! problem per iteration, where the prioritised stack orthonormalised the
+//! coupling rows and deflated every task row against them. The step holds
+//! the linearised couplings exactly (the couplings converge with the task).
+//! When `C_d` is singular (a dependent joint the couplings cannot move), the
+//! caller falls back to the prioritised stack.
+
+use nalgebra::{SMatrix, SVector};
+
+use crate::model::Model;
+use crate::solver::linalg::{Rows, cholesky_apply, cholesky_factor};
+
+/// Relative pivot below which the dependent block counts as singular.
+const PIVOT_TOL: f64 = 1e-12;
+/// Times a step is solved again with more joints locked at their bounds.
+pub(crate) const LOCK_ROUNDS: usize = 1;
+
+/// The box of the step (`lo ≤ dθ ≤ hi`, from the joint limits: a joint at
+/// its lower limit has `lo ≥ 0`), for locking joints at their bounds.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Bounds<'a> {
+    /// Lower bound of each joint's step (−∞ where unlimited).
+    pub lo: &'a [f64],
+    /// Upper bound of each joint's step (+∞ where unlimited).
+    pub hi: &'a [f64],
+}
+
+/// Buffers of the reduced step, built once per model.
+#[derive(Debug, Clone)]
+pub(crate) struct ReducedStep {
+    p: usize,
+    k: usize,
+    /// The dependent variable of each constraint.
+    dep: Vec<usize>,
+    /// The other variables, ascending.
+    ind: Vec<usize>,
+    /// `[C_d | C_i | c]`, p × (p + k + 1), row-major; after elimination
+    /// the last k + 1 columns of rows hold `X = C_d⁻¹ [C_i | c]`.
+    aug: Vec<f64>,
+    /// `X`, p × (k + 1).
+    x: Vec<f64>,
+    /// The reduced task rows B, row-major (rows × k).
+    b: Vec<f64>,
+    /// The reduced error r.
+    r: Vec<f64>,
+    /// Gram matrix (s × s, s = min(rows, k)) and its right-hand side.
+    gram: Vec<f64>,
+    rhs: Vec<f64>,
+    /// The step in the independent joints.
+    step: Vec<f64>,
+    /// Independent joints locked at a bound in this step.
+    locked: Vec<bool>,
+}
+
+impl ReducedStep {
+    /// Buffers for `model` with up to `max_rows` task rows.
+    pub(crate) fn new(model: &Model, max_rows: usize) -> Self {
+        let n = model.dof();
+        let dep: Vec<usize> = model.constraints().iter().map(|c| c.dependent()).collect();
+        let ind: Vec<usize> = (0..n).filter(|j| !dep.contains(j)).collect();
+        let p = dep.len();
+        let k = ind.len();
+        let s = max_rows.max(k).max(1);
+        Self {
+            p,
+            k,
+            aug: vec![0.0; p * (p + k + 1)],
+            x: vec![0.0; p * (k + 1)],
+            b: vec![0.0; max_rows * k],
+            r: vec![0.0; max_rows],
+            gram: vec![0.0; s * s],
+            rhs: vec![0.0; s],
+            step: vec![0.0; k],
+            locked: vec![false; k],
+            dep,
+            ind,
+        }
+    }
+
+    /// Writes the step for task rows `a` with error `e`, coupling rows `c`
+    /// with residuals `res`, and damping `lambda` into `dq`. An independent
+    /// joint at a bound of its step's box that the step would push
+    /// further out is locked (its column removed) and the rest solved again,
+    /// so the other joints make up for it instead of the clamp cutting the
+    /// step (at most [`LOCK_ROUNDS`] times). False when the dependent block
+    /// is singular or the reduced system is not positive definite (`dq` is
+    /// then unspecified).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn compute(
+        &mut self,
+        a: Rows<'_>,
+        e: &[f64],
+        c: Rows<'_>,
+        res: &[f64],
+        lambda: f64,
+        bounds: Bounds<'_>,
+        dq: &mut [f64],
+    ) -> bool {
+        let (p, k) = (self.p, self.k);
+        let m = a.rows();
+        if m > self.r.len() || e.len() < m {
+            return false;
+        }
+        // p == 0: B = A and r = e, copied only when a joint gets locked.
+        let mut own = p > 0;
+        if own {
+            if c.rows() != p || res.len() < p || !self.eliminate(c, res) {
+                return false;
+            }
+            self.reduce(a, e);
+        }
+        self.locked.fill(false);
+        let lock_rounds = LOCK_ROUNDS;
+        for round in 0..=lock_rounds {
+            let (b, r) = if own {
+                (&self.b[..m * k], &self.r[..m])
+            } else {
+                (a.as_slice(), &e[..m])
+            };
+            if !damped_solve(b, r, m, k, lambda, &mut self.gram, &mut self.rhs, &mut self.step) {
+                return false;
+            }
+            if round == lock_rounds {
+                break;
+            }
+            let mut locked_now = false;
+            for (i, &j) in self.ind.iter().enumerate() {
+                let x = self.step[i];
+                let out = (x < 0.0 && bounds.lo[j] >= 0.0) || (x > 0.0 && bounds.hi[j] <= 0.0);
+                if out && !self.locked[i] {
+                    self.locked[i] = true;
+                    locked_now = true;
+                }
+            }
+            if !locked_now {
+                break;
+            }
+            if !own {
+                for row in 0..m {
+                    self.b[row * k..(row + 1) * k].copy_from_slice(a.row(row));
+                }
+                self.r[..m].copy_from_slice(&e[..m]);
+                own = true;
+            }
+            for row in self.b[..m * k].chunks_exact_mut(k) {
+                for (v, l) in row.iter_mut().zip(&self.locked) {
+                    if *l {
+                        *v = 0.0;
+                    }
+                }
+            }
+        }
+        for (&j, s) in self.ind.iter().zip(&self.step) {
+            dq[j] = *s;
+        }
+        let w = k + 1;
+        for (jd, &d) in self.dep.iter().enumerate() {
+            let xr = &self.x[jd * w..(jd + 1) * w];
+            let mut v = -xr[k];
+            for (xv, s) in xr.iter().zip(&self.step) {
+                v -= xv * s;
+            }
+            dq[d] = v;
+        }
+        true
+    }
+
+    /// B = A_i − A_d X_i and r = e + A_d X_c (after [`Self::eliminate`]).
+    fn reduce(&mut self, a: Rows<'_>, e: &[f64]) {
+        let k = self.k;
+        let w = k + 1;
+        for row in 0..a.rows() {
+            let ar = a.row(row);
+            let br = &mut self.b[row * k..(row + 1) * k];
+            for (bv, &j) in br.iter_mut().zip(&self.ind) {
+                *bv = ar[j];
+            }
+            let mut rv = e[row];
+            for (jd, &d) in self.dep.iter().enumerate() {
+                let f = ar[d];
+                if f == 0.0 {
+                    continue;
+                }
+                let xr = &self.x[jd * w..(jd + 1) * w];
+                for (bv, xv) in br.iter_mut().zip(xr) {
+                    *bv -= f * xv;
+                }
+                rv += f * xr[k];
+            }
+            self.r[row] = rv;
+        }
+    }
+
+    /// `X = C_d⁻¹ [C_i | c]` by Gaussian elimination with partial pivoting.
+    fn eliminate(&mut self, c: Rows<'_>, res: &[f64]) -> bool {
+        let (p, k) = (self.p, self.k);
+        let wa = p + k + 1;
+        let mut scale = 0.0_f64;
+        for i in 0..p {
+            let cr = c.row(i);
+            let out = &mut self.aug[i * wa..(i + 1) * wa];
+            for (o, &d) in out.iter_mut().zip(&self.dep) {
+                *o = cr[d];
+                scale = scale.max(o.abs());
+            }
+            for (o, &j) in out[p..].iter_mut().zip(&self.ind) {
+                *o = cr[j];
+            }
+            out[p + k] = res[i];
+        }
+        if !(scale > 0.0 && scale.is_finite()) {
+            return false;
+        }
+        let tiny = PIVOT_TOL * scale;
+        for col in 0..p {
+            let mut piv = col;
+            let mut best = self.aug[col * wa + col].abs();
+            for i in col + 1..p {
+                let v = self.aug[i * wa + col].abs();
+                if v > best {
+                    best = v;
+                    piv = i;
+                }
+            }
+            if !(best > tiny) {
+                return false;
+            }
+            if piv != col {
+                for j in col..wa {
+                    self.aug.swap(col * wa + j, piv * wa + j);
+                }
+            }
+            let d = self.aug[col * wa + col];
+            for i in col + 1..p {
+                let f = self.aug[i * wa + col] / d;
+                if f != 0.0 {
+                    let (top, bottom) = self.aug.split_at_mut(i * wa);
+                    let src = &top[col * wa + col..col * wa + wa];
+                    for (t, s) in bottom[col..wa].iter_mut().zip(src) {
+                        *t -= f * s;
+                    }
+                }
+            }
+        }
+        // Back substitution, one row of X (k + 1 entries) at a time.
+        let w = k + 1;
+        for i in (0..p).rev() {
+            let d = self.aug[i * wa + i];
+            let (x_top, x_rest) = self.x.split_at_mut((i + 1) * w);
+            let xi = &mut x_top[i * w..];
+            xi.copy_from_slice(&self.aug[i * wa + p..(i + 1) * wa]);
+            for j in i + 1..p {
+                let u = self.aug[i * wa + j];
+                if u != 0.0 {
+                    let xj = &x_rest[(j - i - 1) * w..(j - i) * w];
+                    for (a, b) in xi.iter_mut().zip(xj) {
+                        *a -= u * b;
+                    }
+                }
+            }
+            for a in xi.iter_mut() {
+                *a /= d;
+            }
+        }
+        self.x.iter().all(|v| v.is_finite())
+    }
+}
+
+/// Damped least squares `min ‖B x − r‖² + λ‖x‖²` for the row-major m × k
+/// `b`, through the smaller Gram matrix (its lower triangle). False when
+/// not positive definite.
+#[allow(clippy::too_many_arguments)]
+fn damped_solve(
+    b: &[f64],
+    r: &[f64],
+    m: usize,
+    k: usize,
+    lambda: f64,
+    gram: &mut [f64],
+    rhs: &mut [f64],
+    x: &mut [f64],
+) -> bool {
+    let x = &mut x[..k];
+    if m == 0 || k == 0 {
+        x.fill(0.0);
+        return true;
+    }
+    if let Some(ok) = dispatch_fixed(b, r, m, k, lambda, x) {
+        return ok;
+    }
+    let row = |i: usize| &b[i * k..(i + 1) * k];
+    if m <= k {
+        // (BBᵀ + λI) w = r, x = Bᵀ w.
+        let s = m;
+        for i in 0..s {
+            for j in 0..=i {
+                let v = dot(row(i), row(j));
+                gram[i * s + j] = v;
+            }
+        }
+        if !factor_lower(gram, s, lambda) {
+            return false;
+        }
+        let w = &mut rhs[..s];
+        w.copy_from_slice(&r[..s]);
+        cholesky_apply(&gram[..s * s], w, s);
+        x.fill(0.0);
+        for (i, wi) in w.iter().enumerate() {
+            for (xv, bv) in x.iter_mut().zip(row(i)) {
+                *xv += bv * wi;
+            }
+        }
+    } else {
+        // (BᵀB + λI) x = Bᵀ r.
+        let s = k;
+        gram[..s * s].fill(0.0);
+        let h = &mut rhs[..s];
+        h.fill(0.0);
+        for i in 0..m {
+            let bi = row(i);
+            let ri = r[i];
+            for a in 0..s {
+                let ba = bi[a];
+                if ba == 0.0 {
+                    continue;
+                }
+                h[a] += ba * ri;
+                for (g, bb) in gram[a * s..a * s + a + 1].iter_mut().zip(bi) {
+                    *g += ba * bb;
+                }
+            }
+        }
+        if !factor_lower(gram, s, lambda) {
+            return false;
+        }
+        cholesky_apply(&gram[..s * s], h, s);
+        x.copy_from_slice(h);
+    }
+    x.iter().all(|v| v.is_finite())
+}
+
+/// `x = Bᵀ (BBᵀ + λI)⁻¹ r` (M ≤ K) or `x = (BᵀB + λI)⁻¹ Bᵀ r` (M > K)
+/// for the row-major M × K `b`, in nalgebra's fixed-size types (no heap,
+/// loops unrolled). False when not positive definite.
+fn fixed_solve<const M: usize, const K: usize>(b: &[f64], r: &[f64], lambda: f64, x: &mut [f64]) -> bool {
+    let a = SMatrix::<f64, M, K>::from_row_slice(&b[..M * K]);
+    let r = SVector::<f64, M>::from_column_slice(&r[..M]);
+    let out = if M <= K {
+        let mut g = a * a.transpose();
+        for i in 0..M {
+            g[(i, i)] += lambda;
+        }
+        let Some(ch) = g.cholesky() else {
+            return false;
+        };
+        a.transpose() * ch.solve(&r)
+    } else {
+        let mut g = a.transpose() * a;
+        for i in 0..K {
+            g[(i, i)] += lambda;
+        }
+        let Some(ch) = g.cholesky() else {
+            return false;
+        };
+        ch.solve(&(a.transpose() * r))
+    };
+    x[..K].copy_from_slice(out.as_slice());
+    out.iter().all(|v| v.is_finite())
+}
+
+/// [`fixed_solve`] for the sizes of the usual tasks (3 or 6 rows) and
+/// chains (up to 10 independent joints); `None` for other sizes.
+fn dispatch_fixed(b: &[f64], r: &[f64], m: usize, k: usize, lambda: f64, x: &mut [f64]) -> Option<bool> {
+    macro_rules! sizes {
+        ($m:literal: $($k:literal),*) => {
+            match k {
+                $($k => Some(fixed_solve::<$m, $k>(b, r, lambda, x)),)*
+                _ => None,
+            }
+        };
+    }
+    match m {
+        6 => sizes!(6: 1, 2, 3, 4, 5, 6, 7, 8, 9, 10),
+        3 => sizes!(3: 1, 2, 3, 4, 5, 6, 7, 8, 9, 10),
+        _ => None,
+    }
+}
+
+/// Adds `lambda` to the diagonal of the s × s matrix whose lower triangle
+/// is filled and factors it in place (Cholesky, lower triangle). False
+/// when not positive definite (λ = 0 on a rank-deficient B): the caller
+/// then falls back to the eigen-decomposed stack.
+fn factor_lower(gram: &mut [f64], s: usize, lambda: f64) -> bool {
+    for i in 0..s {
+        gram[i * s + i] += lambda;
+    }
+    cholesky_factor(&mut gram[..s * s], s)
+}
+
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
