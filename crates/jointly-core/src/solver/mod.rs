@@ -27,8 +27,8 @@ pub use diff::{DiffIk, DiffMethod, DiffSettings, Differential, PgMode};
 pub use driver::{IkSolver, StepRule};
 pub use global::{
     Budget, GlobalReport, GlobalSettings, GlobalSolver, Levenberg, LevenbergSettings, Neighbours,
-    PostureTable, Seeds, SplitMix64, mid_range, random_reachable_targets, sample_within_limits, solve_sequential,
-    stream_seed,
+    PostureTable, Seeds, SplitMix64, mid_range, random_reachable_targets, sample_within_limits,
+    solve_sequential, stream_seed,
 };
 #[cfg(feature = "parallel")]
 pub use global::{solve_batch, solve_batch_on_threads};

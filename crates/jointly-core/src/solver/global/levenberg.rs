@@ -75,7 +75,11 @@ impl Levenberg {
     /// Invalid settings.
     pub fn new(model: &Model, settings: LevenbergSettings) -> Result<Self, ModelError> {
         settings.validate()?;
-        let rows: usize = model.tasks().iter().map(|t| t.max_rows(model.chain())).sum();
+        let rows: usize = model
+            .tasks()
+            .iter()
+            .map(|t| t.max_rows(model.chain()))
+            .sum();
         Ok(Self {
             settings,
             reduced: ReducedStep::new(model, rows),

@@ -131,7 +131,16 @@ impl ReducedStep {
             } else {
                 (a.as_slice(), &e[..m])
             };
-            if !damped_solve(b, r, m, k, lambda, &mut self.gram, &mut self.rhs, &mut self.step) {
+            if !damped_solve(
+                b,
+                r,
+                m,
+                k,
+                lambda,
+                &mut self.gram,
+                &mut self.rhs,
+                &mut self.step,
+            ) {
                 return false;
             }
             if round == lock_rounds {
@@ -183,13 +192,13 @@ impl ReducedStep {
     fn reduce(&mut self, a: Rows<'_>, e: &[f64]) {
         let k = self.k;
         let w = k + 1;
-        for row in 0..a.rows() {
+        for (row, &er) in e.iter().enumerate().take(a.rows()) {
             let ar = a.row(row);
             let br = &mut self.b[row * k..(row + 1) * k];
             for (bv, &j) in br.iter_mut().zip(&self.ind) {
                 *bv = ar[j];
             }
-            let mut rv = e[row];
+            let mut rv = er;
             for (jd, &d) in self.dep.iter().enumerate() {
                 let f = ar[d];
                 if f == 0.0 {
@@ -210,7 +219,7 @@ impl ReducedStep {
         let (p, k) = (self.p, self.k);
         let wa = p + k + 1;
         let mut scale = 0.0_f64;
-        for i in 0..p {
+        for (i, &ri) in res.iter().enumerate().take(p) {
             let cr = c.row(i);
             let out = &mut self.aug[i * wa..(i + 1) * wa];
             for (o, &d) in out.iter_mut().zip(&self.dep) {
@@ -220,7 +229,7 @@ impl ReducedStep {
             for (o, &j) in out[p..].iter_mut().zip(&self.ind) {
                 *o = cr[j];
             }
-            out[p + k] = res[i];
+            out[p + k] = ri;
         }
         if !(scale > 0.0 && scale.is_finite()) {
             return false;
@@ -236,7 +245,8 @@ impl ReducedStep {
                     piv = i;
                 }
             }
-            if !(best > tiny) {
+            // also false for a NaN pivot
+            if best.partial_cmp(&tiny) != Some(std::cmp::Ordering::Greater) {
                 return false;
             }
             if piv != col {
@@ -330,9 +340,8 @@ fn damped_solve(
         gram[..s * s].fill(0.0);
         let h = &mut rhs[..s];
         h.fill(0.0);
-        for i in 0..m {
+        for (i, &ri) in r.iter().enumerate().take(m) {
             let bi = row(i);
-            let ri = r[i];
             for a in 0..s {
                 let ba = bi[a];
                 if ba == 0.0 {
@@ -356,7 +365,12 @@ fn damped_solve(
 /// `x = Bᵀ (BBᵀ + λI)⁻¹ r` (M ≤ K) or `x = (BᵀB + λI)⁻¹ Bᵀ r` (M > K)
 /// for the row-major M × K `b`, in nalgebra's fixed-size types (no heap,
 /// loops unrolled). False when not positive definite.
-fn fixed_solve<const M: usize, const K: usize>(b: &[f64], r: &[f64], lambda: f64, x: &mut [f64]) -> bool {
+fn fixed_solve<const M: usize, const K: usize>(
+    b: &[f64],
+    r: &[f64],
+    lambda: f64,
+    x: &mut [f64],
+) -> bool {
     let a = SMatrix::<f64, M, K>::from_row_slice(&b[..M * K]);
     let r = SVector::<f64, M>::from_column_slice(&r[..M]);
     let out = if M <= K {
@@ -384,7 +398,14 @@ fn fixed_solve<const M: usize, const K: usize>(b: &[f64], r: &[f64], lambda: f64
 
 /// [`fixed_solve`] for the sizes of the usual tasks (3 or 6 rows) and
 /// chains (up to 10 independent joints); `None` for other sizes.
-fn dispatch_fixed(b: &[f64], r: &[f64], m: usize, k: usize, lambda: f64, x: &mut [f64]) -> Option<bool> {
+fn dispatch_fixed(
+    b: &[f64],
+    r: &[f64],
+    m: usize,
+    k: usize,
+    lambda: f64,
+    x: &mut [f64],
+) -> Option<bool> {
     macro_rules! sizes {
         ($m:literal: $($k:literal),*) => {
             match k {

@@ -214,12 +214,7 @@ impl PostureTable {
             if let Some(t) = hit(&mut cache) {
                 return t;
             }
-            cache.push((
-                Arc::downgrade(model),
-                samples,
-                seed,
-                Arc::downgrade(&table),
-            ));
+            cache.push((Arc::downgrade(model), samples, seed, Arc::downgrade(&table)));
         }
         table
     }
@@ -385,7 +380,9 @@ impl PostureTable {
         let dim = best.0;
         let mid = order.len() / 2;
         let keys = &self.keys;
-        order.select_nth_unstable_by(mid, |&a, &b| keys[a * d + dim].total_cmp(&keys[b * d + dim]));
+        order.select_nth_unstable_by(mid, |&a, &b| {
+            keys[a * d + dim].total_cmp(&keys[b * d + dim])
+        });
         let split = self.keys[order[mid] * d + dim];
         let (left, right) = order.split_at_mut(mid);
         self.split(left, offset);
