@@ -35,6 +35,8 @@ pub const MAX_TARGETS: usize = 1_000_000;
 pub const MAX_THREADS: usize = 256;
 /// Largest time budget per target of `bench --timeout-us` (60 s).
 pub const MAX_TIMEOUT_US: u64 = 60_000_000;
+/// Largest iteration budget per target of `bench --budget-iterations`.
+pub const MAX_BUDGET_ITERATIONS: usize = 10_000_000;
 /// Largest iteration cap per solve (`--max-iterations`).
 pub const MAX_ITERATIONS: usize = 100_000;
 /// Largest |coordinate| of a target or a centre (m): the library's
@@ -214,6 +216,9 @@ fn parse_targets(s: &str) -> Result<usize, String> {
 }
 fn parse_threads(s: &str) -> Result<usize, String> {
     usize_in(s, 1, MAX_THREADS, "threads")
+}
+fn parse_budget_iterations(s: &str) -> Result<usize, String> {
+    usize_in(s, 1, MAX_BUDGET_ITERATIONS, "iterations")
 }
 fn parse_timeout(s: &str) -> Result<u64, String> {
     int_in(s, 1, MAX_TIMEOUT_US, "µs")
@@ -621,6 +626,10 @@ pub struct BenchArgs {
     /// Time budget per target, 1 to 60000000 µs.
     #[arg(long, value_name = "US", default_value = "5000", value_parser = parse_timeout)]
     pub timeout_us: u64,
+    /// Iteration budget per target, 1 to 10000000, instead of the time
+    /// budget: the answers then do not depend on the machine's load.
+    #[arg(long, value_name = "N", value_parser = parse_budget_iterations, conflicts_with = "timeout_us")]
+    pub budget_iterations: Option<usize>,
     /// Worker threads, 1 to 256 (default: one per core).
     #[arg(long, value_name = "K", value_parser = parse_threads)]
     pub threads: Option<usize>,
@@ -630,4 +639,9 @@ pub struct BenchArgs {
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
+    /// Also write `bench.csv` (one row per target: restarts, iterations,
+    /// time, status) and `histogram.png`/`.svg` (time per target in t_FKJ)
+    /// into this directory.
+    #[arg(long, value_name = "DIR", value_parser = parse_out)]
+    pub out: Option<String>,
 }

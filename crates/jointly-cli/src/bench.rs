@@ -1,7 +1,15 @@
 //! `jointly bench <model> [--targets FILE] [--n N] [--seed-q=q…] [--task pose|position]
-//! [--timeout-us U] [--threads K] [--rng-seed N] [--json]`: global IK on many
-//! targets, on a thread pool of `--threads` workers (built by the core's
-//! `solve_batch_on_threads`; the CLI does not depend on rayon).
+//! [--timeout-us U | --budget-iterations N] [--threads K] [--rng-seed N] [--json]
+//! [--out DIR]`: global IK on many targets, on a thread pool of `--threads`
+//! workers (built by the core's `solve_batch_on_threads`; the CLI does not
+//! depend on rayon).
+//!
+//! Times are given in µs and in t_FKJ: the time of one FK plus tip Jacobian
+//! of the same model, measured in the same run just before and just after
+//! the solves (the fastest of 15 rounds over 64 postures, each time), so
+//! that numbers from machines of different speeds compare. `--out DIR` writes `bench.csv` (one row per
+//! target) and `histogram.png`/`.svg` (time per target in t_FKJ, with the
+//! percentiles and the budget).
 //!
 //! Targets come from FILE (CSV rows `x,y,z,qw,qx,qy,qz` or `x,y,z`) or are N
 //! random reachable ones (q uniform within the limits, projected onto the
@@ -11,14 +19,17 @@
 //! do not depend on `--threads`. `time_us` of a target is its own solve time.
 
 use std::fmt::Write;
+use std::path::Path;
 use std::sync::Arc;
 use std::time::Instant;
 
-use jointly::core::TaskKind;
 use jointly::core::solver::{
-    Budget, GlobalReport, GlobalSettings, Seeds, Settings, mid_range, random_reachable_targets,
-    solve_batch_on_threads,
+    Budget, GlobalReport, GlobalSettings, Seeds, Settings, SplitMix64, mid_range,
+    random_reachable_targets, sample_within_limits, solve_batch_on_threads,
 };
+use jointly::core::{Model, TaskKind};
+use jointly::eval::files::OutDir;
+use jointly::nalgebra::Matrix6xX;
 use serde::Serialize;
 
 use crate::args::BenchArgs;
@@ -26,12 +37,46 @@ use crate::progress::Progress;
 use crate::report::{self, CliError, Outcome};
 use crate::solve::clamp_seed;
 
-#[derive(Serialize)]
+#[derive(Serialize, Clone, Copy)]
 struct TimeJson {
     p50: f64,
     p95: f64,
     p99: f64,
     mean: f64,
+    max: f64,
+}
+
+impl TimeJson {
+    /// Percentiles, mean and max of sorted values.
+    fn of(sorted: &[f64]) -> Self {
+        let n = sorted.len().max(1) as f64;
+        Self {
+            p50: percentile(sorted, 0.50),
+            p95: percentile(sorted, 0.95),
+            p99: percentile(sorted, 0.99),
+            mean: sorted.iter().sum::<f64>() / n,
+            max: sorted.last().copied().unwrap_or(0.0),
+        }
+    }
+
+    /// Every value divided by `unit`.
+    fn over(self, unit: f64) -> Self {
+        Self {
+            p50: self.p50 / unit,
+            p95: self.p95 / unit,
+            p99: self.p99 / unit,
+            mean: self.mean / unit,
+            max: self.max / unit,
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct BudgetJson {
+    /// `time` or `iterations`.
+    kind: &'static str,
+    /// µs or iterations per target.
+    value: u64,
 }
 
 #[derive(Serialize)]
@@ -49,8 +94,120 @@ struct BenchJson<'a> {
     /// Targets not solved within the tolerance and the budget.
     failed: usize,
     success_rate: f64,
+    budget: BudgetJson,
+    /// Targets whose solve took more than the time budget + 10% (0 with an
+    /// iteration budget).
+    over_budget: usize,
+    /// One FK + tip Jacobian of this model in this run (ns).
+    t_fkj_ns: f64,
     time_us: TimeJson,
+    /// The times in units of `t_fkj_ns`.
+    time_fkj: TimeJson,
     solutions: Vec<SolutionJson<'a>>,
+}
+
+/// Postures timed by [`fk_jacobian_ns`].
+const FKJ_POSTURES: usize = 64;
+/// Rounds of [`fk_jacobian_ns`] (the fastest is kept).
+const FKJ_ROUNDS: usize = 15;
+/// Shortest round of [`fk_jacobian_ns`] (s).
+const FKJ_ROUND_S: f64 = 1e-3;
+
+/// t_FKJ: the time of one FK (`chain.update`) plus one tip Jacobian of
+/// `model` in ns, the fastest of [`FKJ_ROUNDS`] rounds of at least
+/// [`FKJ_ROUND_S`] each over [`FKJ_POSTURES`] random postures within the
+/// limits. The fastest round, not the median: on a loaded machine a round
+/// that was preempted says nothing about the code, and a smaller t_FKJ
+/// only makes the times in t_FKJ larger (the conservative side).
+///
+/// # Errors
+/// A posture the chain rejects (cannot happen for postures of its size).
+pub fn fk_jacobian_ns(model: &Model) -> Result<f64, jointly::core::SolveError> {
+    let chain = model.chain();
+    let n = model.dof();
+    let mut rng = SplitMix64::new(0x7f4b);
+    let mut postures = vec![0.0; FKJ_POSTURES * n];
+    for q in postures.chunks_exact_mut(n.max(1)) {
+        sample_within_limits(chain.limits(), &mut rng, q);
+    }
+    let mut state = chain.state();
+    let mut jac = Matrix6xX::<f64>::zeros(n);
+    let mut rounds = Vec::with_capacity(FKJ_ROUNDS);
+    let mut sink = 0.0;
+    for _ in 0..FKJ_ROUNDS {
+        let start = Instant::now();
+        let mut calls = 0_u64;
+        while start.elapsed().as_secs_f64() < FKJ_ROUND_S {
+            for q in postures.chunks_exact(n.max(1)) {
+                chain.update(&mut state, std::hint::black_box(q))?;
+                chain.tip_jacobian_into(&state, &mut jac);
+                sink += jac[(0, 0)];
+                calls += 1;
+            }
+        }
+        rounds.push(start.elapsed().as_secs_f64() * 1e9 / calls.max(1) as f64);
+    }
+    std::hint::black_box(sink);
+    Ok(rounds.iter().copied().fold(f64::INFINITY, f64::min))
+}
+
+/// Writes `bench.csv` and `histogram.{png,svg}` into `dir`.
+fn write_out(
+    dir: &str,
+    model: &Model,
+    results: &[GlobalReport],
+    t_fkj_us: f64,
+    time: &TimeJson,
+    budget_fkj: Option<f64>,
+) -> Result<(), CliError> {
+    let out = OutDir::create(Path::new(dir))?;
+    let mut csv = String::from(
+        "target,success,status,restarts,iterations,time_us,time_fkj,position_error,orientation_error,constraint_error\n",
+    );
+    for (i, r) in results.iter().enumerate() {
+        let us = r.time.as_secs_f64() * 1e6;
+        let _ = writeln!(
+            csv,
+            "{i},{},{},{},{},{us:.3},{:.2},{:e},{:e},{:e}",
+            r.success,
+            r.status.as_str(),
+            r.restarts,
+            r.iterations,
+            us / t_fkj_us,
+            r.position_error,
+            r.orientation_error,
+            r.constraint_error
+        );
+    }
+    out.write("bench.csv", csv.as_bytes())?;
+    let values: Vec<(f64, bool)> = results
+        .iter()
+        .map(|r| (r.time.as_secs_f64() * 1e6 / t_fkj_us, r.success))
+        .collect();
+    let t = time.over(t_fkj_us);
+    let mut marks = vec![
+        (format!("p50 {:.0} t_FKJ", t.p50), t.p50),
+        (format!("p99 {:.0} t_FKJ", t.p99), t.p99),
+    ];
+    if let Some(b) = budget_fkj {
+        marks.push((format!("budget {b:.0} t_FKJ"), b));
+    }
+    let failed = results.iter().filter(|r| !r.success).count();
+    let title = format!(
+        "{}: time per target, {} targets, {failed} not converged (t_FKJ = {:.0} ns)",
+        model.name(),
+        results.len(),
+        t_fkj_us * 1e3
+    );
+    jointly::eval::plot::plot_histogram(
+        &out.path().join("histogram"),
+        &title,
+        "time per target [t_FKJ, log scale]",
+        &values,
+        &marks,
+    )
+    .map_err(|e| CliError::new(e.to_string()))?;
+    Ok(())
 }
 
 /// Nearest-rank percentile of sorted values.
@@ -93,11 +250,16 @@ pub fn run(args: &BenchArgs) -> Result<Outcome, CliError> {
         None => mid_range(&model),
     };
     let settings = Settings::default();
+    let budget = match args.budget_iterations {
+        Some(n) => Budget::Iterations(n),
+        None => Budget::Time(args.timeout_us),
+    };
     let global = GlobalSettings {
-        budget: Budget::Time(args.timeout_us),
+        budget,
         rng_seed: args.rng_seed,
         ..GlobalSettings::default()
     };
+    let before = fk_jacobian_ns(&model)?;
     let threads = args.threads.unwrap_or_else(|| {
         std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
     });
@@ -115,24 +277,43 @@ pub fn run(args: &BenchArgs) -> Result<Outcome, CliError> {
     let wall = wall.elapsed();
     progress.finish();
     let results = results?;
+    // t_FKJ measured before and after the solves, the faster kept.
+    let t_fkj_ns = before.min(fk_jacobian_ns(&model)?);
+    let t_fkj_us = t_fkj_ns * 1e-3;
     let n = results.len();
     let ok = results.iter().filter(|r| r.success).count();
     let success_rate = ok as f64 / n as f64;
     let mut times: Vec<f64> = results.iter().map(|r| r.time.as_secs_f64() * 1e6).collect();
-    let mean = times.iter().sum::<f64>() / n as f64;
     times.sort_by(f64::total_cmp);
-    let time = TimeJson {
-        p50: percentile(&times, 0.50),
-        p95: percentile(&times, 0.95),
-        p99: percentile(&times, 0.99),
-        mean,
+    let time = TimeJson::of(&times);
+    let over_budget = match budget {
+        Budget::Time(us) => times.iter().filter(|&&t| t > 1.1 * us as f64).count(),
+        Budget::Iterations(_) => 0,
     };
+    let (budget_kind, budget_value) = match budget {
+        Budget::Time(us) => ("time", us),
+        Budget::Iterations(n) => ("iterations", n as u64),
+    };
+    if let Some(dir) = &args.out {
+        let budget_fkj = match budget {
+            Budget::Time(us) => Some(us as f64 / t_fkj_us),
+            Budget::Iterations(_) => None,
+        };
+        write_out(dir, &model, &results, t_fkj_us, &time, budget_fkj)?;
+    }
     if args.json {
         let out = BenchJson {
             n,
             failed: n - ok,
             success_rate,
+            budget: BudgetJson {
+                kind: budget_kind,
+                value: budget_value,
+            },
+            over_budget,
+            t_fkj_ns,
             time_us: time,
+            time_fkj: time.over(t_fkj_us),
             solutions: results
                 .iter()
                 .map(|r| SolutionJson {
@@ -161,21 +342,33 @@ pub fn run(args: &BenchArgs) -> Result<Outcome, CliError> {
         model.constraints().len(),
         task.as_str()
     );
+    let budget_text = match budget {
+        Budget::Time(us) => format!("timeout: {us} µs"),
+        Budget::Iterations(k) => format!("budget: {k} iterations"),
+    };
     let _ = writeln!(
         s,
-        "targets: {n} ({source})  timeout: {} µs  threads: {threads}",
-        args.timeout_us
+        "targets: {n} ({source})  {budget_text}  threads: {threads}"
     );
     let _ = writeln!(s, "success: {:.2}% ({ok}/{n})", success_rate * 100.0);
     let _ = writeln!(
         s,
-        "time per target (µs): p50 {:.1}  p95 {:.1}  p99 {:.1}  mean {:.1}  max {:.1}",
-        time.p50,
-        time.p95,
-        time.p99,
-        time.mean,
-        times.last().copied().unwrap_or(0.0)
+        "t_FKJ (one FK + tip Jacobian, this run): {t_fkj_ns:.1} ns"
     );
+    let _ = writeln!(
+        s,
+        "time per target (µs): p50 {:.1}  p95 {:.1}  p99 {:.1}  mean {:.1}  max {:.1}",
+        time.p50, time.p95, time.p99, time.mean, time.max
+    );
+    let t = time.over(t_fkj_us);
+    let _ = writeln!(
+        s,
+        "time per target (t_FKJ): p50 {:.0}  p95 {:.0}  p99 {:.0}  mean {:.0}  max {:.0}",
+        t.p50, t.p95, t.p99, t.mean, t.max
+    );
+    if let Budget::Time(_) = budget {
+        let _ = writeln!(s, "above the budget + 10%: {over_budget}");
+    }
     let _ = writeln!(
         s,
         "iterations: mean {:.1}  max {}   restarts: mean {:.2}  max {}",

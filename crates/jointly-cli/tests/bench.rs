@@ -75,7 +75,17 @@ fn json_shape_of_random_targets() {
     keys.sort_unstable();
     assert_eq!(
         keys,
-        ["failed", "n", "solutions", "success_rate", "time_us"]
+        [
+            "budget",
+            "failed",
+            "n",
+            "over_budget",
+            "solutions",
+            "success_rate",
+            "t_fkj_ns",
+            "time_fkj",
+            "time_us"
+        ]
     );
     assert_eq!(v["n"], 20);
     let rate = v["success_rate"].as_f64().unwrap();

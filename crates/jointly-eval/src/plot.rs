@@ -803,6 +803,147 @@ where
     Ok(())
 }
 
+/// Size in pixels of the PNG written by [`plot_histogram`].
+pub const HISTOGRAM_PNG_SIZE: (u32, u32) = (1000, 520);
+
+/// Log-spaced bins of the positive finite `values` (with their
+/// converged flag): `(lower edge, upper edge, converged count, failed
+/// count)`, `bins` of them from the smallest to the largest value.
+pub fn log_bins(values: &[(f64, bool)], bins: usize) -> Vec<(f64, f64, usize, usize)> {
+    let pos = || values.iter().filter(|v| v.0.is_finite() && v.0 > 0.0);
+    let lo = pos().map(|v| v.0).fold(f64::INFINITY, f64::min);
+    let hi = pos().map(|v| v.0).fold(f64::NEG_INFINITY, f64::max);
+    let bins = bins.max(1);
+    if lo > hi {
+        return Vec::new();
+    }
+    let (a, b) = (lo.log10(), (hi * 1.000_001).log10().max(lo.log10() + 1e-6));
+    let w = (b - a) / bins as f64;
+    let mut out: Vec<(f64, f64, usize, usize)> = (0..bins)
+        .map(|i| {
+            let l = 10f64.powf(a + w * i as f64);
+            let u = 10f64.powf(a + w * (i + 1) as f64);
+            (l, u, 0, 0)
+        })
+        .collect();
+    for &(v, ok) in pos() {
+        let i = (((v.log10() - a) / w) as usize).min(bins - 1);
+        if ok {
+            out[i].2 += 1;
+        } else {
+            out[i].3 += 1;
+        }
+    }
+    out
+}
+
+/// A histogram of per-target `values` (x on a log scale, `x_label` its
+/// unit) in 40 log-spaced bins, converged targets in blue and the others
+/// stacked in red, counts on a log scale so that the tail shows, with a
+/// dashed vertical line per `marks` entry (`(label, x)`: percentiles, the
+/// budget) listed in the legend. Writes `<path>.svg` and `<path>.png`
+/// ([`HISTOGRAM_PNG_SIZE`]).
+///
+/// # Errors
+/// [`PlotError`] if the font, a directory or a file cannot be written.
+pub fn plot_histogram(
+    path_without_ext: &Path,
+    title: &str,
+    x_label: &str,
+    values: &[(f64, bool)],
+    marks: &[(String, f64)],
+) -> Result<(), PlotError> {
+    let bins = log_bins(values, 40);
+    render(
+        path_without_ext,
+        HISTOGRAM_PNG_SIZE,
+        &|canvas| on_canvas!(canvas, area => histogram_chart(&area, title, x_label, &bins, marks)),
+    )
+}
+
+fn histogram_chart<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    x_label: &str,
+    bins: &[(f64, f64, usize, usize)],
+    marks: &[(String, f64)],
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let failed: usize = bins.iter().map(|b| b.3).sum();
+    let mut legend: Vec<(&str, Look)> = vec![("converged", Look::nth(0))];
+    let fail_look = Look {
+        color: FAILED,
+        dash: DASHES[0],
+        marker: MARKERS[0],
+        width: 2,
+    };
+    if failed > 0 {
+        legend.push(("not converged", fail_look));
+    }
+    for (k, (label, _)) in marks.iter().enumerate() {
+        legend.push((label.as_str(), Look::nth(k + 1)));
+    }
+    let data = frame(root, title, &legend)?;
+    let x_lo = bins.first().map_or(1.0, |b| b.0);
+    let x_hi = marks
+        .iter()
+        .map(|m| m.1 * 1.2)
+        .filter(|v| v.is_finite())
+        .fold(bins.last().map_or(10.0, |b| b.1), f64::max);
+    let top = bins.iter().map(|b| b.2 + b.3).max().unwrap_or(1).max(1) as f64;
+    let mut chart = ChartBuilder::on(&data)
+        .margin(10)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d((x_lo..x_hi).log_scale(), (0.8..top * 2.0).log_scale())
+        .map_err(e)?;
+    let fmt = |v: &f64| compact_tick(*v);
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc("targets per bin")
+        .x_label_formatter(&fmt)
+        .y_label_formatter(&fmt)
+        .label_style((FAMILY, 12))
+        .axis_desc_style((FAMILY, 13))
+        .light_line_style(RGBColor(238, 238, 238))
+        .draw()
+        .map_err(e)?;
+    let blue = Look::nth(0).color;
+    chart
+        .draw_series(
+            bins.iter()
+                .filter(|b| b.2 > 0)
+                .map(|b| Rectangle::new([(b.0, 0.8), (b.1, b.2 as f64)], blue.mix(0.8).filled())),
+        )
+        .map_err(e)?;
+    chart
+        .draw_series(bins.iter().filter(|b| b.3 > 0).map(|b| {
+            let base = (b.2 as f64).max(0.8);
+            Rectangle::new([(b.0, base), (b.1, base + b.3 as f64)], FAILED.filled())
+        }))
+        .map_err(e)?;
+    for (k, (_, x)) in marks.iter().enumerate() {
+        if !(x.is_finite() && *x > 0.0) {
+            continue;
+        }
+        let look = Look::nth(k + 1);
+        let (dash, gap) = if look.dash.0 == 0 { (8, 5) } else { look.dash };
+        chart
+            .draw_series(DashedLineSeries::new(
+                [(*x, 0.8), (*x, top * 2.0)],
+                dash,
+                gap,
+                look.color.stroke_width(look.width),
+            ))
+            .map_err(e)?;
+    }
+    root.present().map_err(e)?;
+    Ok(())
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
