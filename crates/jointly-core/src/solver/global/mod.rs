@@ -240,6 +240,9 @@ enum Outcome {
     OutOfBudget,
 }
 
+/// Random draws of a restart before it takes a posture off the couplings.
+const RESTART_DRAWS: usize = 8;
+
 /// A step whose ∞-norm is below this (rad or m) does not move.
 const STILL: f64 = 1e-14;
 
@@ -381,9 +384,17 @@ impl GlobalSolver {
                 }
                 continue;
             }
+            // A random posture on the couplings within the limits (every
+            // constraint kind, by the projector); redrawn a few times when
+            // the projection fails or leaves the limits, then the last one
+            // clamped (the steps hold the couplings again).
             let model = &*self.model;
-            sample_within_limits(model.chain().limits(), &mut rng, &mut self.q);
-            sampling::project_within_limits(model, &mut self.projector, &mut self.q);
+            for _ in 0..RESTART_DRAWS {
+                sample_within_limits(model.chain().limits(), &mut rng, &mut self.q);
+                if sampling::project_within_limits(model, &mut self.projector, &mut self.q) {
+                    break;
+                }
+            }
         };
         if !success {
             // The best iterate over every attempt, and its errors (one FK).

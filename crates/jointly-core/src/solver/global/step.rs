@@ -69,8 +69,13 @@ pub(crate) struct ReducedStep {
 impl ReducedStep {
     /// Buffers for `model` with up to `max_rows` task rows.
     pub(crate) fn new(model: &Model, max_rows: usize) -> Self {
-        let n = model.dof();
         let dep: Vec<usize> = model.constraints().iter().map(|c| c.dependent()).collect();
+        Self::with_dependents(model.dof(), dep, max_rows)
+    }
+
+    /// Buffers for `n` variables of which `dep` (one per constraint, in
+    /// constraint order) are dependent, with up to `max_rows` task rows.
+    fn with_dependents(n: usize, dep: Vec<usize>, max_rows: usize) -> Self {
         let ind: Vec<usize> = (0..n).filter(|j| !dep.contains(j)).collect();
         let p = dep.len();
         let k = ind.len();
@@ -435,4 +440,144 @@ fn factor_lower(gram: &mut [f64], s: usize, lambda: f64) -> bool {
 #[inline]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use nalgebra::{DMatrix, DVector};
+
+    use super::*;
+    use crate::rng::SplitMix64;
+
+    fn random(rng: &mut SplitMix64, len: usize) -> Vec<f64> {
+        (0..len).map(|_| rng.range(-1.0, 1.0)).collect()
+    }
+
+    /// min ‖B x − r‖² + λ‖x‖² by the normal equations in nalgebra.
+    fn reference(b: &DMatrix<f64>, r: &DVector<f64>, lambda: f64) -> DVector<f64> {
+        let k = b.ncols();
+        let g = b.transpose() * b + DMatrix::identity(k, k) * lambda;
+        g.cholesky().unwrap().solve(&(b.transpose() * r))
+    }
+
+    const FREE: Bounds<'static> = Bounds {
+        lo: &[f64::NEG_INFINITY; 16],
+        hi: &[f64::INFINITY; 16],
+    };
+
+    #[test]
+    fn uncoupled_step_is_damped_least_squares_for_every_shape() {
+        let mut rng = SplitMix64::new(3);
+        // fixed sizes (3 or 6 rows, up to 10 joints) and the general path
+        for (m, n) in [(6, 7), (6, 6), (6, 4), (3, 7), (6, 12), (4, 3), (9, 5)] {
+            let mut step = ReducedStep::with_dependents(n, Vec::new(), m);
+            let a = random(&mut rng, m * n);
+            let e = random(&mut rng, m);
+            let lambda = 1e-3;
+            let mut dq = vec![f64::NAN; n];
+            let rows = Rows::new(&a, m, n).unwrap();
+            let empty = Rows::new(&[], 0, n).unwrap();
+            assert!(step.compute(rows, &e, empty, &[], lambda, FREE, &mut dq));
+            let want = reference(
+                &DMatrix::from_row_slice(m, n, &a),
+                &DVector::from_column_slice(&e),
+                lambda,
+            );
+            for (x, w) in dq.iter().zip(want.iter()) {
+                assert!((x - w).abs() < 1e-9, "{m}x{n}: {x} vs {w}");
+            }
+        }
+    }
+
+    #[test]
+    fn coupled_step_holds_the_linearised_couplings_and_is_optimal_in_the_rest() {
+        let mut rng = SplitMix64::new(5);
+        let (m, n) = (6, 9);
+        let dep = vec![7, 2, 8];
+        let p = dep.len();
+        let mut step = ReducedStep::with_dependents(n, dep.clone(), m);
+        let a = random(&mut rng, m * n);
+        let e = random(&mut rng, m);
+        let mut c = random(&mut rng, p * n);
+        // a well-conditioned dependent block
+        for (i, &d) in dep.iter().enumerate() {
+            c[i * n + d] += 3.0;
+        }
+        let res = random(&mut rng, p);
+        let lambda = 1e-4;
+        let mut dq = vec![f64::NAN; n];
+        let ok = step.compute(
+            Rows::new(&a, m, n).unwrap(),
+            &e,
+            Rows::new(&c, p, n).unwrap(),
+            &res,
+            lambda,
+            FREE,
+            &mut dq,
+        );
+        assert!(ok);
+        let cm = DMatrix::from_row_slice(p, n, &c);
+        let dv = DVector::from_column_slice(&dq);
+        let held = &cm * &dv + DVector::from_column_slice(&res);
+        assert!(held.amax() < 1e-12, "C dθ + c = {held}");
+        // the reduced problem by hand: B = A_i − A_d C_d⁻¹ C_i,
+        // r = e + A_d C_d⁻¹ c
+        let ind: Vec<usize> = (0..n).filter(|j| !dep.contains(j)).collect();
+        let am = DMatrix::from_row_slice(m, n, &a);
+        let cols = |mat: &DMatrix<f64>, js: &[usize]| {
+            DMatrix::from_fn(mat.nrows(), js.len(), |i, j| mat[(i, js[j])])
+        };
+        let cd_inv = cols(&cm, &dep).try_inverse().unwrap();
+        let b = cols(&am, &ind) - cols(&am, &dep) * &cd_inv * cols(&cm, &ind);
+        let r = DVector::from_column_slice(&e)
+            + cols(&am, &dep) * &cd_inv * DVector::from_column_slice(&res);
+        let want = reference(&b, &r, lambda);
+        for (w, &j) in want.iter().zip(&ind) {
+            assert!((dq[j] - w).abs() < 1e-9, "joint {j}: {} vs {w}", dq[j]);
+        }
+    }
+
+    #[test]
+    fn a_dependent_block_the_couplings_cannot_move_is_refused() {
+        let n = 3;
+        let mut step = ReducedStep::with_dependents(n, vec![1], 3);
+        let a = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
+        let c = [1.0, 0.0, 0.0]; // ∂c/∂q₁ = 0
+        let mut dq = vec![0.0; n];
+        let ok = step.compute(
+            Rows::new(&a, 3, n).unwrap(),
+            &[0.1, 0.1, 0.1],
+            Rows::new(&c, 1, n).unwrap(),
+            &[0.0],
+            1e-6,
+            FREE,
+            &mut dq,
+        );
+        assert!(!ok);
+    }
+
+    #[test]
+    fn a_joint_pushed_out_of_its_box_is_locked_and_the_others_make_up() {
+        // two joints move the same row; joint 0 is at its upper bound
+        let n = 2;
+        let mut step = ReducedStep::with_dependents(n, Vec::new(), 1);
+        let a = [1.0, 1.0];
+        let lo = [-1.0, -1.0];
+        let hi = [0.0, 1.0];
+        let bounds = Bounds { lo: &lo, hi: &hi };
+        let mut dq = vec![0.0; n];
+        let empty = Rows::new(&[], 0, n).unwrap();
+        assert!(step.compute(
+            Rows::new(&a, 1, n).unwrap(),
+            &[0.5],
+            empty,
+            &[],
+            1e-12,
+            bounds,
+            &mut dq,
+        ));
+        assert_eq!(dq[0], 0.0);
+        assert!((dq[1] - 0.5).abs() < 1e-9, "{dq:?}");
+    }
 }

@@ -1,0 +1,138 @@
+//! The posture table of global IK's restarts (`PostureTable`): its postures
+//! hold the couplings (Harmony's mirror and nonlinear SHR polynomial, the
+//! human arm's linear ones) within the limits, their keys are their FK
+//! poses, the k-d tree's nearest neighbours are within the documented slack
+//! of a brute-force search (each quaternion up to sign), and
+//! `PostureTable::shared` builds one table per model while it is held.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::sync::Arc;
+
+use jointly::solver::{Neighbours, PostureTable, Target, random_reachable_targets};
+use jointly::{LoadOptions, Model, TaskKind};
+
+fn shipped(name: &str) -> Arc<Model> {
+    let options = LoadOptions {
+        task: Some(TaskKind::Pose),
+        ..Default::default()
+    };
+    Arc::new(jointly::load(name, &options).expect("shipped").model)
+}
+
+/// Squared weighted distance of two keys with each quaternion block (the
+/// last 4 of 7 entries of a pose key) up to sign.
+fn brute(a: &[f64], b: &[f64]) -> f64 {
+    let pos: f64 = (0..3).map(|i| (a[i] - b[i]).powi(2)).sum();
+    let plus: f64 = (3..7).map(|i| (a[i] - b[i]).powi(2)).sum();
+    let minus: f64 = (3..7).map(|i| (a[i] + b[i]).powi(2)).sum();
+    pos + plus.min(minus)
+}
+
+#[test]
+fn postures_hold_the_couplings_within_the_limits_and_keys_are_their_poses() {
+    for name in ["harmony", "human-arm", "panda"] {
+        let model = shipped(name);
+        let table = PostureTable::build(&model, 2000, 9);
+        assert_eq!(table.len(), 2000, "{name}");
+        assert_eq!(table.key_dim(), 7);
+        let chain = model.chain();
+        let mut state = chain.state();
+        let mut key = vec![0.0; 7];
+        for i in 0..table.len() {
+            let q = table.posture(i);
+            for (v, l) in q.iter().zip(chain.limits()) {
+                assert!(
+                    l.contains(*v),
+                    "{name}: {v} outside [{}, {}]",
+                    l.lower,
+                    l.upper
+                );
+            }
+            chain.update(&mut state, q).unwrap();
+            let c = model.constraints().max_abs_residual(chain, &state);
+            assert!(c < 1e-10, "{name}: posture {i} has |c| = {c}");
+            table.posture_key(&model, &state, &mut key);
+            assert_eq!(key.as_slice(), table.key(i), "{name}: key of posture {i}");
+        }
+    }
+}
+
+#[test]
+fn nearest_neighbours_are_within_the_slack_of_brute_force() {
+    let model = shipped("harmony");
+    let table = PostureTable::build(&model, 4000, 2);
+    let targets = random_reachable_targets(&model, 200, 4).unwrap();
+    let mut found = Neighbours::new(8, table.key_dim());
+    for (t, target) in targets.iter().enumerate() {
+        table.set_target(&model, target, &mut found);
+        table.nearest(&mut found);
+        assert_eq!(found.len(), 8);
+        // the query key, recovered as the distance to itself is 0
+        let mut all: Vec<f64> = (0..table.len())
+            .map(|i| table.distance2(table.key(i), &found))
+            .collect();
+        all.sort_by(f64::total_cmp);
+        for k in 1..found.len() {
+            assert!(found.distance2(k - 1) <= found.distance2(k), "sorted");
+        }
+        // approximate search with ε = 1: within (1 + ε)² of the true k-th
+        for k in 0..found.len() {
+            assert!(
+                found.distance2(k) <= 4.0 * all[k] + 1e-15,
+                "target {t}, neighbour {k}: {} vs brute force {}",
+                found.distance2(k),
+                all[k]
+            );
+        }
+        // the reported distances are those of the reported postures
+        for k in 0..found.len() {
+            let q = table.neighbour(&found, k).unwrap();
+            let i = (0..table.len()).find(|&i| table.posture(i) == q).unwrap();
+            let d = table.distance2(table.key(i), &found);
+            assert!((d - found.distance2(k)).abs() < 1e-12);
+        }
+    }
+    // brute() agrees with the table's metric on a pose key
+    let a = table.key(0).to_vec();
+    let b = table.key(1).to_vec();
+    let target = Target::frame(&{
+        let mut state = model.chain().state();
+        model.chain().update(&mut state, table.posture(1)).unwrap();
+        *state.tip()
+    });
+    table.set_target(&model, &target, &mut found);
+    assert!((table.distance2(&a, &found) - brute(&a, &b)).abs() < 1e-9);
+}
+
+#[test]
+fn a_target_at_a_table_posture_finds_it_at_distance_zero() {
+    let model = shipped("panda");
+    let table = PostureTable::build(&model, 3000, 1);
+    let mut found = Neighbours::new(1, table.key_dim());
+    let mut state = model.chain().state();
+    for i in (0..table.len()).step_by(97) {
+        model.chain().update(&mut state, table.posture(i)).unwrap();
+        let target = Target::frame(state.tip());
+        table.set_target(&model, &target, &mut found);
+        table.nearest(&mut found);
+        assert!(
+            found.distance2(0) < 1e-20,
+            "posture {i}: {}",
+            found.distance2(0)
+        );
+    }
+}
+
+#[test]
+fn shared_tables_are_built_once_per_model_while_held() {
+    let model = shipped("human-arm");
+    let a = PostureTable::shared(&model, 500, 3);
+    let b = PostureTable::shared(&model, 500, 3);
+    assert!(Arc::ptr_eq(&a, &b));
+    let other = PostureTable::shared(&model, 501, 3);
+    assert!(!Arc::ptr_eq(&a, &other));
+    let twin = shipped("human-arm");
+    let c = PostureTable::shared(&twin, 500, 3);
+    assert!(!Arc::ptr_eq(&a, &c), "another model, another table");
+    assert_eq!(a.posture(0), c.posture(0), "same model file, same draws");
+}
