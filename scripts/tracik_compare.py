@@ -148,18 +148,22 @@ def compare(name, rel, tip, n, jointly, seed):
         if run.returncode != 0:
             sys.exit(f"{name}: jointly bench failed: {run.stderr}")
         v = json.loads(run.stdout)
-    j_ok, worst = 0, 0.0
+    j_ok, j_reported, worst = 0, 0, 0.0
     for (p, r), s in zip(targets, v["solutions"]):
         if not s["success"]:
             continue
+        j_reported += 1
         m = np.array(pytracik.fk(ik, np.array(s["q"])))
         dp = float(np.linalg.norm(m[:3, 3] - p))
         da = angle_between(m[:3, :3], r)
         worst = max(worst, dp, da)
+        if not (dp < 1e-5 + 1e-9 and da < 1e-5 + 1e-7):
+            print(f"  {name}: a reported success misses by KDL's FK: "
+                  f"{dp:.3e} m, {da:.3e} rad", file=sys.stderr)
         j_ok += dp < 1e-5 + 1e-9 and da < 1e-5 + 1e-7
     t_med, j_med = median(t_times), v["time_us"]["p50"]
     print(f"| {name} | {n} | {100 * t_ok / n:.2f}% | {t_med:.1f} µs | "
-          f"{100 * j_ok / n:.2f}% | {j_med:.1f} µs | {v['time_fkj']['p50']:.0f} t_FKJ "
+          f"{100 * j_reported / n:.2f}% / {100 * j_ok / n:.2f}% | {j_med:.1f} µs | {v['time_fkj']['p50']:.0f} t_FKJ "
           f"(t_FKJ {v['t_fkj_ns']:.0f} ns) | {t_med / j_med:.0f}× | {worst:.1e} |")
 
 
@@ -170,7 +174,7 @@ def main():
     ap.add_argument("--jointly", default=os.path.join(ROOT, "target/release/jointly"))
     a = ap.parse_args()
     print("| robot | targets | TRAC-IK success | TRAC-IK p50 | jointly success "
-          "(checked by KDL FK) | jointly p50 | jointly p50 | median ratio | worst error |")
+          "(reported / confirmed by KDL's FK) | jointly p50 | jointly p50 | median ratio | worst error |")
     print("|---|---|---|---|---|---|---|---|---|")
     for name, rel, tip in ROBOTS:
         compare(name, rel, tip, a.n, a.jointly, a.seed)
