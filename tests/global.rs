@@ -191,19 +191,24 @@ fn batch_equals_sequential_bit_for_bit() {
     assert_eq!(par[0].status, Status::Unreachable);
     assert_eq!(par[0].restarts, 20);
     // another RNG seed gives other restarts on the unreachable targets
-    let other = solve_sequential(
-        &model,
-        &targets[..1],
-        Seeds::MidRange,
-        GlobalSettings {
-            rng_seed: 100,
-            ..global
-        },
-        settings,
-        &|| {},
-    )
-    .unwrap();
-    assert_ne!(other[0].q, seq[0].q);
+    // (random restarts only: the posture table's seeds, tried first, do
+    // not depend on the RNG seed)
+    let random_only = |rng_seed| {
+        solve_sequential(
+            &model,
+            &targets[..1],
+            Seeds::MidRange,
+            GlobalSettings {
+                rng_seed,
+                table_size: 0,
+                ..global
+            },
+            settings,
+            &|| {},
+        )
+        .unwrap()
+    };
+    assert_ne!(random_only(99)[0].q, random_only(100)[0].q);
 }
 
 #[test]

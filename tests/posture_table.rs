@@ -76,12 +76,11 @@ fn nearest_neighbours_are_within_the_slack_of_brute_force() {
             assert!(found.distance2(k - 1) <= found.distance2(k), "sorted");
         }
         // approximate search with ε = 1: within (1 + ε)² of the true k-th
-        for k in 0..found.len() {
+        for (k, best) in all.iter().enumerate().take(found.len()) {
             assert!(
-                found.distance2(k) <= 4.0 * all[k] + 1e-15,
-                "target {t}, neighbour {k}: {} vs brute force {}",
+                found.distance2(k) <= 4.0 * best + 1e-15,
+                "target {t}, neighbour {k}: {} vs brute force {best}",
                 found.distance2(k),
-                all[k]
             );
         }
         // the reported distances are those of the reported postures

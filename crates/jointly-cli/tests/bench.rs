@@ -97,7 +97,7 @@ fn json_shape_of_random_targets() {
         .map(String::as_str)
         .collect();
     tk.sort_unstable();
-    assert_eq!(tk, ["mean", "p50", "p95", "p99"]);
+    assert_eq!(tk, ["max", "mean", "p50", "p95", "p99"]);
     let t = &v["time_us"];
     let (p50, p95, p99) = (
         t["p50"].as_f64().unwrap(),
