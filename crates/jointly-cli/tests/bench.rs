@@ -75,7 +75,17 @@ fn json_shape_of_random_targets() {
     keys.sort_unstable();
     assert_eq!(
         keys,
-        ["failed", "n", "solutions", "success_rate", "time_us"]
+        [
+            "budget",
+            "failed",
+            "n",
+            "over_budget",
+            "solutions",
+            "success_rate",
+            "t_fkj_ns",
+            "time_fkj",
+            "time_us"
+        ]
     );
     assert_eq!(v["n"], 20);
     let rate = v["success_rate"].as_f64().unwrap();
@@ -87,7 +97,7 @@ fn json_shape_of_random_targets() {
         .map(String::as_str)
         .collect();
     tk.sort_unstable();
-    assert_eq!(tk, ["mean", "p50", "p95", "p99"]);
+    assert_eq!(tk, ["max", "mean", "p50", "p95", "p99"]);
     let t = &v["time_us"];
     let (p50, p95, p99) = (
         t["p50"].as_f64().unwrap(),
