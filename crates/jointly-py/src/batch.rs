@@ -3,7 +3,9 @@
 //!
 //! `kind="global"` is `jointly::solver::solve_batch` (restarts, results
 //! bit-identical to the sequential loop). Any other kind runs one local
-//! solve per target from its seed, one solver per chunk of targets.
+//! solve per target from its seed, one solver per chunk of [`CHUNK`]
+//! consecutive targets (the same answers as one solver built for each
+//! chunk and run sequentially, whatever the threads).
 
 use std::sync::Arc;
 
@@ -24,6 +26,12 @@ use crate::arrays::{self, array1, array2};
 use crate::errors;
 use crate::model::PyModel;
 use crate::settings::{self, Family};
+
+/// Targets per solver in a local batch: fixed, so that results never
+/// depend on the number of threads, also for solvers that carry state from
+/// one solve to the next (the QP's equilibration is computed on the first
+/// solve of a solver).
+pub const CHUNK: usize = 64;
 
 /// Most threads a batch may ask for.
 const MAX_THREADS: usize = 1024;
@@ -168,8 +176,7 @@ fn local_batch(
     }
     // Validate the settings once; the workers then cannot fail to build.
     drop(kind.build_with(Arc::clone(model), config)?);
-    let threads = rayon::current_num_threads().max(1);
-    let chunk = targets.len().div_ceil(threads * 16).max(1);
+    let chunk = CHUNK;
     q.par_chunks_mut(chunk * n.max(1))
         .zip(out.par_chunks_mut(chunk))
         .zip(targets.par_chunks(chunk))

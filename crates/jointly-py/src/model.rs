@@ -369,7 +369,10 @@ impl PyModel {
     /// (N,) arrays: `converged`, `iterations`, `position_error`,
     /// `orientation_error`, `constraint_error`, `time_us` (and `restarts`
     /// for global). Results are in input order and do not depend on
-    /// `threads`.
+    /// `threads`: local kinds build one solver per 64 consecutive targets
+    /// (equal to sequential solves with a solver built for each such chunk;
+    /// for the stateless J-IK, PG, CPG and priority, equal to one solver
+    /// over all targets).
     #[pyo3(signature = (targets, kind = "global", threads = None, seed = None, **settings))]
     fn solve_batch<'py>(
         &self,
