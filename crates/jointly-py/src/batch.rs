@@ -17,8 +17,8 @@ use pyo3::types::{PyDict, PyInt, PyString};
 use rayon::prelude::*;
 
 use jointly::solver::{
-    GlobalReport, Report, Seeds, Solver, Status, Target, mid_range, random_reachable_targets,
-    solve_batch as global_batch,
+    GlobalReport, GlobalSettings, GlobalSolver, Report, Seeds, Settings, Solver, Status, Target,
+    mid_range, random_reachable_targets, solve_batch as global_batch, stream_seed,
 };
 use jointly::{Model, SolverConfig, SolverKind, TaskKind};
 
@@ -151,23 +151,57 @@ fn on_pool<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> Res
     }
 }
 
+/// Where each target starts: one posture for all, or one each.
+fn common_seed(model: &Model, seeds: &SeedArg) -> Option<Vec<f64>> {
+    match seeds {
+        SeedArg::Home => Some(model.home().to_vec()),
+        SeedArg::MidRange => Some(mid_range(model)),
+        SeedArg::Same(s) => Some(s.clone()),
+        SeedArg::PerTarget(_) => None,
+    }
+}
+
+fn local_outcome(report: &Report) -> Outcome {
+    Outcome {
+        status: status_code(&report.status),
+        iterations: saturating_u32(report.iterations),
+        restarts: 0,
+        position_error: report.position_error,
+        orientation_error: report.orientation_error,
+        constraint_error: report.constraint_errors.max_abs(),
+        time_us: report.time.as_secs_f64() * 1e6,
+    }
+}
+
+fn global_outcome(r: &GlobalReport) -> Outcome {
+    Outcome {
+        status: status_code(&r.status),
+        iterations: saturating_u32(r.iterations),
+        restarts: saturating_u32(r.restarts),
+        position_error: r.position_error,
+        orientation_error: r.orientation_error,
+        constraint_error: r.constraint_error,
+        time_us: r.time.as_secs_f64() * 1e6,
+    }
+}
+
+/// One local solve per target from its seed, one solver per chunk of
+/// [`CHUNK`] targets; chunks start at the multiples of [`CHUNK`] of the
+/// whole set's indices (`first_index` is the index of `targets[0]`).
+#[allow(clippy::too_many_arguments)]
 fn local_batch(
     model: &Arc<Model>,
     kind: SolverKind,
     config: &SolverConfig,
     targets: &[Target],
     seeds: &SeedArg,
+    first_index: u64,
     q: &mut [f64],
     out: &mut [Outcome],
 ) -> Result<(), jointly::Error> {
-    let n = model.dof();
-    let start: Option<Vec<f64>> = match seeds {
-        SeedArg::Home => Some(model.home().to_vec()),
-        SeedArg::MidRange => Some(mid_range(model)),
-        SeedArg::Same(s) => Some(s.clone()),
-        SeedArg::PerTarget(_) => None,
-    };
-    for (i, row) in q.chunks_mut(n.max(1)).enumerate() {
+    let n = model.dof().max(1);
+    let start = common_seed(model, seeds);
+    for (i, row) in q.chunks_mut(n).enumerate() {
         match (&start, seeds) {
             (Some(s), _) => row.copy_from_slice(s),
             (None, SeedArg::PerTarget(v)) => row.copy_from_slice(&v[i]),
@@ -176,27 +210,74 @@ fn local_batch(
     }
     // Validate the settings once; the workers then cannot fail to build.
     drop(kind.build_with(Arc::clone(model), config)?);
-    let chunk = CHUNK;
-    q.par_chunks_mut(chunk * n.max(1))
-        .zip(out.par_chunks_mut(chunk))
-        .zip(targets.par_chunks(chunk))
-        .try_for_each(|((qs, outs), ts)| -> Result<(), jointly::Error> {
-            let mut solver: Box<dyn Solver> = kind.build_with(Arc::clone(model), config)?;
-            let mut report = Report::for_model(model);
-            for ((qi, o), t) in qs.chunks_mut(n.max(1)).zip(outs.iter_mut()).zip(ts) {
-                solver.solve_into(qi, t, &mut report)?;
-                *o = Outcome {
-                    status: status_code(&report.status),
-                    iterations: saturating_u32(report.iterations),
-                    restarts: 0,
-                    position_error: report.position_error,
-                    orientation_error: report.orientation_error,
-                    constraint_error: report.constraint_errors.max_abs(),
-                    time_us: report.time.as_secs_f64() * 1e6,
+    let solve_chunk = |qs: &mut [f64], outs: &mut [Outcome], ts: &[Target]| {
+        if ts.is_empty() {
+            return Ok(());
+        }
+        let mut solver: Box<dyn Solver> = kind.build_with(Arc::clone(model), config)?;
+        let mut report = Report::for_model(model);
+        for ((qi, o), t) in qs.chunks_mut(n).zip(outs.iter_mut()).zip(ts) {
+            solver.solve_into(qi, t, &mut report)?;
+            *o = local_outcome(&report);
+        }
+        Ok::<(), jointly::Error>(())
+    };
+    let chunk = CHUNK as u64;
+    let head = usize::try_from((chunk - first_index % chunk) % chunk)
+        .unwrap_or(0)
+        .min(targets.len());
+    let (q_head, q_rest) = q.split_at_mut(head * n);
+    let (out_head, out_rest) = out.split_at_mut(head);
+    let (t_head, t_rest) = targets.split_at(head);
+    let (a, b) = rayon::join(
+        || solve_chunk(q_head, out_head, t_head),
+        || {
+            q_rest
+                .par_chunks_mut(CHUNK * n)
+                .zip(out_rest.par_chunks_mut(CHUNK))
+                .zip(t_rest.par_chunks(CHUNK))
+                .try_for_each(|((qs, outs), ts)| solve_chunk(qs, outs, ts))
+        },
+    );
+    a.and(b)
+}
+
+/// The global solver over a shard of a larger set: target `i` draws its
+/// restarts from the RNG stream of index `first_index + i`, exactly as
+/// `jointly::solver::solve_batch` does over the whole set.
+#[allow(clippy::too_many_arguments)]
+fn global_shard(
+    model: &Arc<Model>,
+    targets: &[Target],
+    seeds: &SeedArg,
+    global: GlobalSettings,
+    settings: Settings,
+    first_index: u64,
+    q: &mut [f64],
+    out: &mut [Outcome],
+) -> Result<(), jointly::Error> {
+    let n = model.dof().max(1);
+    let first = GlobalSolver::new(Arc::clone(model), global, settings)?;
+    let common = common_seed(model, seeds);
+    q.par_chunks_mut(n)
+        .zip(out.par_iter_mut())
+        .zip(targets.par_iter())
+        .enumerate()
+        .try_for_each_init(
+            || (first.clone(), GlobalReport::default()),
+            |(solver, report), (i, ((qi, o), t))| -> Result<(), jointly::Error> {
+                let seed: &[f64] = match (&common, seeds) {
+                    (Some(s), _) => s,
+                    (None, SeedArg::PerTarget(v)) => &v[i],
+                    (None, _) => &[],
                 };
-            }
-            Ok(())
-        })
+                let rng = stream_seed(global.rng_seed, first_index.wrapping_add(i as u64));
+                solver.solve_into(seed, t, rng, report)?;
+                qi.copy_from_slice(&report.q);
+                *o = global_outcome(report);
+                Ok(())
+            },
+        )
 }
 
 fn status_names(py: Python<'_>) -> PyResult<&Bound<'_, PyAny>> {
@@ -211,6 +292,7 @@ fn status_names(py: Python<'_>) -> PyResult<&Bound<'_, PyAny>> {
 }
 
 /// `Model.solve_batch`.
+#[allow(clippy::too_many_arguments)]
 pub fn solve_batch<'py>(
     m: &PyModel,
     py: Python<'py>,
@@ -218,6 +300,7 @@ pub fn solve_batch<'py>(
     kind: &str,
     threads: Option<&Bound<'py, PyAny>>,
     seed: Option<&Bound<'py, PyAny>>,
+    first_index: u64,
     settings: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let model = &m.model;
@@ -239,7 +322,26 @@ pub fn solve_batch<'py>(
 
     let result: Result<Result<(), jointly::Error>, String> = py.detach(|| {
         on_pool(threads, || match family.kind() {
-            Some(kind) => local_batch(model, kind, &cfg.config, &targets, &seeds, &mut q, &mut out),
+            Some(kind) => local_batch(
+                model,
+                kind,
+                &cfg.config,
+                &targets,
+                &seeds,
+                first_index,
+                &mut q,
+                &mut out,
+            ),
+            None if first_index > 0 => global_shard(
+                model,
+                &targets,
+                &seeds,
+                cfg.global,
+                cfg.config.settings,
+                first_index,
+                &mut q,
+                &mut out,
+            ),
             None => {
                 let s: Seeds<'_> = match &seeds {
                     SeedArg::Home => Seeds::Home,
@@ -255,15 +357,7 @@ pub fn solve_batch<'py>(
                     .zip(q.chunks_mut(dof.max(1)))
                 {
                     row.copy_from_slice(&r.q);
-                    *o = Outcome {
-                        status: status_code(&r.status),
-                        iterations: saturating_u32(r.iterations),
-                        restarts: saturating_u32(r.restarts),
-                        position_error: r.position_error,
-                        orientation_error: r.orientation_error,
-                        constraint_error: r.constraint_error,
-                        time_us: r.time.as_secs_f64() * 1e6,
-                    };
+                    *o = global_outcome(r);
                 }
                 Ok(())
             }

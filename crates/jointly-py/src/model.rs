@@ -368,12 +368,19 @@ impl PyModel {
     /// Returns `(Q (N, n), status (N,) str, info)` with `info` a dict of
     /// (N,) arrays: `converged`, `iterations`, `position_error`,
     /// `orientation_error`, `constraint_error`, `time_us` (and `restarts`
-    /// for global). Results are in input order and do not depend on
-    /// `threads`: local kinds build one solver per 64 consecutive targets
-    /// (equal to sequential solves with a solver built for each such chunk;
+    /// for global). `first_index`: the index of `targets[0]` in a larger
+    /// set this call is a shard of (Ray, several machines): the shards then
+    /// give exactly the answers of one call over the whole set (for the QP,
+    /// which keeps state within a solver, when the shards start at
+    /// multiples of 64). Results are
+    /// in input order and do not depend on `threads`: global restarts draw
+    /// from the RNG stream of the target's index in the set; local kinds
+    /// build one solver at every index of the set that is a multiple of 64
+    /// (equal to sequential solves with a solver built at those indices;
     /// for the stateless J-IK, PG, CPG and priority, equal to one solver
     /// over all targets).
-    #[pyo3(signature = (targets, kind = "global", threads = None, seed = None, **settings))]
+    #[pyo3(signature = (targets, kind = "global", threads = None, seed = None, first_index = 0, **settings))]
+    #[allow(clippy::too_many_arguments)]
     fn solve_batch<'py>(
         &self,
         py: Python<'py>,
@@ -381,9 +388,19 @@ impl PyModel {
         kind: &str,
         threads: Option<&Bound<'py, PyAny>>,
         seed: Option<&Bound<'py, PyAny>>,
+        first_index: u64,
         settings: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        crate::batch::solve_batch(self, py, targets, kind, threads, seed, settings)
+        crate::batch::solve_batch(
+            self,
+            py,
+            targets,
+            kind,
+            threads,
+            seed,
+            first_index,
+            settings,
+        )
     }
 
     /// `n` random reachable targets (q uniform within the limits, projected

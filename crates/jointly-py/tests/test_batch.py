@@ -94,3 +94,22 @@ def test_random_targets_are_reachable_and_deterministic(harmony):
     b = harmony.random_targets(50, seed=9)
     assert np.array_equal(a, b) and a.shape == (50, 3)
     assert not np.array_equal(a, harmony.random_targets(50, seed=10))
+
+
+@pytest.mark.parametrize("kind", ["global", "priority", "qp"])
+def test_shards_give_the_answers_of_the_whole_set(panda, kind):
+    targets = panda.random_targets(300, seed=12)
+    settings = {"budget_iterations": 2000} if kind == "global" else {}
+    whole, status, _ = panda.solve_batch(targets, kind=kind, seed="mid_range", **settings)
+    # stateless solvers: any cut; the QP keeps state within a solver, so its
+    # shards must start at multiples of the 64-target chunks
+    cuts = ((0, 128), (128, 192), (192, 300)) if kind == "qp" else ((0, 70), (70, 201), (201, 300))
+    parts = [
+        panda.solve_batch(targets[a:b], kind=kind, seed="mid_range", first_index=a, **settings)[0]
+        for a, b in cuts
+    ]
+    assert np.array_equal(np.concatenate(parts), whole)
+    # without first_index the restarts of a global shard differ
+    if kind == "global":
+        alone = panda.solve_batch(targets[201:], seed="mid_range", **settings)[0]
+        assert not np.array_equal(alone, whole[201:])

@@ -175,11 +175,14 @@ class Model:
         kind: str = "global",
         threads: int | None = None,
         seed: _SeedLike = None,
+        first_index: int = 0,
         **settings: _SettingValue,
     ) -> tuple[_FloatArray, npt.NDArray[np.str_], _BatchInfo]:
         """Solve (N, 3|7) targets ((N, k, 3|7) for k link tasks) on every core, GIL released.
 
-        Returns (Q (N, n), status (N,), info).
+        Returns (Q (N, n), status (N,), info). ``first_index``: the index of
+        ``targets[0]`` in a larger set this call is a shard of; shards then give
+        exactly the answers of one call over the whole set.
         """
     def random_targets(self, n: int, seed: int = 0) -> _FloatArray:
         """n random reachable targets, (n, 3|7) or (n, k, 3|7)."""
