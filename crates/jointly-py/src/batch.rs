@@ -320,6 +320,7 @@ pub fn solve_batch<'py>(
     q.resize(total, 0.0);
     let mut out = vec![Outcome::default(); n_targets];
 
+    let wall = std::time::Instant::now();
     let result: Result<Result<(), jointly::Error>, String> = py.detach(|| {
         on_pool(threads, || match family.kind() {
             Some(kind) => local_batch(
@@ -363,6 +364,7 @@ pub fn solve_batch<'py>(
             }
         })
     });
+    let wall_s = wall.elapsed().as_secs_f64();
     result
         .map_err(pyo3::exceptions::PyRuntimeError::new_err)?
         .map_err(|e| errors::core_error(&e))?;
@@ -408,6 +410,7 @@ pub fn solve_batch<'py>(
     )?;
     info.set_item("constraint_error", array1(py, &col(|o| o.constraint_error)))?;
     info.set_item("time_us", array1(py, &col(|o| o.time_us)))?;
+    info.set_item("wall_s", wall_s)?;
     let q = array2(py, q, n_targets, dof)?;
     Ok((q, status, info).into_pyobject(py)?.into_any())
 }

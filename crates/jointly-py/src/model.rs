@@ -368,7 +368,8 @@ impl PyModel {
     /// Returns `(Q (N, n), status (N,) str, info)` with `info` a dict of
     /// (N,) arrays: `converged`, `iterations`, `position_error`,
     /// `orientation_error`, `constraint_error`, `time_us` (and `restarts`
-    /// for global). `first_index`: the index of `targets[0]` in a larger
+    /// for global), and `wall_s`, the wall time of the solves in Rust
+    /// (without converting the arguments and results). `first_index`: the index of `targets[0]` in a larger
     /// set this call is a shard of (Ray, several machines): the shards then
     /// give exactly the answers of one call over the whole set (for the QP,
     /// which keeps state within a solver, when the shards start at

@@ -25,6 +25,7 @@ def test_batch_equals_sequential_solves(harmony, kind):
         assert info["position_error"][i] == r.task_error
     assert Q.shape == (150, harmony.dof) and Q.dtype == np.float64
     assert status.shape == (150,) and info["converged"].dtype == np.bool_
+    assert 0.0 < info["wall_s"] and info["time_us"].sum() * 1e-6 <= info["wall_s"] * 2.5
 
 
 @pytest.mark.parametrize("kind", ["jik", "pg", "cpg", "priority"])

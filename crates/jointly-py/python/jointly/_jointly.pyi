@@ -78,6 +78,7 @@ class _BatchInfo(TypedDict, total=False):
     orientation_error: _FloatArray
     constraint_error: _FloatArray
     time_us: _FloatArray
+    wall_s: float
 
 def load(
     spec: str | os.PathLike[str],
