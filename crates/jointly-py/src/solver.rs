@@ -156,6 +156,42 @@ impl PySolver {
         Ok(PyString::intern(py, st.report.status.as_str()))
     }
 
+    /// One iteration from `q` towards `target`, applied to `q` in place (a
+    /// float64 (n,) array): for a control loop that steps once per tick.
+    /// Returns the errors measured at `q` before the step: a dict with
+    /// `position_error` (m), `orientation_error` (rad), `constraint_error`
+    /// (largest |c|) and `step_norm` (∞-norm of the step applied).
+    fn step<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        target: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let arr = q.cast::<PyArray1<f64>>().map_err(|_| {
+            PyTypeError::new_err(format!(
+                "q must be a float64 numpy array of shape ({},) (step writes into it)",
+                self.model.dof()
+            ))
+        })?;
+        let mut guard = self.state.lock().map_err(|_| errors::poisoned())?;
+        let st = &mut *guard;
+        arrays::read_vector(arr.as_any(), "q", &mut st.q)?;
+        arrays::fill_target(target, &self.model, &mut st.target)?;
+        let info = st
+            .solver
+            .step(&mut st.q, &st.target)
+            .map_err(|e| errors::solve_error(&e))?;
+        array1(py, &st.q)
+            .copy_to(arr)
+            .map_err(|e| PyValueError::new_err(format!("q: {}", e.value(py))))?;
+        let d = PyDict::new(py);
+        d.set_item("position_error", info.position_error)?;
+        d.set_item("orientation_error", info.orientation_error)?;
+        d.set_item("constraint_error", info.constraint_error)?;
+        d.set_item("step_norm", info.step_norm)?;
+        Ok(d)
+    }
+
     /// The `Result` of the last `solve` or `solve_into`.
     #[getter]
     fn last(&self, py: Python<'_>) -> PyResult<PySolveResult> {

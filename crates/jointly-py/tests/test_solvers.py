@@ -170,3 +170,19 @@ def test_time_solve_measures_in_rust(harmony):
     assert 0.0 < t < 10_000.0
     with pytest.raises(ValueError):
         s.time_solve(p, repeat=0)
+
+
+@pytest.mark.parametrize("kind", jointly.solvers())
+def test_step_moves_q_in_place_towards_the_target(harmony, kind):
+    s = harmony.solver(kind)
+    p, _ = harmony.fk(harmony.home)
+    target = p + np.array([0.0, 0.02, 0.02])
+    q = harmony.home.copy()
+    errors = []
+    for _ in range(15):
+        info = s.step(q, target)
+        errors.append(info["position_error"])
+        assert set(info) == {"position_error", "orientation_error", "constraint_error", "step_norm"}
+    assert abs(errors[0] - np.linalg.norm([0.0, 0.02, 0.02])) < 1e-12
+    assert errors[-1] < 1e-4 * errors[0]
+    assert np.linalg.norm(harmony.fk(q)[0] - target) < 1e-5

@@ -208,6 +208,9 @@ class Solver:
 
         Allocates nothing in Rust after the first call.
         """
+    def step(self, q: _FloatArray, target: _TargetLike) -> dict[str, float]:
+        """One iteration from q, applied to q in place; the errors before the step
+        (``position_error``, ``orientation_error``, ``constraint_error``, ``step_norm``)."""
     def time_solve(self, target: _TargetLike, seed: _ArrayLike | None = None, repeat: int = 1000) -> float:
         """Mean µs of one solve timed inside Rust (to compare with timeit of solve)."""
 
