@@ -14,7 +14,8 @@ pyo3::create_exception!(
     PyException,
     "A model could not be loaded. Attributes: `file` (the file or shipped \
      model at fault), `line` (1-based, or None when unknown), `item` (the \
-     joint, link, key or value named by the error, or None)."
+     joint, link, key or value named by the error, or None), `closest` (for \
+     an unknown joint or link name, the closest known names)."
 );
 
 /// The first `'quoted'` word of a message.
@@ -63,7 +64,8 @@ fn load_item(kind: &LoadErrorKind) -> Option<String> {
         K::NonFinite { item, .. } => first_quoted(item).or_else(|| Some(item.clone())),
         K::MissingKey { key, .. } | K::KeyNotAllowed { key, .. } => Some(key.clone()),
         K::UnknownValue { value, .. } => Some(value.clone()),
-        K::UnknownJoint(s) | K::UnknownLink(s) => Some(s.clone()),
+        K::UnknownName { name, .. } => Some(name.clone()),
+        K::Element { element, .. } => first_quoted(element).or_else(|| Some(element.clone())),
         K::NotFound { spec, .. } => Some(spec.clone()),
         K::Core(jointly::Error::Model(e)) => model_item(e),
         other => first_quoted(&other.to_string()),
@@ -78,6 +80,11 @@ pub fn load_error(py: Python<'_>, e: &jointly::LoadError) -> PyErr {
         value.setattr("file", e.file.as_str())?;
         value.setattr("line", e.line)?;
         value.setattr("item", load_item(&e.kind))?;
+        let closest: Vec<String> = match &e.kind {
+            LoadErrorKind::UnknownName { closest, .. } => closest.clone(),
+            _ => Vec::new(),
+        };
+        value.setattr("closest", closest)?;
         Ok(())
     };
     match set() {

@@ -57,6 +57,7 @@ def test_model_file_error_has_file_line_and_item(tmp_path):
     assert err.file == str(toml)
     assert err.line == 7
     assert err.item == "j9"
+    assert "j1" in err.closest  # the closest known joint names
     assert str(err).startswith(f"{toml}:7:")
 
 

@@ -49,6 +49,8 @@ class LoadError(Exception):
     line: int | None
     #: The joint, link, key or value the error names, or None.
     item: str | None
+    #: For an unknown joint or link name: the closest known names (else empty).
+    closest: list[str]
 
 class _Constraint(TypedDict):
     name: str
