@@ -329,10 +329,11 @@ pub fn batch_targets(obj: &Bound<'_, PyAny>, model: &Model) -> PyResult<Vec<Targ
     out.try_reserve_exact(n).map_err(|_| {
         pyo3::exceptions::PyMemoryError::new_err(format!("cannot allocate {n} targets"))
     })?;
-    let mut buf = Vec::with_capacity(d);
+    // No capacity from the shape: a zero-size array may claim any extent.
+    let mut buf = Vec::new();
     for i in 0..n {
         let row = v.index_axis(numpy::ndarray::Axis(0), i);
-        let mut goals = Vec::with_capacity(per);
+        let mut goals = Vec::new();
         for j in 0..per {
             buf.clear();
             if per == 1 && shape.len() == 2 {

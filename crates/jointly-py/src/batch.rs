@@ -447,7 +447,7 @@ pub fn random_targets<'py>(
             "random_targets needs every link task of one kind (position, pose or orientation)",
         ));
     }
-    let mut data = Vec::with_capacity(n * tasks.len() * d);
+    let mut data = Vec::new();
     for t in &targets {
         for g in t.goals() {
             let q = g.orientation.map(|r| {

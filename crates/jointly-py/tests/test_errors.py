@@ -90,6 +90,12 @@ def test_bad_batches(harmony):
             harmony.solve_batch(np.zeros((1, 3)), threads=threads)
     with pytest.raises(TypeError, match="threads"):
         harmony.solve_batch(np.zeros((1, 3)), threads=True)
+    # zero-size arrays may claim any extent: nothing is allocated from the shape
+    for huge in (np.zeros((0, 10**18)), np.zeros((1, 10**18, 0)), np.zeros((10**18, 0))):
+        call(harmony.solve_batch, huge)
+        call(harmony.fk, huge)
+        call(harmony.solver("pg").solve, huge)
+        call(jointly.track, harmony, huge, solvers=["pg"])
     with pytest.raises(ValueError, match="n is -1"):
         harmony.random_targets(-1)
     with pytest.raises(MemoryError):
