@@ -325,6 +325,18 @@ pub fn batch_targets(obj: &Bound<'_, PyAny>, model: &Model) -> PyResult<Vec<Targ
             )));
         }
     };
+    if !matches!(d, 3 | 4 | 7) {
+        return Err(PyValueError::new_err(format!(
+            "targets: a goal has 3 (x, y, z), 7 (x, y, z, qw, qx, qy, qz) or 4 (qw, qx, qy, qz) numbers, got shape {}",
+            shape_str(&shape)
+        )));
+    }
+    if per != k {
+        return Err(PyValueError::new_err(format!(
+            "targets: this model has {k} link task(s), got shape {}",
+            shape_str(&shape)
+        )));
+    }
     let mut out = Vec::new();
     out.try_reserve_exact(n).map_err(|_| {
         pyo3::exceptions::PyMemoryError::new_err(format!("cannot allocate {n} targets"))

@@ -2,9 +2,10 @@
 //! `line`, `item`), `ValueError` for inputs and settings, `MemoryError`
 //! for sizes that cannot be allocated.
 
-use pyo3::exceptions::{PyException, PyMemoryError, PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyException, PyMemoryError, PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
+use jointly::eval::experiment::ExperimentError;
 use jointly::urdf::LoadErrorKind;
 use jointly::{ModelError, SolveError};
 
@@ -112,6 +113,19 @@ pub fn core_error(e: &jointly::Error) -> PyErr {
         jointly::Error::Model(m) => model_error(m),
         jointly::Error::Solve(s) => solve_error(s),
         other => PyValueError::new_err(other.to_string()),
+    }
+}
+
+/// An error of jointly-eval's experiment runner (`track`): bad trajectory
+/// parameters and model or solve errors as `ValueError` (or the core
+/// mapping), a non-finite result as `RuntimeError`, a file as `OSError`.
+pub fn experiment_error(e: &ExperimentError) -> PyErr {
+    match e {
+        ExperimentError::Core(c) => core_error(c),
+        ExperimentError::Solve(s) => solve_error(s),
+        ExperimentError::Trajectory(t) => PyValueError::new_err(t.to_string()),
+        ExperimentError::NonFinite { .. } => PyRuntimeError::new_err(e.to_string()),
+        ExperimentError::Io { .. } => PyOSError::new_err(e.to_string()),
     }
 }
 

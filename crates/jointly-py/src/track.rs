@@ -10,7 +10,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
 
 use jointly::SolverKind;
-use jointly::eval::experiment::home_position;
+use jointly::eval::experiment::{ExperimentError, home_position};
 use jointly::eval::runner;
 use jointly::eval::trajectory::{
     DEFAULT_SIZE, Plane, Shape, Speed, Trajectory, TrajectorySpec, generate,
@@ -209,9 +209,9 @@ pub fn track<'py>(
                 let spec = k.spec(&cfg.config);
                 runner::track(&m, &spec, cfg.config.settings, &traj, &mut || {})
             })
-            .collect::<Result<Vec<_>, jointly::Error>>()
+            .collect::<Result<Vec<_>, ExperimentError>>()
     });
-    let runs = runs.map_err(|e| errors::core_error(&e))?;
+    let runs = runs.map_err(|e| errors::experiment_error(&e))?;
 
     let n = traj.len();
     let dof = m.dof();
@@ -272,13 +272,13 @@ pub fn track<'py>(
         )?;
         r.set_item(
             "status",
-            np.call_method1("asarray", (PyList::new(py, &run.statuses)?,))?,
+            np.call_method1("asarray", (PyList::new(py, run.statuses())?,))?,
         )?;
         r.set_item(
             "converged",
             PyArray1::from_vec(
                 py,
-                run.statuses
+                run.statuses()
                     .iter()
                     .map(|s| *s == "converged")
                     .collect::<Vec<bool>>(),
