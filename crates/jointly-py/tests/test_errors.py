@@ -96,6 +96,10 @@ def test_bad_batches(harmony):
         call(harmony.fk, huge)
         call(harmony.solver("pg").solve, huge)
         call(jointly.track, harmony, huge, solvers=["pg"])
+    with pytest.raises(ValueError, match=r"got shape \(0, 1000000000000000000\)"):
+        harmony.solve_batch(np.zeros((0, 10**18)))
+    with pytest.raises(ValueError, match="link task"):
+        harmony.solve_batch(np.zeros((0, 2, 3)))
     with pytest.raises(ValueError, match="n is -1"):
         harmony.random_targets(-1)
     with pytest.raises(MemoryError):

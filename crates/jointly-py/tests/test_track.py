@@ -59,3 +59,8 @@ def test_settings_per_solver_and_errors(harmony):
         jointly.track(harmony, points=2)
     with pytest.raises(ValueError, match="unknown solver"):
         jointly.track(harmony, solvers=["newton"])
+    # checked by jointly-eval's runner (its ExperimentError becomes a ValueError)
+    long = np.zeros((100_001, 4))
+    long[:, 0] = np.arange(100_001)
+    with pytest.raises(ValueError, match="100001"):
+        jointly.track(harmony, long, solvers=["pg"])
