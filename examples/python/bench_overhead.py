@@ -3,15 +3,21 @@
 * per call: ``timeit`` of ``Solver.solve(target, seed)`` and of
   ``Solver.solve_into(q, target)`` (q reset from the seed first) against
   ``Solver.time_solve``, the same solve looped inside Rust;
-* batch: ``Model.solve_batch`` of N random reachable Panda poses: its wall
-  time from Python against ``info["wall_s"]``, the Rust ``solve_batch``'s own
-  wall time inside the same call (and against ``jointly bench panda --n N``).
+* batch: ``Model.solve_batch`` of N random reachable Panda poses (global IK,
+  every core, an iteration budget so the work does not depend on the load):
+  its throughput from Python against ``info["wall_s"]``, the Rust
+  ``solve_batch``'s own wall time inside the same call, and, with
+  ``--rust``, against a plain Rust process doing the same batch
+  (``crates/jointly-py/examples/batch_throughput.rs``), run between the
+  Python rounds.
 
-    python examples/python/bench_overhead.py --rounds 7
+    cargo build --release -p jointly-py --example batch_throughput
+    python examples/python/bench_overhead.py --rounds 7 --rust target/release/examples/batch_throughput
 """
 
 import argparse
 import statistics
+import subprocess
 import time
 import timeit
 
@@ -50,20 +56,39 @@ def per_call(model_name, kind, rounds, number):
     return rust, solve, into
 
 
-def batch(n, rounds):
+def rust_batch(binary, n, budget):
+    """One round of the plain Rust batch: its targets/s and converged count."""
+    out = subprocess.run([binary, "--n", str(n), "--budget-iterations", str(budget)],
+                         check=True, capture_output=True, text=True).stdout.split()
+    return float(out[out.index("targets/s") + 1]), int(out[out.index("converged") + 1])
+
+
+def batch(n, rounds, budget, rust=None):
     model = jointly.load("panda")
-    targets = model.random_targets(n, seed=0)  # as `jointly bench panda --n N` (rng seed 0)
-    rates, ratios = [], []
+    targets = model.random_targets(n, seed=0)  # as random_reachable_targets(model, n, 0) in Rust
+    settings = {"budget_iterations": budget} if budget > 0 else {}
+    rates, ratios, rust_rates = [], [], []
     for _ in range(rounds):
         t0 = time.perf_counter()
-        Q, status, info = model.solve_batch(targets, seed="mid_range")
+        Q, status, info = model.solve_batch(targets, seed="mid_range", **settings)
         wall = time.perf_counter() - t0
         rates.append(n / wall)
         ratios.append(info["wall_s"] / wall)  # Rust solve_batch's own wall over the whole call
-    print(f"solve_batch panda, {n} poses, every core: {statistics.median(rates):.0f} targets/s from Python, "
+        if rust:
+            rate, converged = rust_batch(rust, n, budget)
+            rust_rates.append(rate)
+            if budget > 0:
+                assert converged == int(info["converged"].sum()), (converged, info["converged"].sum())
+    rate = statistics.median(rates)
+    budget_text = f"budget {budget} iterations" if budget > 0 else "5 ms budget"
+    print(f"solve_batch panda, {n} poses, every core, {budget_text}: {rate:.0f} targets/s from Python, "
           f"{statistics.median(ratios):.4f}x the throughput of the Rust solve_batch inside the same call "
           f"(median of {rounds}; {np.mean(status == 'converged'):.2%} converged)")
-    return statistics.median(rates), statistics.median(ratios)
+    if rust:
+        r = statistics.median(rust_rates)
+        print(f"plain Rust process, same batch: {r:.0f} targets/s (median of {rounds}, rounds alternated): "
+              f"Python / Rust = {rate / r:.3f}")
+    return rate, statistics.median(ratios)
 
 
 def main(argv=None):
@@ -71,10 +96,13 @@ def main(argv=None):
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--number", type=int, default=2000)
     ap.add_argument("--batch", type=int, default=10_000)
+    ap.add_argument("--budget-iterations", type=int, default=2000,
+                    help="global IK budget per target (0: the default 5 ms time budget)")
+    ap.add_argument("--rust", help="the batch_throughput example binary, run between the Python rounds")
     args = ap.parse_args(argv)
     for model_name, kind in (("harmony", "jik"), ("harmony", "priority"), ("panda", "priority"), ("harmony", "qp")):
         per_call(model_name, kind, args.rounds, args.number if kind != "qp" else args.number // 10)
-    batch(args.batch, args.rounds)
+    batch(args.batch, args.rounds, args.budget_iterations, args.rust)
 
 
 if __name__ == "__main__":

@@ -82,7 +82,8 @@ def main(argv=None):
     # the first step's direction: both move the TCP towards the goal
     pin.framesForwardKinematics(robot, data, pin.integrate(robot, q0, v * dt))
     d_pink = np.linalg.norm(data.oMf[frame].translation - p)
-    print(f"Pink 4 (DAQP) step: {med['pink']:.1f} µs  (TCP {np.linalg.norm(model.fk(q0)[0] - p) * 1e3:.1f} -> {d_pink * 1e3:.1f} mm)")
+    version = getattr(pink, "__version__", "?")
+    print(f"Pink {version} (DAQP) step: {med['pink']:.1f} µs  (TCP {np.linalg.norm(model.fk(q0)[0] - p) * 1e3:.1f} -> {d_pink * 1e3:.1f} mm)")
     for k in solvers:
         q[:] = q0
         solvers[k].step(q, target)

@@ -74,3 +74,21 @@ def test_ray_batch_equals_one_solve_batch(tmp_path):
     assert np.array_equal(status_ray, status)
     assert manifest["converged"] == int(info["converged"].sum()) > 9_900
     assert (tmp_path / "manifest.json").is_file()
+
+
+def test_bench_overhead_runs(capsys):
+    """The benchmark script runs (small sizes; its numbers are in README)."""
+    m = example("bench_overhead")
+    m.main(["--rounds", "1", "--number", "20", "--batch", "200"])
+    printed = capsys.readouterr().out
+    assert printed.count("solve_into") == 4
+    assert "x the throughput of the Rust solve_batch inside the same call" in printed
+
+
+def test_bench_pink_runs(capsys):
+    """The side-by-side with Pink runs where Pink is installed (it is optional)."""
+    pytest.importorskip("pink", reason="Pink is not installed (pip install pin-pink qpsolvers daqp)")
+    m = example("bench_pink")
+    med = m.main(["--rounds", "1", "--number", "40"])
+    assert set(med) == {"pink", "qp", "priority"} and all(v > 0 for v in med.values())
+    assert "Pink / jointly" in capsys.readouterr().out
