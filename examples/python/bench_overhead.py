@@ -2,7 +2,8 @@
 
 * per call: ``timeit`` of ``Solver.solve(target, seed)`` and of
   ``Solver.solve_into(q, target)`` (q reset from the seed first) against
-  ``Solver.time_solve``, the same solve looped inside Rust;
+  ``Solver.time_solve``, the same solve looped inside Rust, in interleaved
+  samples (minimum over the samples, and the median of paired differences);
 * batch: ``Model.solve_batch`` of N random reachable Panda poses (global IK,
   every core, an iteration budget so the work does not depend on the load):
   its throughput from Python against ``info["wall_s"]``, the Rust
@@ -26,7 +27,7 @@ import numpy as np
 import jointly
 
 
-def per_call(model_name, kind, rounds, number):
+def per_call(model_name, kind, samples, number):
     model = jointly.load(model_name)
     solver = model.solver(kind)
     seed = model.home.copy()
@@ -41,18 +42,24 @@ def per_call(model_name, kind, rounds, number):
         solver.solve_into(q, target)
 
     reset_cost = min(timeit.repeat(lambda: q.__setitem__(slice(None), seed), number=number, repeat=5)) / number
+    # Interleaved samples of `number` calls each (a few ms): Rust, solve,
+    # solve_into, again and again, so a change of the machine's load hits all
+    # three alike. The per-call times are the minimum over the samples
+    # (timeit's advice: the least disturbed), the overheads also the median
+    # of the paired differences.
     rows = []
-    for _ in range(rounds):
+    for _ in range(samples):
         rust = solver.time_solve(target, seed, repeat=number)
-        py_solve = min(timeit.repeat(lambda: solver.solve(target, seed), number=number, repeat=3)) / number * 1e6
-        py_into = min(timeit.repeat(reset_and_solve_into, number=number, repeat=3)) / number * 1e6 - reset_cost * 1e6
+        py_solve = timeit.timeit(lambda: solver.solve(target, seed), number=number) / number * 1e6
+        py_into = (timeit.timeit(reset_and_solve_into, number=number) / number - reset_cost) * 1e6
         rows.append((rust, py_solve, py_into))
-    rust = statistics.median(r[0] for r in rows)
-    solve = statistics.median(r[1] for r in rows)
-    into = statistics.median(r[2] for r in rows)
+    rust, solve, into = (min(r[k] for r in rows) for k in range(3))
+    d_solve = statistics.median(r[1] - r[0] for r in rows)
+    d_into = statistics.median(r[2] - r[0] for r in rows)
     iterations = solver.last.iterations
     print(f"{model_name:8s} {kind:9s} {iterations:2d} it: Rust {rust:6.2f} µs | solve {solve:6.2f} µs "
-          f"(+{solve - rust:.2f}) | solve_into {into:6.2f} µs (+{into - rust:.2f})")
+          f"(+{solve - rust:.2f}; paired median +{d_solve:.2f}) | solve_into {into:6.2f} µs "
+          f"(+{into - rust:.2f}; paired median +{d_into:.2f})")
     return rust, solve, into
 
 
@@ -93,7 +100,8 @@ def batch(n, rounds, budget, rust=None):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument("--rounds", type=int, default=5, help="batch rounds")
+    ap.add_argument("--samples", type=int, default=30, help="interleaved per-call samples")
     ap.add_argument("--number", type=int, default=2000)
     ap.add_argument("--batch", type=int, default=10_000)
     ap.add_argument("--budget-iterations", type=int, default=2000,
@@ -101,7 +109,7 @@ def main(argv=None):
     ap.add_argument("--rust", help="the batch_throughput example binary, run between the Python rounds")
     args = ap.parse_args(argv)
     for model_name, kind in (("harmony", "jik"), ("harmony", "priority"), ("panda", "priority"), ("harmony", "qp")):
-        per_call(model_name, kind, args.rounds, args.number if kind != "qp" else args.number // 10)
+        per_call(model_name, kind, args.samples, args.number if kind != "qp" else args.number // 10)
     batch(args.batch, args.rounds, args.budget_iterations, args.rust)
 
 
