@@ -68,7 +68,10 @@ fn load_item(kind: &LoadErrorKind) -> Option<String> {
         K::UnknownName { name, .. } => Some(name.clone()),
         K::Element { element, .. } => first_quoted(element).or_else(|| Some(element.clone())),
         K::NotFound { spec, .. } => Some(spec.clone()),
-        K::Core(jointly::Error::Model(e)) => model_item(e),
+        K::Core(e) => match e.as_ref() {
+            jointly::Error::Model(m) => model_item(m),
+            other => first_quoted(&other.to_string()),
+        },
         other => first_quoted(&other.to_string()),
     }
 }
@@ -82,7 +85,7 @@ pub fn load_error(py: Python<'_>, e: &jointly::LoadError) -> PyErr {
         value.setattr("line", e.line)?;
         value.setattr("item", load_item(&e.kind))?;
         let closest: Vec<String> = match &e.kind {
-            LoadErrorKind::UnknownName { closest, .. } => closest.clone(),
+            LoadErrorKind::UnknownName { closest, .. } => closest.to_vec(),
             _ => Vec::new(),
         };
         value.setattr("closest", closest)?;
@@ -124,6 +127,7 @@ pub fn experiment_error(e: &ExperimentError) -> PyErr {
         ExperimentError::Core(c) => core_error(c),
         ExperimentError::Solve(s) => solve_error(s),
         ExperimentError::Trajectory(t) => PyValueError::new_err(t.to_string()),
+        ExperimentError::Trajectories { .. } => PyValueError::new_err(e.to_string()),
         ExperimentError::NonFinite { .. } => PyRuntimeError::new_err(e.to_string()),
         ExperimentError::Io { .. } => PyOSError::new_err(e.to_string()),
     }

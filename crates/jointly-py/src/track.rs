@@ -250,12 +250,17 @@ pub fn track<'py>(
                 dof,
             )?,
         )?;
+        // the tracked link task's reached positions (the first link task)
+        let reached = run
+            .data
+            .first_task()
+            .map_or(&[][..], |t| t.reached.as_slice());
         r.set_item(
             "reached",
             array2(
                 py,
-                run.data.reached.iter().flatten().copied().collect(),
-                rows,
+                reached.iter().flatten().copied().collect(),
+                reached.len(),
                 3,
             )?,
         )?;

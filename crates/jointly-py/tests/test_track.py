@@ -64,3 +64,6 @@ def test_settings_per_solver_and_errors(harmony):
     long[:, 0] = np.arange(100_001)
     with pytest.raises(ValueError, match="100001"):
         jointly.track(harmony, long, solvers=["pg"])
+    # one trajectory for a two-task tree: the runner asks for one per task
+    with pytest.raises(ValueError, match="one per task"):
+        jointly.track(jointly.load("harmony-bimanual"), "circle", solvers=["priority"], points=11)
