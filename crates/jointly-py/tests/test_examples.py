@@ -92,3 +92,14 @@ def test_bench_pink_runs(capsys):
     med = m.main(["--rounds", "1", "--number", "40"])
     assert set(med) == {"pink", "qp", "priority"} and all(v > 0 for v in med.values())
     assert "Pink / jointly" in capsys.readouterr().out
+
+
+def test_readme_python_example_runs():
+    """The example of README's `## Python` section runs as printed."""
+    text = (REPO / "README.md").read_text(encoding="utf-8")
+    section = text.split("\n## Python\n", 1)[1].split("\n## ", 1)[0]
+    block = section.split("```python\n", 1)[1].split("\n```", 1)[0]
+    scope = {}
+    exec(compile(block, "README.md (## Python)", "exec"), scope)
+    assert scope["r"].status == "converged" and scope["Q"].shape == (10_000, scope["model"].dof)
+    assert set(scope["runs"]["runs"]) == {"pg", "cpg", "priority", "qp"}
