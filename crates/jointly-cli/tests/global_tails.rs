@@ -21,9 +21,10 @@ use std::fmt::Write;
 use std::path::Path;
 
 use jointly::core::solver::random_reachable_targets;
-use jointly::core::{JointKind, Robot, TaskKind};
-use nalgebra::{Matrix3, Rotation3, Unit, UnitQuaternion, Vector3};
+use jointly::core::{Robot, TaskKind};
+use nalgebra::{UnitQuaternion, Vector3};
 use serde_json::Value;
+use support::urdf_product::urdf_fk;
 use support::{repo, run, scratch, text};
 
 /// Iteration budget per target (a 5 ms time budget is 5 000 to 10 000
@@ -40,63 +41,6 @@ const COUPLING_TOL: f64 = 1e-10;
 const SLACK: f64 = 1e-9;
 
 /// A rigid transform.
-#[derive(Clone, Copy)]
-struct T {
-    r: Matrix3<f64>,
-    p: Vector3<f64>,
-}
-
-impl T {
-    fn then(&self, o: &T) -> T {
-        T {
-            r: self.r * o.r,
-            p: self.p + self.r * o.p,
-        }
-    }
-}
-
-/// The frame of `link` from the URDF tree: base → link, each joint its
-/// origin then its motion.
-fn urdf_fk(robot: &Robot, base: &str, link: &str, q: &HashMap<String, f64>) -> T {
-    let by_child: HashMap<&str, &jointly::core::Joint> =
-        robot.joints.iter().map(|j| (j.child.as_str(), j)).collect();
-    let mut path = Vec::new();
-    let mut l = link;
-    while l != base {
-        let j = by_child[l];
-        path.push(j);
-        l = &j.parent;
-    }
-    let mut t = T {
-        r: Matrix3::identity(),
-        p: Vector3::zeros(),
-    };
-    for j in path.iter().rev() {
-        t = t.then(&T {
-            r: j.origin.rotation,
-            p: j.origin.translation,
-        });
-        let v = q.get(&j.name).copied().unwrap_or(0.0);
-        let axis = Unit::new_normalize(j.axis);
-        let motion = match j.kind {
-            JointKind::Revolute | JointKind::Continuous => T {
-                r: *Rotation3::from_axis_angle(&axis, v).matrix(),
-                p: Vector3::zeros(),
-            },
-            JointKind::Prismatic => T {
-                r: Matrix3::identity(),
-                p: axis.into_inner() * v,
-            },
-            _ => T {
-                r: Matrix3::identity(),
-                p: Vector3::zeros(),
-            },
-        };
-        t = t.then(&motion);
-    }
-    t
-}
-
 /// The largest coupling residual of the model file's `[[constraint]]`
 /// tables at `q` (recomputed here; kinds mirror, linear, polynomial of an
 /// elevation angle), with the URDF's mimics.

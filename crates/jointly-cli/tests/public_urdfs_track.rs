@@ -12,69 +12,11 @@ mod support;
 use std::collections::HashMap;
 use std::path::Path;
 
-use jointly::core::{JointKind, Robot};
-use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
 use serde_json::Value;
+use support::urdf_product::urdf_fk;
 use support::{read_csv, repo, run, scratch, text};
 
 /// A rigid transform.
-#[derive(Clone, Copy)]
-struct T {
-    r: Matrix3<f64>,
-    p: Vector3<f64>,
-}
-
-impl T {
-    fn then(&self, o: &T) -> T {
-        T {
-            r: self.r * o.r,
-            p: self.p + self.r * o.p,
-        }
-    }
-}
-
-/// The tip position from the URDF tree: base → tip, each joint its origin
-/// then its motion.
-fn urdf_fk(robot: &Robot, base: &str, tip: &str, q: &HashMap<String, f64>) -> Vector3<f64> {
-    let by_child: HashMap<&str, &jointly::core::Joint> =
-        robot.joints.iter().map(|j| (j.child.as_str(), j)).collect();
-    let mut path = Vec::new();
-    let mut link = tip;
-    while link != base {
-        let j = by_child[link];
-        path.push(j);
-        link = &j.parent;
-    }
-    let mut t = T {
-        r: Matrix3::identity(),
-        p: Vector3::zeros(),
-    };
-    for j in path.iter().rev() {
-        t = t.then(&T {
-            r: j.origin.rotation,
-            p: j.origin.translation,
-        });
-        let v = q.get(&j.name).copied().unwrap_or(0.0);
-        let axis = Unit::new_normalize(j.axis);
-        let motion = match j.kind {
-            JointKind::Revolute | JointKind::Continuous => T {
-                r: *Rotation3::from_axis_angle(&axis, v).matrix(),
-                p: Vector3::zeros(),
-            },
-            JointKind::Prismatic => T {
-                r: Matrix3::identity(),
-                p: axis.into_inner() * v,
-            },
-            _ => T {
-                r: Matrix3::identity(),
-                p: Vector3::zeros(),
-            },
-        };
-        t = t.then(&motion);
-    }
-    t.p
-}
-
 fn check_robot(file: &str, tip: &str) -> Vec<String> {
     let urdf = repo().join("tests/data").join(file);
     let robot = jointly::urdf::read_urdf_file(&urdf).unwrap().robot;
@@ -138,7 +80,7 @@ fn check_robot(file: &str, tip: &str) -> Vec<String> {
                 );
                 q.insert(name.clone(), x);
             }
-            let p = urdf_fk(&robot, &base, tip, &q);
+            let p = urdf_fk(&robot, &base, tip, &q).p;
             let t: Vec<f64> = target[1..4].iter().map(|x| x.parse().unwrap()).collect();
             let e = ((p.x - t[0]).powi(2) + (p.y - t[1]).powi(2) + (p.z - t[2]).powi(2)).sqrt();
             if row.last().unwrap() == "converged" {

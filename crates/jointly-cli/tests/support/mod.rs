@@ -2,6 +2,8 @@
 //! JSON and its files, make scratch directories.
 #![allow(dead_code, clippy::expect_used, clippy::unwrap_used)] // each test binary uses a subset
 
+pub mod urdf_product;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
