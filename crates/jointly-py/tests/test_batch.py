@@ -110,7 +110,7 @@ def test_shards_give_the_answers_of_the_whole_set(panda, kind):
         for a, b in cuts
     ]
     assert np.array_equal(np.concatenate(parts), whole)
-    # without first_index the restarts of a global shard differ
-    if kind == "global":
-        alone = panda.solve_batch(targets[201:], seed="mid_range", **settings)[0]
-        assert not np.array_equal(alone, whole[201:])
+    # (Whether a shard without first_index differs depends on whether any of
+    # its targets needs a random restart: the global solver's first restarts
+    # come from its posture table, which no RNG stream changes, and on the
+    # Panda they settle every target of this set.)
