@@ -59,3 +59,10 @@ pub use solver_kind::{SolverConfig, SolverKind, UnknownSolver};
 #[cfg(all(doctest, feature = "urdf", feature = "qp"))]
 #[doc = include_str!("../README.md")]
 pub struct ReadmeDoctests;
+
+/// README.md's library example, run as a doctest with unused imports and
+/// variables denied: what a user copies into a fresh crate must build
+/// warning-free (it once imported `Solver` for nothing).
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeExample;

@@ -20,7 +20,7 @@ use jointly::eval::trajectory::{self, Plane, Speed};
 use jointly::urdf::{LoadOptions, Loaded};
 use jointly::{SolverConfig, SolverKind};
 
-use crate::report::{CliError, parse_list};
+use crate::report::{CliError, ForTask, parse_list};
 
 /// Most trajectory points of `track` (the library's bound,
 /// `jointly::eval::trajectory::MAX_POINTS`).
@@ -254,16 +254,6 @@ fn parse_center(s: &str) -> Result<[f64; 3], String> {
         }
     }
     Ok([x, y, z])
-}
-
-/// A value for one link task: `link=value`, or a bare `value` for a model
-/// with one link task.
-#[derive(Debug, Clone)]
-pub struct ForTask<T> {
-    /// The task's link (or task) name, if given.
-    pub link: Option<String>,
-    /// The value.
-    pub value: T,
 }
 
 /// Splits `link=rest`: the part before the first `=` is a link name when it

@@ -233,6 +233,16 @@ pub fn posture(flag: &str, values: &[f64], chain: &Chain) -> Result<Vec<f64>, Cl
     Ok(values.to_vec())
 }
 
+/// A value for one link task: `link=value`, or a bare `value` for a model
+/// with one link task.
+#[derive(Debug, Clone)]
+pub struct ForTask<T> {
+    /// The task's link (or task) name, if given.
+    pub link: Option<String>,
+    /// The value.
+    pub value: T,
+}
+
 /// Puts one value per link task in the model's task order: a bare value
 /// fits a model with one link task; otherwise every value names its task's
 /// link (or task), each task exactly once. `option` is the flag's name for
@@ -240,7 +250,7 @@ pub fn posture(flag: &str, values: &[f64], chain: &Chain) -> Result<Vec<f64>, Cl
 pub fn per_task<T: Clone>(
     model: &jointly::core::Model,
     option: &str,
-    items: &[crate::args::ForTask<T>],
+    items: &[ForTask<T>],
 ) -> Result<Vec<T>, CliError> {
     let tasks = model.link_tasks();
     let known: Vec<String> = tasks
