@@ -6,36 +6,16 @@ use std::sync::Arc;
 
 use jointly_core::constraint::{JointEquality, Linear};
 use jointly_core::solver::{Settings, Solver, Status, Target};
-use jointly_core::{ConstraintSet, Frame, Joint, JointKind, Limits, MimicMode, Model, Robot};
+use jointly_core::{ConstraintSet, Model};
 use jointly_qp::{QpIk, QpSettings};
 use proptest::prelude::*;
+
+mod common;
 
 /// A 4-joint planar arm (links 0.4 m) with limits ±1.2 rad and 2 rad/s, and
 /// an optional coupling j4 = 0.5·j3 (or a lock of j2 at `lock`).
 fn arm(coupled: bool, lock: Option<f64>) -> Arc<Model> {
-    let o = |x: f64| Frame::from_xyz_rpy([x, 0.0, 0.0], [0.0; 3]);
-    let lim = Limits {
-        lower: -1.2,
-        upper: 1.2,
-        velocity: 2.0,
-    };
-    let mut r = Robot::new("arm").with_link("l0");
-    for i in 0..4 {
-        r = r.with_link(&format!("l{}", i + 1)).with_joint(
-            Joint::new(
-                &format!("j{}", i + 1),
-                JointKind::Revolute,
-                &format!("l{i}"),
-                &format!("l{}", i + 1),
-            )
-            .with_origin(o(if i == 0 { 0.0 } else { 0.4 }))
-            .with_limits(lim),
-        );
-    }
-    r = r
-        .with_link("tip")
-        .with_joint(Joint::new("t", JointKind::Fixed, "l4", "tip").with_origin(o(0.4)));
-    let chain = r.chain(None, "tip", MimicMode::Constraint).expect("chain");
+    let chain = common::chains::planar_arm();
     let mut items: Vec<Box<dyn JointEquality>> = Vec::new();
     if coupled {
         items.push(Box::new(

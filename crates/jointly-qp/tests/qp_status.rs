@@ -8,37 +8,14 @@ use std::sync::Arc;
 
 use jointly_core::constraint::{JointEquality, Linear};
 use jointly_core::solver::{Settings, Solver, Status, Target};
-use jointly_core::{
-    Chain, ConstraintSet, Frame, Joint, JointKind, KinematicState, Limits, MimicMode, Model, Robot,
-    SolveError,
-};
+use jointly_core::{Chain, ConstraintSet, KinematicState, Model, SolveError};
 use jointly_qp::{QpKind, QpOptions, QpSettings, qp_solver_of};
+
+mod common;
 
 /// A 4-joint planar arm (links 0.4 m), limits ±1.2 rad, and the given couplings.
 fn arm(couplings: impl FnOnce(&Chain) -> Vec<Box<dyn JointEquality>>) -> Arc<Model> {
-    let o = |x: f64| Frame::from_xyz_rpy([x, 0.0, 0.0], [0.0; 3]);
-    let lim = Limits {
-        lower: -1.2,
-        upper: 1.2,
-        velocity: 2.0,
-    };
-    let mut r = Robot::new("arm").with_link("l0");
-    for i in 0..4 {
-        r = r.with_link(&format!("l{}", i + 1)).with_joint(
-            Joint::new(
-                &format!("j{}", i + 1),
-                JointKind::Revolute,
-                &format!("l{i}"),
-                &format!("l{}", i + 1),
-            )
-            .with_origin(o(if i == 0 { 0.0 } else { 0.4 }))
-            .with_limits(lim),
-        );
-    }
-    r = r
-        .with_link("tip")
-        .with_joint(Joint::new("t", JointKind::Fixed, "l4", "tip").with_origin(o(0.4)));
-    let chain = r.chain(None, "tip", MimicMode::Constraint).unwrap();
+    let chain = common::chains::planar_arm();
     let set = ConstraintSet::new(&chain, couplings(&chain)).unwrap();
     Arc::new(Model::builder(chain).constraint_set(set).build().unwrap())
 }

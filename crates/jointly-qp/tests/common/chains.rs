@@ -5,7 +5,7 @@
 
 use std::sync::Arc;
 
-use jointly_core::{Frame, Joint, JointKind, Limits, MimicMode, Model, Robot};
+use jointly_core::{Chain, Frame, Joint, JointKind, Limits, MimicMode, Model, Robot};
 
 /// The mimic chain of `n` joints (a multiple of 4), links `0.8 / n` m long, axes
 /// alternating z and y, limits ±1 rad and 2 rad/s.
@@ -58,4 +58,32 @@ pub fn target_near_home(model: &Model, delta: f64) -> [f64; 3] {
         *v += delta * (1.0 + (i / 4) as f64 * 0.1);
     }
     model.chain().fk(&q).unwrap().translation.into()
+}
+
+/// A 4-joint planar arm in the x-y plane (joints `j1`…`j4` about z, links
+/// 0.4 m, tip `tip` 0.4 m past `j4`), limits ±1.2 rad and 2 rad/s.
+pub fn planar_arm() -> Chain {
+    let o = |x: f64| Frame::from_xyz_rpy([x, 0.0, 0.0], [0.0; 3]);
+    let lim = Limits {
+        lower: -1.2,
+        upper: 1.2,
+        velocity: 2.0,
+    };
+    let mut r = Robot::new("arm").with_link("l0");
+    for i in 0..4 {
+        r = r.with_link(&format!("l{}", i + 1)).with_joint(
+            Joint::new(
+                &format!("j{}", i + 1),
+                JointKind::Revolute,
+                &format!("l{i}"),
+                &format!("l{}", i + 1),
+            )
+            .with_origin(o(if i == 0 { 0.0 } else { 0.4 }))
+            .with_limits(lim),
+        );
+    }
+    r = r
+        .with_link("tip")
+        .with_joint(Joint::new("t", JointKind::Fixed, "l4", "tip").with_origin(o(0.4)));
+    r.chain(None, "tip", MimicMode::Constraint).unwrap()
 }
