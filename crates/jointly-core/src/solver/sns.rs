@@ -24,6 +24,9 @@ pub(crate) struct Stack {
     /// far, `[rank, rank + sat)` the saturated joints of the current level
     /// (projected on the null space of the levels above).
     basis: Vec<f64>,
+    /// Per basis row, the range of its non-zero entries: on a tree a row
+    /// lives on one branch and its trunk, and `deflate` skips the rest.
+    spans: Vec<(usize, usize)>,
     rank: usize,
     sat: usize,
     /// The level's rows projected on the null space of the levels above
@@ -63,7 +66,7 @@ const RANK_TOL: f64 = 1e-10;
 
 /// `v ← v − Σ (v·b) b` over the rows `b` of `basis` (twice, for
 /// orthogonality to rounding).
-fn deflate(v: &mut [f64], basis: &[f64]) {
+fn deflate(v: &mut [f64], basis: &[f64], spans: &[(usize, usize)]) {
     let n = v.len();
     if n == 0 || basis.is_empty() {
         return;
@@ -73,10 +76,11 @@ fn deflate(v: &mut [f64], basis: &[f64]) {
     // visibly non-orthogonal.
     let before = dot(v, v);
     for pass in 0..2 {
-        for b in basis.chunks_exact(n) {
-            let c = dot(v, b);
+        for (b, &(lo, hi)) in basis.chunks_exact(n).zip(spans) {
+            let (vs, bs) = (&mut v[lo..hi], &b[lo..hi]);
+            let c = dot(vs, bs);
             if c != 0.0 {
-                for (x, y) in v.iter_mut().zip(b) {
+                for (x, y) in vs.iter_mut().zip(bs) {
                     *x -= c * y;
                 }
             }
@@ -84,6 +88,18 @@ fn deflate(v: &mut [f64], basis: &[f64]) {
         if pass == 0 && dot(v, v) > 0.25 * before {
             break;
         }
+    }
+}
+
+/// The range `[first, last + 1)` of the non-zero entries of `v` (`(0, 0)`
+/// when there is none).
+fn span(v: &[f64]) -> (usize, usize) {
+    match v.iter().position(|x| *x != 0.0) {
+        Some(first) => {
+            let last = v.iter().rposition(|x| *x != 0.0).unwrap_or(first);
+            (first, last + 1)
+        }
+        None => (0, 0),
     }
 }
 
@@ -148,6 +164,7 @@ impl Stack {
         Self {
             n,
             basis: vec![0.0; n * n],
+            spans: vec![(0, n); n],
             rank: 0,
             sat: 0,
             proj: RowMatrix::with_capacity(max_rows * model.tasks().len().max(1), n),
@@ -208,6 +225,7 @@ impl Stack {
         for (d, s) in self.basis[len * n..(len + 1) * n].iter_mut().zip(&self.v) {
             *d = s / norm;
         }
+        self.spans[len] = span(&self.v);
         true
     }
 
@@ -281,7 +299,7 @@ impl Stack {
         for i in 0..r {
             let out = self.proj.row_mut(i);
             out.copy_from_slice(rows.row(i));
-            deflate(out, &self.basis[..self.rank * n]);
+            deflate(out, &self.basis[..self.rank * n], &self.spans[..self.rank]);
             self.norms[i] = dot(rows.row(i), rows.row(i)).sqrt();
         }
         self.base.copy_from_slice(dq);
@@ -299,7 +317,7 @@ impl Stack {
                 let src = self.proj.view().row(i);
                 let out = self.proj_sat.row_mut(i);
                 out.copy_from_slice(src);
-                deflate(out, sat_rows);
+                deflate(out, sat_rows, &self.spans[self.rank..self.rank + self.sat]);
             }
             let a_mat = self.proj_sat.view();
             self.pinv.factor_capped(a_mat, mode, cap);
@@ -358,7 +376,7 @@ impl Stack {
             self.v.fill(0.0);
             self.v[j] = 1.0;
             let len = self.rank + self.sat;
-            deflate(&mut self.v, &self.basis[..len * n]);
+            deflate(&mut self.v, &self.basis[..len * n], &self.spans[..len]);
             self.is_saturated[j] = true;
             self.saturated.push(j);
             self.last_saturated.push((j, bound == hi[j]));
@@ -399,7 +417,11 @@ impl Stack {
         }
         for i in 0..r {
             self.v.copy_from_slice(self.proj.view().row(i));
-            deflate(&mut self.v, &self.basis[..self.rank * n]);
+            deflate(
+                &mut self.v,
+                &self.basis[..self.rank * n],
+                &self.spans[..self.rank],
+            );
             if self.push(self.rank, self.norms[i]) {
                 self.rank += 1;
             }
@@ -441,7 +463,11 @@ impl Stack {
                 }
             }
         }
-        deflate(&mut self.v, &self.basis[..self.rank * n]);
+        deflate(
+            &mut self.v,
+            &self.basis[..self.rank * n],
+            &self.spans[..self.rank],
+        );
         let largest = self.v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
         let cap = if self.motion_cap.is_finite() && largest > self.motion_cap {
             self.motion_cap / largest
@@ -489,7 +515,7 @@ impl Stack {
             let u = &mut rest[..n];
             u.fill(0.0);
             u[j] = 1.0;
-            deflate(u, done);
+            deflate(u, done, &self.spans[..len]);
             let norm = dot(u, u).sqrt();
             if norm <= RANK_TOL {
                 break;
@@ -497,6 +523,7 @@ impl Stack {
             for x in u.iter_mut() {
                 *x /= norm;
             }
+            self.spans[len] = span(u);
             let upper = self.v[j] > 0.0;
             let c = dot(&self.v, u);
             for (v, x) in self.v.iter_mut().zip(u.iter()) {
@@ -516,7 +543,11 @@ impl Stack {
         for i in 0..r {
             self.v.copy_from_slice(rows.row(i));
             let norm = dot(&self.v, &self.v).sqrt();
-            deflate(&mut self.v, &self.basis[..self.rank * n]);
+            deflate(
+                &mut self.v,
+                &self.basis[..self.rank * n],
+                &self.spans[..self.rank],
+            );
             if self.push(self.rank, norm) {
                 self.rank += 1;
             }
