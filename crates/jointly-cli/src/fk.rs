@@ -41,13 +41,6 @@ struct LinkPose {
     quaternion: [f64; 4],
 }
 
-/// `[w, x, y, z]` of a frame's rotation with w ≥ 0.
-fn wxyz(f: &jointly::core::Frame) -> [f64; 4] {
-    let q = f.quaternion();
-    let s = if q.w < 0.0 { -1.0 } else { 1.0 };
-    [s * q.w, s * q.i, s * q.j, s * q.k]
-}
-
 /// Runs `jointly fk`.
 pub fn run(args: &FkArgs) -> Result<Outcome, CliError> {
     let loaded = args.model.load()?;
@@ -65,7 +58,7 @@ pub fn run(args: &FkArgs) -> Result<Outcome, CliError> {
     let rows: Vec<Vec<f64>> = (0..6)
         .map(|r| (0..n).map(|c| jac[(r, c)]).collect())
         .collect();
-    let wxyz = wxyz(&tip);
+    let wxyz = tip.wxyz();
     let tasks: Vec<LinkPose> = loaded
         .model
         .link_tasks()
@@ -76,7 +69,7 @@ pub fn run(args: &FkArgs) -> Result<Outcome, CliError> {
                 task: t.name().to_string(),
                 link: t.link().unwrap_or("").to_string(),
                 position: f.translation.into(),
-                quaternion: self::wxyz(&f),
+                quaternion: f.wxyz(),
             })
         })
         .collect();

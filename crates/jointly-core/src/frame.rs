@@ -83,6 +83,21 @@ impl Frame {
         UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(self.rotation))
     }
 
+    /// The rotation as `[w, x, y, z]` with `w ≥ 0` (the sign convention of
+    /// every output and of the built-in trajectories).
+    ///
+    /// # Examples
+    /// ```
+    /// let f = jointly_core::Frame::from_xyz_rpy([0.0; 3], [0.0, 0.0, 3.0]);
+    /// let q = f.wxyz();
+    /// assert!(q[0] >= 0.0 && (q.iter().map(|v| v * v).sum::<f64>() - 1.0).abs() < 1e-12);
+    /// ```
+    pub fn wxyz(&self) -> [f64; 4] {
+        let q = self.quaternion();
+        let s = if q.w < 0.0 { -1.0 } else { 1.0 };
+        [s * q.w, s * q.i, s * q.j, s * q.k]
+    }
+
     /// True when every entry is finite.
     pub fn is_finite(&self) -> bool {
         self.rotation.iter().all(|v| v.is_finite())

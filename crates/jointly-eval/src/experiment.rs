@@ -91,9 +91,7 @@ pub fn home_position(model: &Model) -> std::result::Result<[f64; 3], jointly_cor
 /// # Errors
 /// As [`home_position`].
 pub fn home_orientation(model: &Model) -> std::result::Result<[f64; 4], jointly_core::SolveError> {
-    let q = model.chain().fk(model.home())?.quaternion();
-    let s = if q.w < 0.0 { -1.0 } else { 1.0 };
-    Ok([s * q.w, s * q.i, s * q.j, s * q.k])
+    Ok(model.chain().fk(model.home())?.wxyz())
 }
 
 /// True when the model's (first) link task has an orientation part: the
@@ -126,9 +124,7 @@ pub fn home_frames(model: &Model) -> std::result::Result<Vec<HomeFrame>, Experim
                     task: t.name().to_string(),
                     message: "the task's link is not on the model's chain".into(),
                 })?;
-            let q = f.quaternion();
-            let s = if q.w < 0.0 { -1.0 } else { 1.0 };
-            Ok((f.translation.into(), [s * q.w, s * q.i, s * q.j, s * q.k]))
+            Ok((f.translation.into(), f.wxyz()))
         })
         .collect()
 }

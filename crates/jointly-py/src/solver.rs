@@ -77,6 +77,22 @@ fn check_seed(seed: &[f64]) -> PyResult<()> {
     }
 }
 
+impl PySolver {
+    /// `q` as the float64 (n,) array that `method` writes into.
+    fn q_in_place<'a, 'py>(
+        &self,
+        q: &'a Bound<'py, PyAny>,
+        method: &str,
+    ) -> PyResult<&'a Bound<'py, PyArray1<f64>>> {
+        q.cast::<PyArray1<f64>>().map_err(|_| {
+            PyTypeError::new_err(format!(
+                "q must be a float64 numpy array of shape ({},) ({method} writes into it)",
+                self.model.dof()
+            ))
+        })
+    }
+}
+
 #[pymethods]
 impl PySolver {
     /// The solver's name (`priority`, `cpg`, `qp`, …).
@@ -135,12 +151,7 @@ impl PySolver {
         q: &Bound<'py, PyAny>,
         target: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyString>> {
-        let arr = q.cast::<PyArray1<f64>>().map_err(|_| {
-            PyTypeError::new_err(format!(
-                "q must be a float64 numpy array of shape ({},) (solve_into writes into it)",
-                self.model.dof()
-            ))
-        })?;
+        let arr = self.q_in_place(q, "solve_into")?;
         let mut guard = self.state.lock().map_err(|_| errors::poisoned())?;
         let st = &mut *guard;
         // Element-wise copies in and out (no numpy borrow tracking, which
@@ -167,12 +178,7 @@ impl PySolver {
         q: &Bound<'py, PyAny>,
         target: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let arr = q.cast::<PyArray1<f64>>().map_err(|_| {
-            PyTypeError::new_err(format!(
-                "q must be a float64 numpy array of shape ({},) (step writes into it)",
-                self.model.dof()
-            ))
-        })?;
+        let arr = self.q_in_place(q, "step")?;
         let mut guard = self.state.lock().map_err(|_| errors::poisoned())?;
         let st = &mut *guard;
         arrays::read_vector(arr.as_any(), "q", &mut st.q)?;
