@@ -361,14 +361,13 @@ fn qp_soft_is_optimal_out_of_reach() {
     check(talos(), SolverKind::Qp(QpKind::QpSoft), 1e-6);
 }
 
-/// Fails today: the priority rule (core) takes the damped Gauss-Newton step of its stack
-/// capped at `max_step`, with no line search or damping control and only the Gauss-Newton
-/// curvature. Out of reach the steps overshoot and oscillate at the cap (TALOS target 0:
-/// the error swings between 0.639 and 0.652 m with every step at 0.5 rad) until the stall
-/// detector stops the solve, above a local optimum (human-arm target 2: 0.41865 m against
-/// 0.41742 m from there). See the README, "PG against QP".
+/// Priority out of reach: the loop rejects a step that makes the task worse and the rule
+/// damps the level (Levenberg-Marquardt); after two rejections it goes second order (the
+/// residual's curvature, as the QP). Before that the rule took every damped Gauss-Newton
+/// step at the 0.5 rad cap and oscillated between two postures until the stall detector
+/// stopped it above a local optimum (human-arm target 2: 0.43290 ↔ 0.43646 m, the answer
+/// 0.41865 m against 0.41742 m from there).
 #[test]
-#[ignore = "priority has no globalisation (README, PG against QP: out of reach)"]
 fn priority_is_optimal_out_of_reach() {
     check(human_arm(), SolverKind::Priority, 1e-10);
     check(talos(), SolverKind::Priority, 1e-10);

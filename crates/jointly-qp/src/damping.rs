@@ -15,8 +15,9 @@
 //!   was not what limited it) and the box doubles (it never exceeds the loop's box, which
 //!   holds `max_step`).
 //!
-//! The rule goes second order (`newton.rs`) when the Gauss-Newton model is persistently
-//! poor (the damping has had to grow to 100 μ₀), when, from the fifth step of a solve on,
+//! The rule goes second order (`jointly_core::solver::newton`) when the Gauss-Newton
+//! model is persistently poor (the damping has had to grow to 100 μ₀), when, from the
+//! fifth step of a solve on,
 //! the second-order model predicted the actual decrease better than Gauss-Newton and
 //! Gauss-Newton missed it by more than 10% (the test of NL2SOL, Dennis, Gay and Welsch
 //! 1981: a large residual, out of reach), or when

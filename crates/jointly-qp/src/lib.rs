@@ -39,7 +39,6 @@ mod engine;
 mod error;
 mod kkt;
 mod lifted;
-mod newton;
 mod solver;
 mod step;
 

@@ -29,8 +29,8 @@ use crate::QpError;
 use crate::damping::{Damping, StepInput};
 use crate::engine::{Engine, PathCounts};
 use crate::lifted::{Layout, LiftedData};
-use crate::newton::Newton;
 use crate::step::{QpOptions, QpStats};
+use jointly_core::solver::newton::{Newton, NewtonInput};
 
 /// Settings of the QP rules.
 #[derive(Debug, Clone, PartialEq)]
@@ -590,7 +590,7 @@ impl QpRule {
     fn second_order(&mut self, model: &Model, ws: &Workspace) {
         if let Some(newton) = self.newton.as_mut() {
             newton.second_order(model, ws);
-            self.lm.w_prev.copy_from_slice(&newton.w);
+            self.lm.w_prev.copy_from_slice(newton.w());
             self.lm.w_known = true;
         }
     }
@@ -641,7 +641,20 @@ impl QpRule {
         if lm.newton
             && lm.w_known
             && let Some(newton) = self.newton.as_mut()
-            && newton.step(input, &self.lo, &self.hi, soft, lm.mu, lm.escape(), d)
+            && newton.step(
+                &NewtonInput {
+                    rows: input.rows,
+                    error: input.error,
+                    crows: input.crows,
+                    residuals: input.residuals,
+                },
+                &self.lo,
+                &self.hi,
+                soft,
+                lm.mu,
+                lm.escape(),
+                d,
+            )
         {
             return Ok(true);
         }
@@ -750,7 +763,7 @@ impl StepRule for QpRule {
                 {
                     self.lm.newton = true;
                     newton.second_order(model, ws);
-                    self.lm.w_prev.copy_from_slice(&newton.w);
+                    self.lm.w_prev.copy_from_slice(newton.w());
                     self.lm.w_known = true;
                     let mut trial = std::mem::take(&mut self.trial);
                     if self.step_from_snapshot(&mut trial).is_ok() && self.lm.second_prev {

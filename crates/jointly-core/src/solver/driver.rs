@@ -19,6 +19,23 @@
 //! couplings converge slowly (CPG) progresses through iterates outside the
 //! band and is not mistaken for stalled.
 //!
+//! ## Globalisation
+//! A rule that asks for it ([`StepRule::globalised`]: priority) has its
+//! steps judged: from an iterate that holds the couplings (within the
+//! band), a step whose link tasks are lexicographically worse (level by
+//! level, as in the merit) is rejected; the couplings' residual is not
+//! judged (a step's second-order effect on a nonlinear coupling is the next
+//! step's to restore). q goes back to
+//! that iterate (re-evaluated at the next iteration, which counts), the
+//! rule is told which merit level got worse and takes a more cautious step
+//! (priority damps that level, then goes second order); a kept step tells
+//! the rule too, so it can relax. Merits within a relative 1e-9 are equal
+//! and tasks within tolerance count as 0: a step that meets a level never
+//! loses to one that was closer below tolerance.
+//! Tracking steps, which decrease the error, are never judged worse; out
+//! of reach this turns an oscillation at the step cap into convergence to a
+//! local optimum of the task error with the couplings held.
+//!
 //! ## How a solve ends
 //! `Converged` when every link task is within tolerance and the couplings
 //! within the method's tolerance; `Unreachable` when the step vanishes or
@@ -62,6 +79,27 @@ pub trait StepRule: Send {
         false
     }
 
+    /// True when the loop judges this rule's steps (module docs,
+    /// "Globalisation"): an iterate whose lexicographic merit is worse than
+    /// the one its step started from is rejected, the loop goes back to
+    /// that iterate and calls [`StepRule::step_rejected`]; an iterate that
+    /// is not worse calls [`StepRule::step_accepted`]. Default false: the
+    /// paper's methods take every step they compute.
+    fn globalised(&self) -> bool {
+        false
+    }
+
+    /// The last step made the link tasks of priority level `level` (≥ 1)
+    /// worse and was undone; the next
+    /// `compute` starts from the same iterate and should take a shorter,
+    /// more cautious step. Called only when [`StepRule::globalised`].
+    fn step_rejected(&mut self, level: usize) {
+        let _ = level;
+    }
+
+    /// The last step was kept. Called only when [`StepRule::globalised`].
+    fn step_accepted(&mut self) {}
+
     /// Called when a solve starts and before every single [`Solver::step`]: a rule that
     /// learns from its own iterations (an adaptive damping, a memory of the last step)
     /// forgets them here, so a new target never meets an old one's history. Default:
@@ -100,6 +138,12 @@ pub struct IkSolver<R> {
     q_min: Vec<f64>,
     q_max: Vec<f64>,
     v_max: Vec<f64>,
+    /// Globalisation: the merit of the iterate the last step started from,
+    /// and that iterate.
+    anchor: Vec<f64>,
+    anchor_q: Vec<f64>,
+    /// The lowest priority level that holds link tasks (0: none).
+    lowest_task_level: usize,
 }
 
 /// Relative change below which two merit components count as equal.
@@ -139,6 +183,15 @@ impl<R: StepRule> IkSolver<R> {
             q_min: limits.iter().map(|l| l.lower).collect(),
             q_max: limits.iter().map(|l| l.upper).collect(),
             v_max: limits.iter().map(|l| l.velocity).collect(),
+            anchor: vec![f64::INFINITY; levels],
+            anchor_q: vec![0.0; n],
+            lowest_task_level: model
+                .link_task_indices()
+                .iter()
+                .map(|&t| model.tasks()[t].priority())
+                .max()
+                .unwrap_or(0)
+                .min(levels - 1),
             model,
             settings,
             rule,
@@ -231,15 +284,35 @@ impl<R: StepRule> IkSolver<R> {
 
     /// True when the current merit beats the best one (lexicographically).
     fn better(&self) -> bool {
-        for (m, b) in self.merit.iter().zip(&self.best) {
-            if !b.is_finite() {
-                return true;
-            }
-            if (m - b).abs() <= SAME * m.abs().max(*b) {
-                continue;
-            }
-            return m < b;
+        first_difference(&self.merit, &self.best).is_some_and(|(_, less)| less)
+    }
+
+    /// Globalisation (module docs): judges the evaluated iterate against
+    /// the one the last step started from. Returns true when it is
+    /// rejected: q is back at that iterate and the rule was told.
+    fn judge(&mut self, q: &mut [f64], after_rejection: bool) -> bool {
+        // The task levels are judged, from an iterate that held the
+        // couplings: a step's second-order effect on nonlinear couplings is
+        // the next step's to restore, not a reason to reject it.
+        // Only once every level above the lowest task level is met: while
+        // one is unmet, its own next step corrects what the levels below
+        // disturbed (task priority as published).
+        let last = self.lowest_task_level;
+        if last > 0
+            && self.anchor[0] == 0.0
+            && self.anchor[1..last].iter().all(|&m| m == 0.0)
+            && let Some((k, false)) =
+                first_difference(&self.merit[1..=last], &self.anchor[1..=last])
+        {
+            q.copy_from_slice(&self.anchor_q);
+            self.rule.step_rejected(k + 1);
+            return true;
         }
+        if !after_rejection && self.anchor[0].is_finite() {
+            self.rule.step_accepted();
+        }
+        self.anchor.copy_from_slice(&self.merit);
+        self.anchor_q.copy_from_slice(q);
         false
     }
 
@@ -341,6 +414,21 @@ impl<R: StepRule> IkSolver<R> {
     }
 }
 
+/// The first merit component where `a` and `b` differ beyond a relative
+/// [`SAME`], and whether `a` is the smaller there; an infinite `b` (no
+/// iterate yet) is beaten at component 0. `None` when they are equal.
+fn first_difference(a: &[f64], b: &[f64]) -> Option<(usize, bool)> {
+    for (k, (m, b)) in a.iter().zip(b).enumerate() {
+        if !b.is_finite() {
+            return Some((k, true));
+        }
+        if (m - b).abs() > SAME * m.abs().max(*b) {
+            return Some((k, m < b));
+        }
+    }
+    None
+}
+
 impl<R: StepRule> Solver for IkSolver<R> {
     fn name(&self) -> &'static str {
         self.rule.name()
@@ -387,6 +475,9 @@ impl<R: StepRule> Solver for IkSolver<R> {
         self.best_progress = f64::INFINITY;
         self.best_q.copy_from_slice(q);
         self.rule.reset();
+        let globalised = self.rule.globalised();
+        let mut rejected = false;
+        self.anchor.fill(f64::INFINITY);
         let status = loop {
             self.ws
                 .evaluate_with(&self.model, q, target, true, jacobian)?;
@@ -414,6 +505,13 @@ impl<R: StepRule> Solver for IkSolver<R> {
                 && start.elapsed().as_micros() >= u128::from(us)
             {
                 break Status::Deadline;
+            }
+            if globalised {
+                rejected = self.judge(q, rejected);
+                if rejected {
+                    iterations += 1;
+                    continue;
+                }
             }
             match self.advance(q) {
                 Err(status) => break status,

@@ -14,6 +14,7 @@ mod diff;
 mod driver;
 mod global;
 pub mod linalg;
+pub mod newton;
 mod priority;
 mod report;
 mod settings;

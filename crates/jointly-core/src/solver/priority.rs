@@ -25,12 +25,24 @@
 //! the box and the loop clamps q afterwards (the pre-SNS behaviour, kept
 //! for comparison).
 //!
+//! **Out of reach.** The loop judges every step (driver docs,
+//! "Globalisation"): a step that makes a level worse is undone and the
+//! level damped (Levenberg-Marquardt: μ from a tenth of the level's row
+//! scale, ×4 per rejection, ÷4 per kept step, off below 1e-4 of the
+//! scale). With a single task level and a position task, the second
+//! rejection switches the rest of the solve to the second-order step
+//! ([`super::newton`]: the residual's curvature, which Gauss-Newton drops,
+//! with the couplings as equality rows and the box held), so that an
+//! out-of-reach solve ends at a local optimum of the task error with the
+//! couplings held and says `unreachable` there.
+//!
 //! Pseudo-inverses: truncated for the couplings (singular values below
 //! √`regularization` dropped), the configured [`Pinv`] (adaptive damped
 //! least squares by default) for the tasks.
 
 use super::driver::StepRule;
-use super::linalg::Pinv;
+use super::linalg::{Pinv, dot};
+use super::newton::{Newton, NewtonInput};
 use super::report::{Infeasibility, Status};
 use super::settings::{non_negative, positive};
 use super::sns::Stack;
@@ -127,6 +139,17 @@ pub struct Priority {
     stack: Stack,
     /// −c, the right-hand side of the couplings level.
     coupling_rhs: Vec<f64>,
+    /// Levenberg-Marquardt damping μ of each task level after rejected
+    /// steps (0: the configured pseudo-inverse), and the row scale of each
+    /// level at its last step (the first μ is a tenth of it).
+    damping: Vec<f64>,
+    row_scale: Vec<f64>,
+    /// The second-order step of a single task level (`None` for stacks of
+    /// levels and for models without a position task), and whether this
+    /// solve uses it (after the first rejected step of the task level).
+    newton: Option<Newton>,
+    second_order: bool,
+    rejections: usize,
 }
 
 impl Priority {
@@ -140,12 +163,55 @@ impl Priority {
             settings,
             stack: Stack::new(model),
             coupling_rhs: vec![0.0; model.constraints().len()],
+            damping: vec![0.0; model.levels()],
+            row_scale: vec![0.0; model.levels()],
+            newton: if model.levels() == 1 {
+                Newton::new(model)
+            } else {
+                None
+            },
+            second_order: false,
+            rejections: 0,
         })
     }
 
     /// The settings.
     pub fn settings(&self) -> &PrioritySettings {
         &self.settings
+    }
+}
+
+/// Length (∞-norm, rad or m) of a step along negative curvature when the
+/// task level is undamped.
+const ESCAPE: f64 = 0.1;
+/// Rejected steps of the task level after which a solve goes second order:
+/// one may be a single long step; two say that the Gauss-Newton model is
+/// poor here (a large residual, out of reach).
+const SECOND_ORDER_AFTER: usize = 2;
+
+impl Priority {
+    /// The second-order step of the single task level with the couplings
+    /// held (module docs, "Out of reach"); false when it does not give a
+    /// descent direction (the stack's step is taken instead).
+    fn newton_step(&mut self, model: &Model, ws: &Workspace, dtheta: &mut [f64]) -> bool {
+        let Some(newton) = self.newton.as_mut() else {
+            return false;
+        };
+        let (rows, error) = ws.level(0);
+        let (d, scale) = (self.damping[0], self.row_scale[0]);
+        let escape = if d > 0.0 {
+            ESCAPE * (0.1 * scale / d).min(1.0)
+        } else {
+            ESCAPE
+        };
+        newton.second_order(model, ws);
+        let input = NewtonInput {
+            rows,
+            error,
+            crows: ws.constraint_rows(),
+            residuals: &ws.residuals,
+        };
+        newton.step(&input, &ws.lower, &ws.upper, None, d * d, escape, dtheta)
     }
 }
 
@@ -162,6 +228,46 @@ impl StepRule for Priority {
         self.settings.limits == LimitHandling::Sns
     }
 
+    fn globalised(&self) -> bool {
+        true
+    }
+
+    fn reset(&mut self) {
+        self.damping.fill(0.0);
+        self.second_order = false;
+        self.rejections = 0;
+    }
+
+    /// The lowest task level made worse (the loop judges no other): damp it
+    /// (×4, from a tenth of its row scale), which turns its step towards its
+    /// gradient and shortens it.
+    fn step_rejected(&mut self, level: usize) {
+        let levels = level.saturating_sub(1).min(self.damping.len())..level.min(self.damping.len());
+        if level == 1 && self.newton.is_some() && self.settings.limits == LimitHandling::Sns {
+            self.rejections += 1;
+            self.second_order |= self.rejections >= SECOND_ORDER_AFTER;
+        }
+        for k in levels {
+            let d = &mut self.damping[k];
+            *d = if *d > 0.0 {
+                4.0 * *d
+            } else {
+                0.1 * self.row_scale[k].max(1e-12)
+            };
+        }
+    }
+
+    /// A kept step: relax every damping (÷4; off below 1e-4 of the row
+    /// scale).
+    fn step_accepted(&mut self) {
+        for (d, s) in self.damping.iter_mut().zip(&self.row_scale) {
+            *d *= 0.25;
+            if *d < 1e-4 * s {
+                *d = 0.0;
+            }
+        }
+    }
+
     fn compute(
         &mut self,
         model: &Model,
@@ -170,6 +276,9 @@ impl StepRule for Priority {
         dtheta: &mut [f64],
     ) -> Result<(), Status> {
         let sns = self.settings.limits == LimitHandling::Sns;
+        if self.second_order && self.newton_step(model, ws, dtheta) {
+            return Ok(());
+        }
         self.stack.reset();
         dtheta.fill(0.0);
         let p = model.constraints().len();
@@ -236,16 +345,17 @@ impl StepRule for Priority {
             } else {
                 f64::INFINITY
             };
-            self.stack.level_capped(
-                rows,
-                e,
-                &ws.lower,
-                &ws.upper,
-                self.settings.pinv,
-                cap,
-                sns,
-                dtheta,
-            );
+            let r = rows.rows().max(1);
+            let frob: f64 = (0..rows.rows())
+                .map(|i| dot(rows.row(i), rows.row(i)))
+                .sum();
+            self.row_scale[k] = (frob / r as f64).sqrt();
+            let pinv = match self.damping[k] {
+                d if d > 0.0 => Pinv::Fixed { damping: d },
+                _ => self.settings.pinv,
+            };
+            self.stack
+                .level_capped(rows, e, &ws.lower, &ws.upper, pinv, cap, sns, dtheta);
         }
         Ok(())
     }

@@ -15,27 +15,45 @@
 //! (prismatic a: 0; a prismatic b has J_b = z_b and the same formula), so `W` costs O(n²),
 //! and solves the Newton step `(JᵀJ − W + μI) d = Jᵀe` with the couplings `C d = −c` as a
 //! dense KKT system of size n + p, the joints held at a bound they are pushed against kept
-//! fixed and the step scaled into the box. The rule switches to it only when the
-//! Gauss-Newton model has proved poor within the current solve (see `solver.rs`).
+//! fixed and the step scaled into the box. Two rules use it, each only when the
+//! Gauss-Newton model has proved poor within the current solve: the QP rules of
+//! `jointly-qp` (their damping control) and [`super::Priority`] (after two rejected steps).
 
-use jointly_core::solver::Workspace;
+// Dense index loops over the n × n blocks read as the formulas they implement.
+#![allow(clippy::needless_range_loop)]
 
-use crate::damping::StepInput;
-use jointly_core::solver::linalg::{cholesky_factor, jacobi_eigen, solve_dense};
-use jointly_core::{Model, TaskKind};
+use super::Workspace;
+use super::linalg::{Rows, cholesky_factor, jacobi_eigen, solve_dense};
+use crate::LinkId;
+use crate::model::Model;
+use crate::task::TaskKind;
+
+/// What a second-order step is computed from (a workspace's rows, or a copy of them).
+#[derive(Debug, Clone, Copy)]
+pub struct NewtonInput<'a> {
+    /// Task rows J (one task level), row-major.
+    pub rows: Rows<'a>,
+    /// Task errors e = target − x.
+    pub error: &'a [f64],
+    /// Coupling Jacobian C.
+    pub crows: Rows<'a>,
+    /// Coupling residuals c.
+    pub residuals: &'a [f64],
+}
 
 /// A bound closer than this (rad or m) counts as reached.
 const AT_BOUND: f64 = 1e-12;
 
-/// Buffers of the second-order step.
+/// Buffers of the second-order step (module docs). Built once per model; no allocation
+/// after construction.
 #[derive(Debug, Clone)]
-pub(crate) struct Newton {
+pub struct Newton {
     n: usize,
     p: usize,
     /// Link tasks whose first three rows are the full position: (task index, link, √weight).
-    tasks: Vec<(usize, jointly_core::LinkId, f64)>,
+    tasks: Vec<(usize, LinkId, f64)>,
     /// The second-order term `W`, n × n row-major.
-    pub(crate) w: Vec<f64>,
+    w: Vec<f64>,
     h: Vec<f64>,
     g: Vec<f64>,
     kkt: Vec<f64>,
@@ -51,7 +69,7 @@ pub(crate) struct Newton {
 
 impl Newton {
     /// `None` when the model has nothing to add (no position task).
-    pub(crate) fn new(model: &Model) -> Option<Self> {
+    pub fn new(model: &Model) -> Option<Self> {
         let chain = model.chain();
         let (n, p) = (model.dof(), model.constraints().len());
         let tasks: Vec<_> = model
@@ -91,8 +109,13 @@ impl Newton {
         })
     }
 
+    /// The second-order term `W` of the last [`Newton::second_order`], n × n row-major.
+    pub fn w(&self) -> &[f64] {
+        &self.w
+    }
+
     /// `W` at the evaluated workspace (module docs), on the variables.
-    pub(crate) fn second_order(&mut self, model: &Model, ws: &Workspace) {
+    pub fn second_order(&mut self, model: &Model, ws: &Workspace) {
         let n = self.n;
         let chain = model.chain();
         let state = &ws.state;
@@ -159,9 +182,9 @@ impl Newton {
     /// curvature direction downhill for a length `escape`. False when the KKT system is
     /// singular or the step is not a descent direction.
     #[allow(clippy::too_many_arguments)]
-    pub(crate) fn step(
+    pub fn step(
         &mut self,
-        ws: &StepInput<'_>,
+        ws: &NewtonInput<'_>,
         lower: &[f64],
         upper: &[f64],
         soft: Option<f64>,
@@ -250,7 +273,7 @@ impl Newton {
     /// onto the couplings' null space, scaled to `escape` and turned downhill, added to `d`.
     fn escape_direction(
         &mut self,
-        ws: &StepInput<'_>,
+        ws: &NewtonInput<'_>,
         hard: bool,
         k: usize,
         escape: f64,
@@ -317,7 +340,7 @@ impl Newton {
     /// `None` when the Hessian is positive definite on the couplings' null space (over the
     /// free joints); else its most negative eigenvalue there and the index of its
     /// eigenvector in `vecs`.
-    fn negative_curvature(&mut self, ws: &StepInput<'_>, hard: bool) -> Option<(f64, usize)> {
+    fn negative_curvature(&mut self, ws: &NewtonInput<'_>, hard: bool) -> Option<(f64, usize)> {
         let n = self.n;
         let nf = self.free.len();
         if nf == 0 {
@@ -362,7 +385,7 @@ impl Newton {
     /// (the others 0); without `hard` the couplings are not rows.
     fn solve_free(
         &mut self,
-        ws: &StepInput<'_>,
+        ws: &NewtonInput<'_>,
         hard: bool,
         shift: f64,
         c: &[f64],
