@@ -6,9 +6,14 @@
 //!    called and nothing is allocated.
 //! 2. **Active set** (when [`QpOptions::active_set`]): the bounds the closed form crossed
 //!    are fixed at their values and the rest solved in closed form again, then refined
-//!    primal-dual style (a free joint beyond a bound is fixed, a fixed joint whose
-//!    multiplier has the wrong sign is freed) until the optimality conditions hold — a
-//!    few closed-form solves, no allocation. When they do not within a few rounds:
+//!    primal-dual style for a few rounds (a free joint beyond a bound is fixed, a fixed
+//!    joint whose multiplier has the wrong sign is freed), then by a primal active-set
+//!    method from the first feasible set (a step to the first bound met, or one wrong
+//!    multiplier freed, per round; the objective decreases, so no set comes back) until the
+//!    optimality conditions hold. A bound the fixed joints and the couplings already imply
+//!    is freed (degenerate sets). Each round is one closed-form solve on the coupling rows
+//!    read once per step, O(non-zeros + m·n), no allocation. When it has not settled
+//!    within about one round per joint:
 //! 3. **Bounded path** ([`crate::lifted`]): Clarabel on the lifted QP.
 //! 4. **Polish**: the bounds Clarabel found active (dual above slack) are fixed at their
 //!    values and the exact solver is run on the rest. When that point is feasible and every
@@ -34,7 +39,11 @@ const EXACT_RESIDUAL: f64 = 1e-11;
 const MULTIPLIER_SLACK: f64 = 1e-8;
 /// Rounds of the polish that change every wrong bound at once (then one a round).
 const POLISH_BULK_ROUNDS: usize = 3;
-/// Single-change rounds of the active-set method before it hands over to Clarabel.
+/// Rounds of the active-set method before it hands over to Clarabel: this many per joint,
+/// plus [`ACTIVE_SET_SINGLE_ROUNDS`] (a round is one closed-form solve, O(non-zeros + m·n);
+/// Clarabel on the lifted QP costs about as much as a few dozen of them).
+const ACTIVE_SET_ROUNDS_PER_JOINT: usize = 1;
+/// See [`ACTIVE_SET_ROUNDS_PER_JOINT`].
 const ACTIVE_SET_SINGLE_ROUNDS: usize = 8;
 /// Fraction of a box's width within which a crossed bound counts as active.
 const NEAR_BOUND: f64 = 1e-3;
@@ -89,6 +98,11 @@ pub(crate) struct Engine {
     crossed_known: bool,
     /// Per joint: the bound it is fixed at in the polish (−1, +1) or free (0).
     side: Vec<i8>,
+    /// Per sparse row: dropped as dependent with every joint free (the couplings' own
+    /// dependence, not one the fixed joints made).
+    base_drop: Vec<bool>,
+    /// A point within the box on the active set of the active-set method.
+    feasible: Vec<f64>,
 }
 
 impl Engine {
@@ -114,6 +128,8 @@ impl Engine {
             cross_amount: vec![0.0; n],
             crossed_known: false,
             side: vec![0; n],
+            base_drop: vec![false; p],
+            feasible: vec![0.0; n],
         }
     }
 
@@ -155,7 +171,6 @@ impl Engine {
     fn exact(&mut self, data: &LiftedData<'_>) -> Result<(), KktFailure> {
         let dr = data.dense.rows();
         let sparse = SparseRows {
-            rows: data.sparse,
             rhs: data.sparse_rhs,
             diag: self.sparse_diag(data),
         };
@@ -164,17 +179,15 @@ impl Engine {
             rhs: &data.dense_rhs[..dr],
             diag: &self.diag[..dr],
         };
-        self.kkt.solve(sparse, dense, &self.free, &mut self.d)
+        self.kkt
+            .solve_loaded(sparse, dense, &self.free, &mut self.d)
     }
 
     /// Largest hard-row residual of `self.d`, relative to 1 + |rhs|.
     fn hard_residual(&self, data: &LiftedData<'_>) -> f64 {
         let mut worst = 0.0_f64;
         if !self.lifted.layout().sparse_soft {
-            for k in 0..data.sparse.rows() {
-                let r = data.sparse.dot_row(k, &self.d) - data.sparse_rhs[k];
-                worst = worst.max(r.abs() / (1.0 + data.sparse_rhs[k].abs()));
-            }
+            worst = self.kkt.sparse_residual(data.sparse_rhs, &self.d);
         }
         for i in 0..self.hard_dense.min(data.dense.rows()) {
             let r = data.dense.dot_row(i, &self.d) - data.dense_rhs[i];
@@ -208,6 +221,7 @@ impl Engine {
         exact_first: bool,
     ) -> Result<QpPath, QpError> {
         self.set_diag(data);
+        self.kkt.load(data.sparse);
         self.crossed_known = false;
         // The closed form divides by μ (module docs of `kkt.rs`): without damping only
         // Clarabel answers.
@@ -215,6 +229,7 @@ impl Engine {
         if exact_first && closed_form {
             self.free.fill(true);
             let ok = self.exact(data);
+            self.record_base_drops(ok.is_ok());
             if ok.is_ok() {
                 if self.hard_residual(data) <= EXACT_RESIDUAL && self.clamp_if_inside(data) {
                     self.counts.exact += 1;
@@ -278,7 +293,9 @@ impl Engine {
         // The crossed bounds of the closed-form solution (computed here if it was not).
         if !self.crossed_known {
             self.free.fill(true);
-            if self.exact(data).is_ok() {
+            let ok = self.exact(data).is_ok();
+            self.record_base_drops(ok);
+            if ok {
                 self.mark_crossed(data);
             } else {
                 self.crossed.fill(0);
@@ -317,21 +334,32 @@ impl Engine {
         self.active_set_loop(data, true)
     }
 
-    /// The primal-dual active-set rounds from `side` (module docs); the multipliers that
-    /// rank the fixed joints come from Clarabel (`with_duals`) or from how far the closed
-    /// form crossed each bound.
+    /// The active-set rounds from `side` (module docs); the multipliers that rank the
+    /// fixed joints when the couplings cannot hold come from Clarabel (`with_duals`) or
+    /// from how far the closed form crossed each bound.
+    ///
+    /// First a few primal-dual rounds that change every wrong bound at once (fast when
+    /// they settle, but they can cycle); then a primal active-set method: from the first
+    /// feasible solution of an active set, each round either moves towards the next set's
+    /// solution until the first free joint meets a bound (which is then fixed), or, at a
+    /// set's solution, frees the fixed joint with the most wrong-signed multiplier. The
+    /// objective decreases every round, so no set comes back; a round is one closed-form
+    /// solve (O(non-zeros + m·n), no allocation). Before Clarabel the rounds are capped
+    /// by the chain's size.
     fn active_set_loop(&mut self, data: &LiftedData<'_>, with_duals: bool) -> bool {
         let n = self.n;
-        // Bulk changes for a few rounds, then one change a round (the largest violation or
-        // the most wrong-signed multiplier), which cannot cycle the way bulk changes can.
-        // Before Clarabel the single changes are capped (Clarabel is cheaper than hundreds
-        // of closed-form solves on a long chain); seeded by Clarabel, they are not.
-        let single = if with_duals {
-            2 * n
-        } else {
-            (2 * n).min(ACTIVE_SET_SINGLE_ROUNDS)
-        };
-        for round in 0..POLISH_BULK_ROUNDS + single {
+        let rounds = POLISH_BULK_ROUNDS
+            + if with_duals {
+                4 * n + 8
+            } else {
+                ACTIVE_SET_ROUNDS_PER_JOINT * n + ACTIVE_SET_SINGLE_ROUNDS
+            };
+        let mut round = 0;
+        // Passes that only free implied bounds (each frees at least one joint).
+        let mut implied = n;
+        // Whether `feasible` holds a point within the box on the current active set.
+        let mut have_feasible = false;
+        while round < rounds {
             for j in 0..n {
                 self.free[j] = self.side[j] == 0;
                 if self.side[j] < 0 {
@@ -340,6 +368,7 @@ impl Engine {
                     self.d[j] = data.upper[j];
                 }
             }
+            round += 1;
             if self.exact(data).is_err() || self.hard_residual(data) > EXACT_RESIDUAL {
                 // The fixed joints leave the couplings no solution (a degenerate vertex: a
                 // bound Clarabel's point touches within its tolerance but that is not
@@ -366,50 +395,138 @@ impl Engine {
                     break;
                 }
                 self.side[weakest.1] = 0;
+                have_feasible = false;
                 continue;
             }
-            let bulk = round < POLISH_BULK_ROUNDS;
-            let mut worst = (0.0_f64, usize::MAX, 0_i8);
-            let mut changed = false;
+            if implied > 0 && self.free_implied_bounds() {
+                // (the freed joints stay where the couplings hold them: `feasible` stays
+                // a point of the set)
+                implied -= 1;
+                round -= 1;
+                continue;
+            }
+            let bulk = round <= POLISH_BULK_ROUNDS;
+            // Joints beyond a bound: the step from `feasible` stops at the first one.
+            let mut block = (f64::INFINITY, usize::MAX, 0_i8);
+            let mut beyond = false;
+            for j in 0..n {
+                if self.side[j] != 0 {
+                    continue;
+                }
+                let (lo, hi, v) = (data.lower[j], data.upper[j], self.d[j]);
+                let side = if v - hi > BOUND_SLACK * (1.0 + hi.abs()) {
+                    1
+                } else if lo - v > BOUND_SLACK * (1.0 + lo.abs()) {
+                    -1
+                } else {
+                    continue;
+                };
+                beyond = true;
+                if bulk || !have_feasible {
+                    self.side[j] = side;
+                    continue;
+                }
+                let x = self.feasible[j];
+                let bound = if side > 0 { hi } else { lo };
+                let alpha = ((bound - x) / (v - x)).clamp(0.0, 1.0);
+                if alpha < block.0 {
+                    block = (alpha, j, side);
+                }
+            }
+            if beyond {
+                if !bulk && have_feasible && block.1 < n {
+                    let alpha = block.0;
+                    for j in 0..n {
+                        self.feasible[j] += alpha * (self.d[j] - self.feasible[j]);
+                    }
+                    let j = block.1;
+                    self.side[j] = block.2;
+                    self.feasible[j] = if block.2 > 0 {
+                        data.upper[j]
+                    } else {
+                        data.lower[j]
+                    };
+                } else {
+                    have_feasible = false;
+                }
+                continue;
+            }
+            // Within the box: a feasible point of this set. Multipliers of the fixed joints.
+            self.feasible.copy_from_slice(&self.d);
+            have_feasible = true;
+            let mut worst = (0.0_f64, usize::MAX);
             for j in 0..n {
                 let (lo, hi) = (data.lower[j], data.upper[j]);
-                let mut change = None;
-                if self.side[j] == 0 {
-                    let (over, under) = (self.d[j] - hi, lo - self.d[j]);
-                    if over > BOUND_SLACK * (1.0 + hi.abs()) {
-                        change = Some((over, 1));
-                    } else if under > BOUND_SLACK * (1.0 + lo.abs()) {
-                        change = Some((under, -1));
-                    }
-                } else if lo != hi {
+                if self.side[j] == 0 || lo == hi {
                     // (a pinned joint is held by either sign)
-                    let want = self.kkt.desired(data.sparse, data.dense, j) - self.d[j];
-                    let slack = MULTIPLIER_SLACK * (1.0 + self.d[j].abs());
-                    if self.side[j] > 0 && want < -slack {
-                        change = Some((-want, 0));
-                    } else if self.side[j] < 0 && want > slack {
-                        change = Some((want, 0));
-                    }
+                    continue;
                 }
-                if let Some((size, side)) = change {
-                    changed = true;
+                let want = self.kkt.desired(data.dense, j) - self.d[j];
+                let slack = MULTIPLIER_SLACK * (1.0 + self.d[j].abs());
+                let wrong = if self.side[j] > 0 { -want } else { want };
+                if wrong > slack {
                     if bulk {
-                        self.side[j] = side;
-                    } else if size > worst.0 {
-                        worst = (size, j, side);
+                        self.side[j] = 0;
+                    }
+                    if wrong > worst.0 {
+                        worst = (wrong, j);
                     }
                 }
             }
-            if !changed {
+            if worst.1 >= n {
                 self.free.fill(true);
                 return self.clamp_if_inside(data);
             }
-            if !bulk && worst.1 < n {
-                self.side[worst.1] = worst.2;
+            if bulk {
+                have_feasible = false;
+            } else {
+                self.side[worst.1] = 0;
             }
         }
         self.free.fill(true);
         false
+    }
+
+    /// Remembers which sparse rows the all-free closed form dropped (none when it failed).
+    fn record_base_drops(&mut self, ok: bool) {
+        for (k, b) in self.base_drop.iter_mut().enumerate() {
+            *b = ok && self.kkt.is_dropped(k);
+        }
+    }
+
+    /// Frees fixed joints whose bound the others already imply: a hard coupling row that
+    /// the fixed joints left without an independent free joint (dropped as dependent,
+    /// where it was not with every joint free) makes the active set degenerate, its
+    /// multipliers not unique, and the sign test of the fixed joints meaningless (a group
+    /// of mimic joints at a bound: fixing all four leaves three rows empty, and each
+    /// joint's own pull decides nothing, only the group's). For each such row the fixed
+    /// joint in the fewest coupling rows is freed; the couplings then hold it where it was.
+    /// True when a joint was freed.
+    fn free_implied_bounds(&mut self) -> bool {
+        if self.lifted.layout().sparse_soft || self.kkt.sparse_dropped() == 0 {
+            return false;
+        }
+        let n = self.n;
+        let mut freed = false;
+        for k in 0..self.base_drop.len() {
+            if !self.kkt.is_dropped(k) || self.base_drop[k] {
+                continue;
+            }
+            let mut pick = (usize::MAX, usize::MAX);
+            for &j in self.kkt.row_columns(k) {
+                if j < n && self.side[j] != 0 {
+                    let c = self.kkt.column_count(j);
+                    if c < pick.0 {
+                        pick = (c, j);
+                    }
+                }
+            }
+            if pick.1 < n {
+                self.side[pick.1] = 0;
+                freed = true;
+            }
+        }
+        freed
     }
 
     /// `crossed[j]`: −1 / +1 when the closed-form `d` is below / above joint j's box.
@@ -464,7 +581,6 @@ impl Engine {
         let (sparse_rows, _) = split_rows(data.sparse, ps);
         let (dense_rows, _) = split_rows(data.dense, hd);
         let sparse = SparseRows {
-            rows: sparse_rows,
             rhs: &self.residual[..ps],
             diag: 0.0,
         };
@@ -473,11 +589,13 @@ impl Engine {
             rhs: &self.residual[ps..ps + hd],
             diag: &self.diag[..hd],
         };
-        if self
+        self.kkt.load(sparse_rows);
+        let solved = self
             .kkt
-            .solve(sparse, dense, &self.free, &mut self.delta)
-            .is_ok()
-        {
+            .solve_loaded(sparse, dense, &self.free, &mut self.delta)
+            .is_ok();
+        self.kkt.load(data.sparse);
+        if solved {
             for j in 0..self.n {
                 if self.free[j] {
                     self.d[j] = (self.d[j] + self.delta[j])

@@ -16,11 +16,14 @@
 //! ```
 //!
 //! solved by a block factorisation that puts the sparse rows first: `C Cᵀ + D_C = L Lᵀ`
-//! (a Cholesky factorisation that skips zero entries, so a banded or block-diagonal
+//! (a sparse Cholesky factorisation on a symbolic pattern, so a banded or block-diagonal
 //! coupling Gram matrix costs what its non-zeros cost), `W = L⁻¹ C Jᵀ`, and the small dense
-//! Schur complement `J Jᵀ + D_J − Wᵀ W`. Nothing of size n × n is formed: the cost is
-//! O(p·n) to read the coupling rows, O(nnz) for the sparse factor and O(m²·n) for the task
-//! rows, so it grows at most quadratically with the number of joints.
+//! Schur complement `J Jᵀ + D_J − Wᵀ W`. Nothing of size n × n is formed. The coupling rows
+//! are read once per QP step ([`Kkt::load`], O(p·n): their non-zeros by rows and columns,
+//! and the factor's pattern with every variable free, which contains the pattern for every
+//! subset of free variables); a solve on a set of free variables (the active-set method
+//! runs several per step) then costs O(nnz) for the coupling rows and their factor and
+//! O(m²·n) for the task rows, nothing proportional to p·n or p².
 //!
 //! Hard rows that are linearly dependent (a zero pivot) are dropped, as a truncated
 //! pseudo-inverse would; the caller checks the hard residual afterwards. Everything is
@@ -38,13 +41,13 @@ const DROP: f64 = 1e-12;
 const REFINE: f64 = 1e-15;
 /// At most this many projections (each reuses the factor: two triangular solves).
 const REFINE_STEPS: usize = 2;
+/// No entry in the elimination tree.
+const NONE: usize = usize::MAX;
 
-/// The sparse rows of one solve: `C d = rhs` (hard, `diag = 0`) or soft with
-/// `diag = μ / w` on every row.
+/// The right-hand side of the loaded sparse rows ([`Kkt::load`]) in one solve: `C d = rhs`
+/// (hard, `diag = 0`) or soft with `diag = μ / w` on every row.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct SparseRows<'a> {
-    /// The rows, `p × n` row-major (zeros are skipped).
-    pub rows: Rows<'a>,
     /// Right-hand side, length p.
     pub rhs: &'a [f64],
     /// Regularisation of every row (0 for hard rows).
@@ -71,25 +74,37 @@ pub(crate) enum KktFailure {
 }
 
 /// Buffers of the exact solver for up to `cap_sparse` sparse rows and `cap_dense` dense
-/// rows on `n` variables.
+/// rows on `n` variables (module docs: [`Kkt::load`] once per step, then
+/// [`Kkt::solve_loaded`] per set of free variables).
 #[derive(Debug, Clone)]
 pub(crate) struct Kkt {
     n: usize,
     cap_sparse: usize,
     cap_dense: usize,
-    /// Column lists of the sparse rows over the free variables: column j holds
-    /// `col_row/col_val[col_ptr[j]..col_ptr[j+1]]`.
+    /// The loaded sparse rows by rows: row k holds `row_col/row_val[row_ptr[k]..row_ptr[k+1]]`.
+    row_ptr: Vec<usize>,
+    row_col: Vec<usize>,
+    row_val: Vec<f64>,
+    /// ... and by columns (row indices increasing).
     col_ptr: Vec<usize>,
     col_row: Vec<usize>,
     col_val: Vec<f64>,
-    /// `C Cᵀ + D_C`, lower triangle, `p × p` row-major; overwritten by the factor.
+    /// Next free slot of each column while the column lists are built.
+    col_fill: Vec<usize>,
+    /// Scratch for `C_F C_Fᵀ + D_C` (lower triangle, `p × p` row-major). Zero outside a
+    /// factorisation: the factorisation clears every entry it touched.
     kcc: Vec<f64>,
-    /// The strictly lower part of `L` by columns (row indices and values).
+    /// The strictly lower part of `L` by columns (row indices and values); the pattern is
+    /// the symbolic one of [`Kkt::load`], the values those of the last solve.
     l_ptr: Vec<usize>,
     l_row: Vec<usize>,
     l_val: Vec<f64>,
     l_diag: Vec<f64>,
     dropped: Vec<bool>,
+    /// Elimination tree while the pattern is built: first child and next sibling.
+    child: Vec<usize>,
+    sibling: Vec<usize>,
+    mark: Vec<usize>,
     /// `W = L⁻¹ C Jᵀ`, one length-p column per dense row.
     w: Vec<f64>,
     /// The dense Schur complement, `m × m` row-major, overwritten by its factor.
@@ -101,27 +116,38 @@ pub(crate) struct Kkt {
     rhs: Vec<f64>,
     /// The right-hand side of the last solve.
     rhs0: Vec<f64>,
+    /// Sparse rows loaded.
+    loaded: usize,
     p: usize,
     m: usize,
     dropped_rows: usize,
+    sparse_dropped: usize,
 }
 
 impl Kkt {
     /// Buffers for `n` variables, up to `cap_sparse` sparse and `cap_dense` dense rows.
     pub(crate) fn new(n: usize, cap_sparse: usize, cap_dense: usize) -> Self {
+        let tri = cap_sparse * cap_sparse.saturating_sub(1) / 2;
         Self {
             n,
             cap_sparse,
             cap_dense,
+            row_ptr: vec![0; cap_sparse + 1],
+            row_col: vec![0; cap_sparse * n],
+            row_val: vec![0.0; cap_sparse * n],
             col_ptr: vec![0; n + 1],
             col_row: vec![0; cap_sparse * n],
             col_val: vec![0.0; cap_sparse * n],
+            col_fill: vec![0; n],
             kcc: vec![0.0; cap_sparse * cap_sparse],
             l_ptr: vec![0; cap_sparse + 1],
-            l_row: vec![0; cap_sparse * cap_sparse.saturating_sub(1) / 2],
-            l_val: vec![0.0; cap_sparse * cap_sparse.saturating_sub(1) / 2],
+            l_row: vec![0; tri],
+            l_val: vec![0.0; tri],
             l_diag: vec![0.0; cap_sparse],
             dropped: vec![false; cap_sparse],
+            child: vec![NONE; cap_sparse],
+            sibling: vec![NONE; cap_sparse],
+            mark: vec![NONE; cap_sparse],
             w: vec![0.0; cap_sparse * cap_dense],
             s: vec![0.0; cap_dense * cap_dense],
             s_dropped: vec![false; cap_dense],
@@ -129,9 +155,11 @@ impl Kkt {
             y: vec![0.0; cap_sparse],
             rhs: vec![0.0; cap_sparse + cap_dense],
             rhs0: vec![0.0; cap_sparse + cap_dense],
+            loaded: 0,
             p: 0,
             m: 0,
             dropped_rows: 0,
+            sparse_dropped: 0,
         }
     }
 
@@ -141,12 +169,143 @@ impl Kkt {
         self.dropped_rows
     }
 
-    /// Solves the problem of the module docs. `free[j] = false` keeps `d[j]` at the value
-    /// it holds on entry; the free entries of `d` are overwritten.
+    /// Sparse rows dropped as dependent in the last solve.
+    pub(crate) fn sparse_dropped(&self) -> usize {
+        self.sparse_dropped
+    }
+
+    /// Whether sparse row k was dropped as dependent in the last solve.
+    pub(crate) fn is_dropped(&self, k: usize) -> bool {
+        k < self.p && self.dropped[k]
+    }
+
+    /// The columns of loaded sparse row k.
+    pub(crate) fn row_columns(&self, k: usize) -> &[usize] {
+        if k < self.loaded {
+            &self.row_col[self.row_ptr[k]..self.row_ptr[k + 1]]
+        } else {
+            &[]
+        }
+    }
+
+    /// Loaded sparse rows with a non-zero in column j.
+    pub(crate) fn column_count(&self, j: usize) -> usize {
+        self.col_ptr[j + 1] - self.col_ptr[j]
+    }
+
+    /// Largest `|C_k d − rhs_k| / (1 + |rhs_k|)` over the loaded sparse rows.
+    pub(crate) fn sparse_residual(&self, rhs: &[f64], d: &[f64]) -> f64 {
+        let mut worst = 0.0_f64;
+        for k in 0..self.loaded.min(rhs.len()) {
+            let mut r = -rhs[k];
+            for t in self.row_ptr[k]..self.row_ptr[k + 1] {
+                r += self.row_val[t] * d[self.row_col[t]];
+            }
+            worst = worst.max(r.abs() / (1.0 + rhs[k].abs()));
+        }
+        worst
+    }
+
+    /// Reads the sparse rows (their non-zeros by rows and by columns) and the pattern of
+    /// the factor of `C Cᵀ`; every [`Kkt::solve_loaded`] until the next load uses them.
+    pub(crate) fn load(&mut self, rows: Rows<'_>) {
+        let n = self.n;
+        let p = rows.rows().min(self.cap_sparse);
+        self.loaded = p;
+        // By rows.
+        let mut t = 0;
+        self.row_ptr[0] = 0;
+        self.col_ptr[..=n].fill(0);
+        for k in 0..p {
+            for (j, &v) in rows.row(k).iter().enumerate().take(n) {
+                if v != 0.0 {
+                    self.row_col[t] = j;
+                    self.row_val[t] = v;
+                    self.col_ptr[j + 1] += 1;
+                    t += 1;
+                }
+            }
+            self.row_ptr[k + 1] = t;
+        }
+        // By columns (rows increasing).
+        for j in 0..n {
+            self.col_ptr[j + 1] += self.col_ptr[j];
+            self.col_fill[j] = self.col_ptr[j];
+        }
+        for k in 0..p {
+            for t in self.row_ptr[k]..self.row_ptr[k + 1] {
+                let j = self.row_col[t];
+                let at = self.col_fill[j];
+                self.col_row[at] = k;
+                self.col_val[at] = self.row_val[t];
+                self.col_fill[j] += 1;
+            }
+        }
+        // The factor's pattern, column by column: the rows below k that share a column
+        // with row k, and those of the children of k in the elimination tree.
+        self.child[..p].fill(NONE);
+        self.mark[..p].fill(NONE);
+        let mut nnz = 0;
+        self.l_ptr[0] = 0;
+        for k in 0..p {
+            self.mark[k] = k;
+            for t in self.row_ptr[k]..self.row_ptr[k + 1] {
+                let j = self.row_col[t];
+                for u in self.col_ptr[j]..self.col_ptr[j + 1] {
+                    let i = self.col_row[u];
+                    if i > k && self.mark[i] != k {
+                        self.mark[i] = k;
+                        self.l_row[nnz] = i;
+                        nnz += 1;
+                    }
+                }
+            }
+            let mut c = self.child[k];
+            while c != NONE {
+                for x in self.l_ptr[c]..self.l_ptr[c + 1] {
+                    let i = self.l_row[x];
+                    if i > k && self.mark[i] != k {
+                        self.mark[i] = k;
+                        self.l_row[nnz] = i;
+                        nnz += 1;
+                    }
+                }
+                c = self.sibling[c];
+            }
+            self.l_ptr[k + 1] = nnz;
+            let parent = self.l_row[self.l_ptr[k]..nnz].iter().copied().min();
+            if let Some(parent) = parent {
+                self.sibling[k] = self.child[parent];
+                self.child[parent] = k;
+            }
+        }
+    }
+
+    /// Loads `rows` ([`Kkt::load`]) and solves ([`Kkt::solve_loaded`]).
+    ///
+    /// # Errors
+    /// As [`Kkt::solve_loaded`].
+    #[cfg(test)]
+    pub(crate) fn solve(
+        &mut self,
+        rows: Rows<'_>,
+        sparse: SparseRows<'_>,
+        dense: DenseRows<'_>,
+        free: &[bool],
+        d: &mut [f64],
+    ) -> Result<(), KktFailure> {
+        self.load(rows);
+        self.solve_loaded(sparse, dense, free, d)
+    }
+
+    /// Solves the problem of the module docs on the sparse rows of the last [`Kkt::load`]
+    /// (with `sparse`'s right-hand side and regularisation).
+    /// `free[j] = false` keeps `d[j]` at the value it holds on entry; the free entries of
+    /// `d` are overwritten.
     ///
     /// # Errors
     /// [`KktFailure::Singular`] when the dense block cannot be factored.
-    pub(crate) fn solve(
+    pub(crate) fn solve_loaded(
         &mut self,
         sparse: SparseRows<'_>,
         dense: DenseRows<'_>,
@@ -154,21 +313,25 @@ impl Kkt {
         d: &mut [f64],
     ) -> Result<(), KktFailure> {
         let n = self.n;
-        let p = sparse.rows.rows().min(self.cap_sparse);
+        let p = self.loaded;
         let m = dense.rows.rows().min(self.cap_dense);
+        if sparse.rhs.len() < p || dense.rhs.len() < m || dense.diag.len() < m {
+            return Err(KktFailure::Singular);
+        }
         self.p = p;
         self.m = m;
         self.dropped_rows = 0;
+        self.sparse_dropped = 0;
         let all_free = free.iter().all(|f| *f);
 
         // Right-hand sides minus the fixed variables' share.
         for k in 0..p {
             let mut r = sparse.rhs[k];
             if !all_free {
-                let row = sparse.rows.row(k);
-                for j in 0..n {
+                for t in self.row_ptr[k]..self.row_ptr[k + 1] {
+                    let j = self.row_col[t];
                     if !free[j] {
-                        r -= row[j] * d[j];
+                        r -= self.row_val[t] * d[j];
                     }
                 }
             }
@@ -188,10 +351,10 @@ impl Kkt {
         }
 
         if p > 0 {
-            self.factor_sparse(sparse, free);
+            self.factor_sparse(sparse.diag, free);
             self.schur_columns(dense, free);
         }
-        self.factor_dense(dense, free)?;
+        self.factor_dense(dense, free, all_free)?;
 
         self.rhs0[..p + m].copy_from_slice(&self.rhs[..p + m]);
         self.apply();
@@ -206,11 +369,11 @@ impl Kkt {
             for _ in 0..REFINE_STEPS {
                 let mut worst = 0.0_f64;
                 for k in 0..p {
-                    let row = sparse.rows.row(k);
                     let mut r = self.rhs0[k];
-                    for j in 0..n {
+                    for t in self.row_ptr[k]..self.row_ptr[k + 1] {
+                        let j = self.row_col[t];
                         if free[j] {
-                            r -= row[j] * d[j];
+                            r -= self.row_val[t] * d[j];
                         }
                     }
                     worst = worst.max(r.abs() / (1.0 + self.rhs0[k].abs()));
@@ -276,26 +439,39 @@ impl Kkt {
     fn expand(&self, dense: DenseRows<'_>, free: &[bool], d: &mut [f64]) {
         let (p, m) = (self.p, self.m);
         for j in 0..self.n {
-            if !free[j] {
-                continue;
+            if free[j] {
+                d[j] = 0.0;
             }
-            let mut v = 0.0;
-            for t in self.col_ptr[j]..self.col_ptr[j + 1] {
-                v += self.col_val[t] * self.lam[self.col_row[t]];
+        }
+        for i in 0..m {
+            let li = self.lam[p + i];
+            for ((dj, &rj), &f) in d.iter_mut().zip(dense.rows.row(i)).zip(free) {
+                if f {
+                    *dj += rj * li;
+                }
             }
-            for i in 0..m {
-                v += dense.rows.get(i, j) * self.lam[p + i];
+        }
+        if p > 0 {
+            for j in 0..self.n {
+                if free[j] {
+                    let mut v = 0.0;
+                    for t in self.col_ptr[j]..self.col_ptr[j + 1] {
+                        v += self.col_val[t] * self.lam[self.col_row[t]];
+                    }
+                    d[j] += v;
+                }
             }
-            d[j] = v;
         }
     }
 
     /// `R_{:,j}ᵀ λ̃` of the last solve: how far the optimum without variable j's bound would
-    /// move it (module docs). The rows must be those of the last solve.
-    pub(crate) fn desired(&self, sparse: Rows<'_>, dense: Rows<'_>, j: usize) -> f64 {
+    /// move it (module docs). The dense rows must be those of the last solve.
+    pub(crate) fn desired(&self, dense: Rows<'_>, j: usize) -> f64 {
         let mut v = 0.0;
-        for k in 0..self.p {
-            v += sparse.get(k, j) * self.lam[k];
+        if self.p > 0 {
+            for t in self.col_ptr[j]..self.col_ptr[j + 1] {
+                v += self.col_val[t] * self.lam[self.col_row[t]];
+            }
         }
         for i in 0..self.m {
             v += dense.get(i, j) * self.lam[self.p + i];
@@ -303,71 +479,62 @@ impl Kkt {
         v
     }
 
-    /// Column lists of C over the free variables, `C Cᵀ + D_C` and its factor.
-    fn factor_sparse(&mut self, sparse: SparseRows<'_>, free: &[bool]) {
+    /// `C_F C_Fᵀ + D_C` and its factor on the pattern of [`Kkt::load`].
+    fn factor_sparse(&mut self, diag: f64, free: &[bool]) {
         let (n, p) = (self.n, self.p);
-        // Column lists (row indices increasing).
-        let mut t = 0;
-        self.col_ptr[0] = 0;
+        // K = C_F C_Fᵀ + D (lower triangle; a column's rows increase).
         for j in 0..n {
-            if free[j] {
-                for k in 0..p {
-                    let v = sparse.rows.get(k, j);
-                    if v != 0.0 {
-                        self.col_row[t] = k;
-                        self.col_val[t] = v;
-                        t += 1;
-                    }
-                }
+            if !free[j] {
+                continue;
             }
-            self.col_ptr[j + 1] = t;
-        }
-        // K = C Cᵀ + D (lower triangle).
-        let k_mat = &mut self.kcc[..p * p];
-        k_mat.fill(0.0);
-        for j in 0..n {
             let (a, b) = (self.col_ptr[j], self.col_ptr[j + 1]);
             for x in a..b {
                 let (rx, vx) = (self.col_row[x], self.col_val[x]);
                 for y in a..=x {
-                    k_mat[rx * p + self.col_row[y]] += vx * self.col_val[y];
+                    self.kcc[rx * p + self.col_row[y]] += vx * self.col_val[y];
                 }
             }
         }
+        // Right-looking Cholesky on the symbolic pattern, clearing `kcc` as it goes.
         for k in 0..p {
-            k_mat[k * p + k] += sparse.diag;
-        }
-        // Right-looking Cholesky skipping zeros; column lists of L as it goes.
-        let mut nnz = 0;
-        self.l_ptr[0] = 0;
-        for k in 0..p {
-            let start = nnz;
-            // The pivot (already updated by the columns before).
-            let piv = self.kcc[k * p + k];
-            let reference = row_norm2(sparse.rows.row(k), free) + sparse.diag;
+            let piv = self.kcc[k * p + k] + diag;
+            self.kcc[k * p + k] = 0.0;
+            let (a, b) = (self.l_ptr[k], self.l_ptr[k + 1]);
+            let mut reference = 0.0;
+            for t in self.row_ptr[k]..self.row_ptr[k + 1] {
+                if free[self.row_col[t]] {
+                    reference += self.row_val[t] * self.row_val[t];
+                }
+            }
+            let reference = reference.max(f64::MIN_POSITIVE) + diag;
             if !piv.is_finite() || piv <= DROP * reference {
                 self.dropped[k] = true;
                 self.dropped_rows += 1;
+                self.sparse_dropped += 1;
                 self.l_diag[k] = 1.0;
-                self.l_ptr[k + 1] = nnz;
+                for x in a..b {
+                    self.kcc[self.l_row[x] * p + k] = 0.0;
+                    self.l_val[x] = 0.0;
+                }
                 continue;
             }
             self.dropped[k] = false;
             let l = piv.sqrt();
             self.l_diag[k] = l;
-            for i in k + 1..p {
-                let v = self.kcc[i * p + k];
-                if v != 0.0 {
-                    self.l_row[nnz] = i;
-                    self.l_val[nnz] = v / l;
-                    nnz += 1;
-                }
+            for x in a..b {
+                let at = self.l_row[x] * p + k;
+                self.l_val[x] = self.kcc[at] / l;
+                self.kcc[at] = 0.0;
             }
-            self.l_ptr[k + 1] = nnz;
-            for x in start..nnz {
+            for x in a..b {
                 let (ix, vx) = (self.l_row[x], self.l_val[x]);
-                for y in start..=x {
-                    self.kcc[ix * p + self.l_row[y]] -= vx * self.l_val[y];
+                if vx == 0.0 {
+                    continue;
+                }
+                for y in a..=x {
+                    let iy = self.l_row[y];
+                    let (hi, lo) = if ix >= iy { (ix, iy) } else { (iy, ix) };
+                    self.kcc[hi * p + lo] -= vx * self.l_val[y];
                 }
             }
         }
@@ -394,23 +561,22 @@ impl Kkt {
     }
 
     /// `S = J Jᵀ + D_J − Wᵀ W` and its Cholesky factor (dependent hard rows dropped).
-    fn factor_dense(&mut self, dense: DenseRows<'_>, free: &[bool]) -> Result<(), KktFailure> {
-        let (n, p, m) = (self.n, self.p, self.m);
-        let all_free = free.iter().all(|f| *f);
+    fn factor_dense(
+        &mut self,
+        dense: DenseRows<'_>,
+        free: &[bool],
+        all_free: bool,
+    ) -> Result<(), KktFailure> {
+        let (p, m) = (self.p, self.m);
         for a in 0..m {
             let ra = dense.rows.row(a);
             for b in 0..=a {
                 let rb = dense.rows.row(b);
-                let mut v = 0.0;
-                if all_free {
-                    v = dot(ra, rb);
+                let mut v = if all_free {
+                    dot(ra, rb)
                 } else {
-                    for j in 0..n {
-                        if free[j] {
-                            v += ra[j] * rb[j];
-                        }
-                    }
-                }
+                    masked_dot(ra, rb, free)
+                };
                 if p > 0 {
                     v -= dot(&self.w[a * p..(a + 1) * p], &self.w[b * p..(b + 1) * p]);
                 }
@@ -419,7 +585,13 @@ impl Kkt {
             self.s[a * m + a] += dense.diag[a];
         }
         for k in 0..m {
-            let reference = row_norm2(dense.rows.row(k), free) + dense.diag[k];
+            let row = dense.rows.row(k);
+            let norm = if all_free {
+                dot(row, row)
+            } else {
+                masked_dot(row, row, free)
+            };
+            let reference = norm.max(f64::MIN_POSITIVE) + dense.diag[k];
             let piv = self.s[k * m + k];
             if !piv.is_finite() {
                 return Err(KktFailure::Singular);
@@ -521,13 +693,13 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-fn row_norm2(row: &[f64], free: &[bool]) -> f64 {
-    row.iter()
+#[inline]
+fn masked_dot(a: &[f64], b: &[f64], free: &[bool]) -> f64 {
+    a.iter()
+        .zip(b)
         .zip(free)
-        .filter(|(_, f)| **f)
-        .map(|(v, _)| v * v)
-        .sum::<f64>()
-        .max(f64::MIN_POSITIVE)
+        .map(|((x, y), f)| if *f { x * y } else { 0.0 })
+        .sum()
 }
 
 #[cfg(test)]
@@ -634,8 +806,8 @@ mod tests {
             free[jj] = false;
             d[jj] = v;
         }
+        let c_rows = Rows::new(&c, p, n).unwrap();
         let sparse = SparseRows {
-            rows: Rows::new(&c, p, n).unwrap(),
             rhs: &c_rhs,
             diag: soft.map_or(0.0, |w| mu / w),
         };
@@ -644,7 +816,7 @@ mod tests {
             rhs: &j_rhs,
             diag: &j_diag,
         };
-        kkt.solve(sparse, dense, &free, &mut d).unwrap();
+        kkt.solve(c_rows, sparse, dense, &free, &mut d).unwrap();
         for a in 0..n {
             assert!(
                 (d[a] - expected[a]).abs() < 1e-9 * (1.0 + expected[a].abs()),
@@ -677,8 +849,8 @@ mod tests {
         let mut kkt = Kkt::new(n, 2, 1);
         let mut d = vec![0.0; n];
         kkt.solve(
+            Rows::new(&c, 2, n).unwrap(),
             SparseRows {
-                rows: Rows::new(&c, 2, n).unwrap(),
                 rhs: &c_rhs,
                 diag: 0.0,
             },
@@ -709,13 +881,19 @@ mod tests {
             diag: &[mu],
         };
         let none = SparseRows {
-            rows: Rows::new(&[], 0, n).unwrap(),
             rhs: &[],
             diag: 0.0,
         };
-        kkt.solve(none, dense, &[false, true], &mut d).unwrap();
+        kkt.solve(
+            Rows::new(&[], 0, n).unwrap(),
+            none,
+            dense,
+            &[false, true],
+            &mut d,
+        )
+        .unwrap();
         assert!((d[1] - 1.0).abs() < 1e-5);
-        let want = kkt.desired(none.rows, dense.rows, 0);
+        let want = kkt.desired(dense.rows, 0);
         assert!(want > 0.5, "{want}");
     }
 }

@@ -1,7 +1,8 @@
 //! The exact path allocates nothing: once a QP solver is built and has run once, a
-//! `solve_into` or `step` whose steps are all closed-form (no bound active) makes no heap
-//! allocation, on Harmony's frontal circle and on a 100-joint mimic chain. Steps that
-//! reach Clarabel are measured and printed (`--nocapture`): Clarabel allocates inside.
+//! `solve_into` or `step` whose steps are all closed-form (no bound active) or settled by
+//! the active-set method makes no heap allocation, on Harmony's circles, on a 100-joint
+//! mimic chain, and on the mimic chains' bounded steps. Steps that reach Clarabel are
+//! measured and printed (`--nocapture`): Clarabel allocates inside.
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
 use std::sync::Arc;
@@ -112,5 +113,33 @@ fn a_step_of_the_100_joint_mimic_chain_allocates_nothing() {
         );
         assert!(report.status.is_converged(), "{kind}: {}", report.status);
         assert_eq!(used, 0, "{kind}: solve_into");
+    }
+}
+
+#[test]
+fn a_bounded_step_of_the_mimic_chains_allocates_nothing_in_the_active_set() {
+    for n in [48, 200] {
+        let model = common::chains::mimic_chain(n);
+        let far = Target::position(common::chains::target_near_home(&model, 0.05));
+        let settings = Settings::default().with_max_step(0.01);
+        let mut s = qp_solver_of(
+            QpKind::Qp,
+            Arc::clone(&model),
+            QpSettings::default(),
+            settings,
+        )
+        .unwrap();
+        let mut q = model.home().to_vec();
+        s.step(&mut q, &far).unwrap();
+        let steps = 10;
+        let a = counting_alloc::allocations();
+        for _ in 0..steps {
+            q.copy_from_slice(model.home());
+            s.step(&mut q, &far).unwrap();
+        }
+        let used = counting_alloc::allocations() - a;
+        let paths = s.rule().paths();
+        assert_eq!(paths.active_set, steps as u64 + 1, "{n} joints: {paths:?}");
+        assert_eq!(used, 0, "{n} joints: {used} allocations in {steps} steps");
     }
 }
