@@ -48,7 +48,7 @@ pub(crate) struct StepInput<'a> {
 }
 
 /// A copy of what a step was computed from (allocated once).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub(crate) struct Snapshot {
     n: usize,
     pub q: Vec<f64>,

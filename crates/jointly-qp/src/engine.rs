@@ -103,6 +103,8 @@ pub(crate) struct Engine {
     base_drop: Vec<bool>,
     /// A point within the box on the active set of the active-set method.
     feasible: Vec<f64>,
+    /// The columns of one coupling row (capacity n: filling it never allocates).
+    cols: Vec<usize>,
 }
 
 impl Engine {
@@ -130,6 +132,7 @@ impl Engine {
             side: vec![0; n],
             base_drop: vec![false; p],
             feasible: vec![0.0; n],
+            cols: Vec::with_capacity(n),
         }
     }
 
@@ -198,14 +201,25 @@ impl Engine {
 
     /// Clamps `d` into the box when it is within [`BOUND_SLACK`] of it; false otherwise.
     fn clamp_if_inside(&mut self, data: &LiftedData<'_>) -> bool {
+        let mut outside = false;
         for j in 0..self.n {
             let (lo, hi, v) = (data.lower[j], data.upper[j], self.d[j]);
-            if v < lo - BOUND_SLACK * (1.0 + lo.abs()) || v > hi + BOUND_SLACK * (1.0 + hi.abs()) {
-                return false;
+            if v < lo {
+                if v < lo - BOUND_SLACK * (1.0 + lo.abs()) {
+                    return false;
+                }
+                outside = true;
+            } else if v > hi {
+                if v > hi + BOUND_SLACK * (1.0 + hi.abs()) {
+                    return false;
+                }
+                outside = true;
             }
         }
-        for j in 0..self.n {
-            self.d[j] = self.d[j].max(data.lower[j]).min(data.upper[j]);
+        if outside {
+            for j in 0..self.n {
+                self.d[j] = self.d[j].max(data.lower[j]).min(data.upper[j]);
+            }
         }
         true
     }
@@ -513,7 +527,9 @@ impl Engine {
                 continue;
             }
             let mut pick = (usize::MAX, usize::MAX);
-            for &j in self.kkt.row_columns(k) {
+            let mut cols = std::mem::take(&mut self.cols);
+            self.kkt.row_columns_into(k, &mut cols);
+            for &j in &cols {
                 if j < n && self.side[j] != 0 {
                     let c = self.kkt.column_count(j);
                     if c < pick.0 {
@@ -521,6 +537,7 @@ impl Engine {
                     }
                 }
             }
+            self.cols = cols;
             if pick.1 < n {
                 self.side[pick.1] = 0;
                 freed = true;

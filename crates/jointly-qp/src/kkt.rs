@@ -43,6 +43,10 @@ const REFINE: f64 = 1e-15;
 const REFINE_STEPS: usize = 2;
 /// No entry in the elimination tree.
 const NONE: usize = usize::MAX;
+/// With at most this many rows (sparse capacity + dense capacity), the rows are solved
+/// together by a dense Cholesky factorisation of `R_F R_Fᵀ + D` (Harmony: 2 couplings and
+/// 3 task rows; an arm without couplings): the sparse machinery costs more than it saves.
+const SMALL_ROWS: usize = 12;
 
 /// The right-hand side of the loaded sparse rows ([`Kkt::load`]) in one solve: `C d = rhs`
 /// (hard, `diag = 0`) or soft with `diag = μ / w` on every row.
@@ -122,25 +126,44 @@ pub(crate) struct Kkt {
     m: usize,
     dropped_rows: usize,
     sparse_dropped: usize,
+    /// Whether the rows are few enough for the dense path ([`SMALL_ROWS`]); then the
+    /// loaded sparse rows are `c_dense` (p × n row-major) and the factor is `gram`.
+    small: bool,
+    c_dense: Vec<f64>,
+    /// `R_F R_Fᵀ + D` over all rows (sparse first), `(p + m)²` row-major, overwritten by
+    /// its Cholesky factor.
+    gram: Vec<f64>,
+    g_dropped: Vec<bool>,
 }
 
 impl Kkt {
     /// Buffers for `n` variables, up to `cap_sparse` sparse and `cap_dense` dense rows.
     pub(crate) fn new(n: usize, cap_sparse: usize, cap_dense: usize) -> Self {
-        let tri = cap_sparse * cap_sparse.saturating_sub(1) / 2;
+        let small = cap_sparse + cap_dense <= SMALL_ROWS;
+        let (cap_sparse_lists, cap_tri) = if small {
+            (0, 0)
+        } else {
+            (cap_sparse, cap_sparse * cap_sparse.saturating_sub(1) / 2)
+        };
+        let tri = cap_tri;
+        let q = cap_sparse + cap_dense;
         Self {
+            small,
+            c_dense: vec![0.0; if small { cap_sparse * n } else { 0 }],
+            gram: vec![0.0; if small { q * q } else { 0 }],
+            g_dropped: vec![false; if small { q } else { 0 }],
             n,
             cap_sparse,
             cap_dense,
-            row_ptr: vec![0; cap_sparse + 1],
-            row_col: vec![0; cap_sparse * n],
-            row_val: vec![0.0; cap_sparse * n],
+            row_ptr: vec![0; cap_sparse_lists + 1],
+            row_col: vec![0; cap_sparse_lists * n],
+            row_val: vec![0.0; cap_sparse_lists * n],
             col_ptr: vec![0; n + 1],
-            col_row: vec![0; cap_sparse * n],
-            col_val: vec![0.0; cap_sparse * n],
+            col_row: vec![0; cap_sparse_lists * n],
+            col_val: vec![0.0; cap_sparse_lists * n],
             col_fill: vec![0; n],
-            kcc: vec![0.0; cap_sparse * cap_sparse],
-            l_ptr: vec![0; cap_sparse + 1],
+            kcc: vec![0.0; cap_sparse_lists * cap_sparse_lists],
+            l_ptr: vec![0; cap_sparse_lists + 1],
             l_row: vec![0; tri],
             l_val: vec![0.0; tri],
             l_diag: vec![0.0; cap_sparse],
@@ -176,21 +199,37 @@ impl Kkt {
 
     /// Whether sparse row k was dropped as dependent in the last solve.
     pub(crate) fn is_dropped(&self, k: usize) -> bool {
-        k < self.p && self.dropped[k]
+        k < self.p
+            && if self.small {
+                self.g_dropped[k]
+            } else {
+                self.dropped[k]
+            }
     }
 
-    /// The columns of loaded sparse row k.
-    pub(crate) fn row_columns(&self, k: usize) -> &[usize] {
-        if k < self.loaded {
-            &self.row_col[self.row_ptr[k]..self.row_ptr[k + 1]]
+    /// The columns where loaded sparse row k has a non-zero, into `out` (cleared first).
+    pub(crate) fn row_columns_into(&self, k: usize, out: &mut Vec<usize>) {
+        out.clear();
+        if k >= self.loaded {
+            return;
+        }
+        if self.small {
+            let row = &self.c_dense[k * self.n..(k + 1) * self.n];
+            out.extend((0..self.n).filter(|&j| row[j] != 0.0));
         } else {
-            &[]
+            out.extend_from_slice(&self.row_col[self.row_ptr[k]..self.row_ptr[k + 1]]);
         }
     }
 
     /// Loaded sparse rows with a non-zero in column j.
     pub(crate) fn column_count(&self, j: usize) -> usize {
-        self.col_ptr[j + 1] - self.col_ptr[j]
+        if self.small {
+            (0..self.loaded)
+                .filter(|&k| self.c_dense[k * self.n + j] != 0.0)
+                .count()
+        } else {
+            self.col_ptr[j + 1] - self.col_ptr[j]
+        }
     }
 
     /// Largest `|C_k d − rhs_k| / (1 + |rhs_k|)` over the loaded sparse rows.
@@ -198,8 +237,12 @@ impl Kkt {
         let mut worst = 0.0_f64;
         for k in 0..self.loaded.min(rhs.len()) {
             let mut r = -rhs[k];
-            for t in self.row_ptr[k]..self.row_ptr[k + 1] {
-                r += self.row_val[t] * d[self.row_col[t]];
+            if self.small {
+                r += dot(&self.c_dense[k * self.n..(k + 1) * self.n], d);
+            } else {
+                for t in self.row_ptr[k]..self.row_ptr[k + 1] {
+                    r += self.row_val[t] * d[self.row_col[t]];
+                }
             }
             worst = worst.max(r.abs() / (1.0 + rhs[k].abs()));
         }
@@ -212,6 +255,10 @@ impl Kkt {
         let n = self.n;
         let p = rows.rows().min(self.cap_sparse);
         self.loaded = p;
+        if self.small {
+            self.c_dense[..p * n].copy_from_slice(&rows.as_slice()[..p * n]);
+            return;
+        }
         // By rows.
         let mut t = 0;
         self.row_ptr[0] = 0;
@@ -324,6 +371,9 @@ impl Kkt {
         self.sparse_dropped = 0;
         let all_free = free.iter().all(|f| *f);
 
+        if self.small {
+            return self.solve_small(sparse, dense, free, all_free, d);
+        }
         // Right-hand sides minus the fixed variables' share.
         for k in 0..p {
             let mut r = sparse.rhs[k];
@@ -401,6 +451,155 @@ impl Kkt {
         }
     }
 
+    /// The dense path ([`SMALL_ROWS`]): `R_F R_Fᵀ + D = L Lᵀ` over all rows at once (the
+    /// same factor as the block one: the sparse rows first), the same dropping of
+    /// dependent hard rows and the same projection back onto the hard couplings.
+    fn solve_small(
+        &mut self,
+        sparse: SparseRows<'_>,
+        dense: DenseRows<'_>,
+        free: &[bool],
+        all_free: bool,
+        d: &mut [f64],
+    ) -> Result<(), KktFailure> {
+        let (n, p, m) = (self.n, self.p, self.m);
+        let q = p + m;
+        for a in 0..q {
+            let ra = small_row(&self.c_dense, n, p, &dense, a);
+            let mut r = if a < p {
+                sparse.rhs[a]
+            } else {
+                dense.rhs[a - p]
+            };
+            if !all_free {
+                for j in 0..n {
+                    if !free[j] {
+                        r -= ra[j] * d[j];
+                    }
+                }
+            }
+            self.rhs[a] = r;
+            for b in 0..=a {
+                let rb = small_row(&self.c_dense, n, p, &dense, b);
+                let v = if all_free {
+                    dot(ra, rb)
+                } else {
+                    masked_dot(ra, rb, free)
+                };
+                self.gram[a * q + b] = v;
+            }
+        }
+        // Cholesky with the drops of the block factorisation (a dependent hard row gives
+        // way; a soft task row that does is an error, as is a non-finite task pivot).
+        for k in 0..q {
+            let diag = if k < p {
+                sparse.diag
+            } else {
+                dense.diag[k - p]
+            };
+            let reference = self.gram[k * q + k].max(f64::MIN_POSITIVE) + diag;
+            let mut piv = self.gram[k * q + k] + diag;
+            for t in 0..k {
+                let v = self.gram[k * q + t];
+                piv -= v * v;
+            }
+            let drop = !piv.is_finite() || piv <= DROP * reference;
+            if drop && k >= p && (!piv.is_finite() || diag > 0.0) {
+                return Err(KktFailure::Singular);
+            }
+            self.g_dropped[k] = drop;
+            if drop {
+                self.dropped_rows += 1;
+                if k < p {
+                    self.sparse_dropped += 1;
+                }
+                for i in k + 1..q {
+                    self.gram[i * q + k] = 0.0;
+                }
+                for t in 0..k {
+                    self.gram[k * q + t] = 0.0;
+                }
+                self.gram[k * q + k] = 1.0;
+                continue;
+            }
+            let l = piv.sqrt();
+            self.gram[k * q + k] = l;
+            for i in k + 1..q {
+                let mut v = self.gram[i * q + k];
+                for t in 0..k {
+                    v -= self.gram[i * q + t] * self.gram[k * q + t];
+                }
+                self.gram[i * q + k] = v / l;
+            }
+        }
+        self.rhs0[..q].copy_from_slice(&self.rhs[..q]);
+        self.lam[..q].copy_from_slice(&self.rhs[..q]);
+        dense_solve_strided(&self.gram, q, &self.g_dropped, &mut self.lam[..q], q);
+        if all_free {
+            d[..n].fill(0.0);
+        } else {
+            for j in 0..n {
+                if free[j] {
+                    d[j] = 0.0;
+                }
+            }
+        }
+        for a in 0..q {
+            let la = self.lam[a];
+            if la == 0.0 {
+                continue;
+            }
+            let ra = small_row(&self.c_dense, n, p, &dense, a);
+            if all_free {
+                for (dj, &rj) in d.iter_mut().zip(ra) {
+                    *dj += rj * la;
+                }
+            } else {
+                for ((dj, &rj), &f) in d.iter_mut().zip(ra).zip(free) {
+                    if f {
+                        *dj += rj * la;
+                    }
+                }
+            }
+        }
+        // Projection back onto the hard couplings (see `solve_loaded`), with the leading
+        // p × p block of the factor, which is that of C_F C_Fᵀ.
+        if p > 0 && sparse.diag == 0.0 {
+            for _ in 0..REFINE_STEPS {
+                let mut worst = 0.0_f64;
+                for k in 0..p {
+                    let row = &self.c_dense[k * n..(k + 1) * n];
+                    let cd = if all_free {
+                        dot(row, d)
+                    } else {
+                        masked_dot(row, d, free)
+                    };
+                    let r = self.rhs0[k] - cd;
+                    worst = worst.max(r.abs() / (1.0 + self.rhs0[k].abs()));
+                    self.y[k] = r;
+                }
+                if worst <= REFINE {
+                    break;
+                }
+                dense_solve_strided(&self.gram, q, &self.g_dropped, &mut self.y[..p], p);
+                for k in 0..p {
+                    let yk = self.y[k];
+                    let row = &self.c_dense[k * n..(k + 1) * n];
+                    for ((dj, &rj), &f) in d.iter_mut().zip(row).zip(free) {
+                        if f {
+                            *dj += rj * yk;
+                        }
+                    }
+                }
+            }
+        }
+        if d.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(KktFailure::Singular)
+        }
+    }
+
     /// `λ ← (R Rᵀ + D)⁻¹ rhs` with the factors of the last solve (`rhs` is overwritten).
     fn apply(&mut self) {
         let (p, m) = (self.p, self.m);
@@ -468,7 +667,11 @@ impl Kkt {
     /// move it (module docs). The dense rows must be those of the last solve.
     pub(crate) fn desired(&self, dense: Rows<'_>, j: usize) -> f64 {
         let mut v = 0.0;
-        if self.p > 0 {
+        if self.small {
+            for k in 0..self.p {
+                v += self.c_dense[k * self.n + j] * self.lam[k];
+            }
+        } else if self.p > 0 {
             for t in self.col_ptr[j]..self.col_ptr[j + 1] {
                 v += self.col_val[t] * self.lam[self.col_row[t]];
             }
@@ -664,16 +867,23 @@ impl Kkt {
 
 /// Solves `L Lᵀ x = b` in place with the dense factor of [`Kkt::factor_dense`].
 fn dense_solve(l: &[f64], dropped: &[bool], b: &mut [f64], m: usize) {
+    dense_solve_strided(l, m, dropped, b, m);
+}
+
+/// [`dense_solve`] on the leading `m × m` block of a factor stored with row stride
+/// `stride`.
+fn dense_solve_strided(l: &[f64], stride: usize, dropped: &[bool], b: &mut [f64], m: usize) {
     for k in 0..m {
         if dropped[k] {
             b[k] = 0.0;
             continue;
         }
+        let row = &l[k * stride..k * stride + k + 1];
         let mut v = b[k];
-        for j in 0..k {
-            v -= l[k * m + j] * b[j];
+        for (lj, bj) in row[..k].iter().zip(&b[..k]) {
+            v -= lj * bj;
         }
-        b[k] = v / l[k * m + k];
+        b[k] = v / row[k];
     }
     for k in (0..m).rev() {
         if dropped[k] {
@@ -682,15 +892,25 @@ fn dense_solve(l: &[f64], dropped: &[bool], b: &mut [f64], m: usize) {
         }
         let mut v = b[k];
         for i in k + 1..m {
-            v -= l[i * m + k] * b[i];
+            v -= l[i * stride + k] * b[i];
         }
-        b[k] = v / l[k * m + k];
+        b[k] = v / l[k * stride + k];
     }
 }
 
 #[inline]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Row `a` of `R = [C; J]` on the dense path (`c`: the p sparse rows, n wide).
+#[inline]
+fn small_row<'r>(c: &'r [f64], n: usize, p: usize, dense: &DenseRows<'r>, a: usize) -> &'r [f64] {
+    if a < p {
+        &c[a * n..(a + 1) * n]
+    } else {
+        dense.rows.row(a - p)
+    }
 }
 
 #[inline]

@@ -598,31 +598,27 @@ impl QpRule {
     /// The step from the remembered iterate (the snapshot) with the current damping and
     /// trust box, into `d`.
     fn step_from_snapshot(&mut self, d: &mut [f64]) -> Result<(), QpError> {
-        let lm = std::mem::replace(&mut self.lm, Damping::new(1.0, 0, 0, 0, 0));
-        let out = match lm.snapshot.input() {
-            Some(input) => self.step_at(&lm, &input, d),
+        // (the snapshot is moved out while the step reads it: no copy, no allocation)
+        let snapshot = std::mem::take(&mut self.lm.snapshot);
+        let out = match snapshot.input() {
+            Some(input) => self.step_at(&input, d),
             None => Err(QpError::Solver("internal buffer sizes".into())),
         };
+        self.lm.snapshot = snapshot;
         let second = out.as_ref().is_ok_and(|s| *s);
-        self.lm = lm;
         self.lm.second_prev = second;
         self.lm.step_norm = inf_norm(d);
         out.map(|_| ())
     }
 
-    /// One step at `input` with the damping and box of `lm`; `Ok(true)` when it is second
-    /// order.
-    fn step_at(
-        &mut self,
-        lm: &Damping,
-        input: &StepInput<'_>,
-        d: &mut [f64],
-    ) -> Result<bool, QpError> {
+    /// One step at `input` with the damping and box of `self.lm`; `Ok(true)` when it is
+    /// second order.
+    fn step_at(&mut self, input: &StepInput<'_>, d: &mut [f64]) -> Result<bool, QpError> {
         for (r, c) in self.rhs_c.iter_mut().zip(input.residuals) {
             *r = -c;
         }
-        self.mu_now = lm.mu;
-        if lm.radius < MIN_RADIUS {
+        self.mu_now = self.lm.mu;
+        if self.lm.radius < MIN_RADIUS {
             // The trust box has collapsed: no step of a nanoradian improves the merit, the
             // iterate is a local optimum as far as the model can tell. A zero step ends the
             // solve (the loop's vanishing step: `Unreachable`).
@@ -631,17 +627,25 @@ impl QpRule {
         }
         // The box always leaves room to restore the couplings.
         let c_max = input.residuals.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-        let r = lm.radius.max(10.0 * c_max);
+        let r = self.lm.radius.max(10.0 * c_max);
         for j in 0..self.n {
             let (lo, hi) = (input.lower[j], input.upper[j]);
             self.lo[j] = lo.max(-r).min(lo.max(0.0));
             self.hi[j] = hi.min(r).max(hi.min(0.0));
         }
         let soft = (self.kind == QpKind::QpSoft).then_some(self.settings.coupling_weight);
-        if lm.newton
-            && lm.w_known
+        if self.lm.newton
+            && self.lm.w_known
             && let Some(newton) = self.newton.as_mut()
-            && newton.step(input, &self.lo, &self.hi, soft, lm.mu, lm.escape(), d)
+            && newton.step(
+                input,
+                &self.lo,
+                &self.hi,
+                soft,
+                self.lm.mu,
+                self.lm.escape(),
+                d,
+            )
         {
             return Ok(true);
         }
