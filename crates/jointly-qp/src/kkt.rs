@@ -1061,30 +1061,94 @@ mod tests {
 
     #[test]
     fn dependent_hard_rows_are_dropped() {
-        // Two identical coupling rows: the second is dropped, the first still holds.
+        // Two identical coupling rows: the second is dropped, the first still holds. A
+        // sparse capacity of 2 takes the dense path, 13 the sparse block path.
         let n = 4;
         let c = [1.0, -1.0, 0.0, 0.0, 1.0, -1.0, 0.0, 0.0];
         let c_rhs = [0.1, 0.1];
         let j = [0.0, 0.0, 1.0, 1.0];
-        let mut kkt = Kkt::new(n, 2, 1);
-        let mut d = vec![0.0; n];
-        kkt.solve(
-            Rows::new(&c, 2, n).unwrap(),
-            SparseRows {
-                rhs: &c_rhs,
-                diag: 0.0,
-            },
-            DenseRows {
-                rows: Rows::new(&j, 1, n).unwrap(),
-                rhs: &[0.2],
-                diag: &[1e-6],
-            },
-            &[true; 4],
-            &mut d,
-        )
-        .unwrap();
-        assert_eq!(kkt.dropped_rows(), 1);
-        assert!((d[0] - d[1] - 0.1).abs() < 1e-12, "{d:?}");
+        for cap in [2, SMALL_ROWS + 1] {
+            let mut kkt = Kkt::new(n, cap, 1);
+            assert_eq!(kkt.small, cap == 2);
+            let mut d = vec![0.0; n];
+            kkt.solve(
+                Rows::new(&c, 2, n).unwrap(),
+                SparseRows {
+                    rhs: &c_rhs,
+                    diag: 0.0,
+                },
+                DenseRows {
+                    rows: Rows::new(&j, 1, n).unwrap(),
+                    rhs: &[0.2],
+                    diag: &[1e-6],
+                },
+                &[true; 4],
+                &mut d,
+            )
+            .unwrap();
+            assert_eq!(kkt.dropped_rows(), 1, "capacity {cap}");
+            assert_eq!(kkt.sparse_dropped(), 1, "capacity {cap}");
+            assert!(kkt.is_dropped(1) && !kkt.is_dropped(0), "capacity {cap}");
+            assert!((d[0] - d[1] - 0.1).abs() < 1e-12, "capacity {cap}: {d:?}");
+        }
+    }
+
+    #[test]
+    fn the_dense_and_the_sparse_path_agree() {
+        // The same problems (some variables fixed) through both paths: the same step and
+        // the same multiplier signs of the fixed variables.
+        let (n, p, m) = (9, 3, 3);
+        for seed in 1..30u64 {
+            let mut rng = Rng(seed);
+            let mut c = vec![0.0; p * n];
+            for k in 0..p {
+                c[k * n + 2 * k] = 1.0;
+                c[k * n + 2 * k + 1] = rng.next();
+                c[k * n + 8] = 0.3 * rng.next();
+            }
+            let c_rhs: Vec<f64> = (0..p).map(|_| 0.01 * rng.next()).collect();
+            let j: Vec<f64> = (0..m * n).map(|_| rng.next()).collect();
+            let j_rhs: Vec<f64> = (0..m).map(|_| 0.1 * rng.next()).collect();
+            let diag = [1e-4; 3];
+            let mut free = [true; 9];
+            free[(seed % 9) as usize] = false;
+            free[((seed + 4) % 9) as usize] = false;
+            let mut out = Vec::new();
+            for cap in [p, SMALL_ROWS + 1] {
+                let mut kkt = Kkt::new(n, cap, m);
+                let mut d = vec![0.02; n];
+                let dense = DenseRows {
+                    rows: Rows::new(&j, m, n).unwrap(),
+                    rhs: &j_rhs,
+                    diag: &diag,
+                };
+                kkt.solve(
+                    Rows::new(&c, p, n).unwrap(),
+                    SparseRows {
+                        rhs: &c_rhs,
+                        diag: 0.0,
+                    },
+                    dense,
+                    &free,
+                    &mut d,
+                )
+                .unwrap();
+                let want: Vec<f64> = (0..n).map(|v| kkt.desired(dense.rows, v)).collect();
+                out.push((d, want));
+            }
+            for v in 0..n {
+                let (a, b) = (out[0].0[v], out[1].0[v]);
+                assert!(
+                    (a - b).abs() < 1e-10 * (1.0 + a.abs()),
+                    "seed {seed}: d[{v}] {a} vs {b}"
+                );
+                let (a, b) = (out[0].1[v], out[1].1[v]);
+                assert!(
+                    (a - b).abs() < 1e-8 * (1.0 + a.abs()),
+                    "seed {seed}: want[{v}] {a} vs {b}"
+                );
+            }
+        }
     }
 
     #[test]
