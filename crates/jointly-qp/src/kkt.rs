@@ -16,11 +16,14 @@
 //! ```
 //!
 //! solved by a block factorisation that puts the sparse rows first: `C Cᵀ + D_C = L Lᵀ`
-//! (a Cholesky factorisation that skips zero entries, so a banded or block-diagonal
+//! (a sparse Cholesky factorisation on a symbolic pattern, so a banded or block-diagonal
 //! coupling Gram matrix costs what its non-zeros cost), `W = L⁻¹ C Jᵀ`, and the small dense
-//! Schur complement `J Jᵀ + D_J − Wᵀ W`. Nothing of size n × n is formed: the cost is
-//! O(p·n) to read the coupling rows, O(nnz) for the sparse factor and O(m²·n) for the task
-//! rows, so it grows at most quadratically with the number of joints.
+//! Schur complement `J Jᵀ + D_J − Wᵀ W`. Nothing of size n × n is formed. The coupling rows
+//! are read once per QP step ([`Kkt::load`], O(p·n): their non-zeros by rows and columns,
+//! and the factor's pattern with every variable free, which contains the pattern for every
+//! subset of free variables); a solve on a set of free variables (the active-set method
+//! runs several per step) then costs O(nnz) for the coupling rows and their factor and
+//! O(m²·n) for the task rows, nothing proportional to p·n or p².
 //!
 //! Hard rows that are linearly dependent (a zero pivot) are dropped, as a truncated
 //! pseudo-inverse would; the caller checks the hard residual afterwards. Everything is
@@ -38,13 +41,17 @@ const DROP: f64 = 1e-12;
 const REFINE: f64 = 1e-15;
 /// At most this many projections (each reuses the factor: two triangular solves).
 const REFINE_STEPS: usize = 2;
+/// No entry in the elimination tree.
+const NONE: usize = usize::MAX;
+/// With at most this many rows (sparse capacity + dense capacity), the rows are solved
+/// together by a dense Cholesky factorisation of `R_F R_Fᵀ + D` (Harmony: 2 couplings and
+/// 3 task rows; an arm without couplings): the sparse machinery costs more than it saves.
+const SMALL_ROWS: usize = 12;
 
-/// The sparse rows of one solve: `C d = rhs` (hard, `diag = 0`) or soft with
-/// `diag = μ / w` on every row.
+/// The right-hand side of the loaded sparse rows ([`Kkt::load`]) in one solve: `C d = rhs`
+/// (hard, `diag = 0`) or soft with `diag = μ / w` on every row.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct SparseRows<'a> {
-    /// The rows, `p × n` row-major (zeros are skipped).
-    pub rows: Rows<'a>,
     /// Right-hand side, length p.
     pub rhs: &'a [f64],
     /// Regularisation of every row (0 for hard rows).
@@ -71,25 +78,37 @@ pub(crate) enum KktFailure {
 }
 
 /// Buffers of the exact solver for up to `cap_sparse` sparse rows and `cap_dense` dense
-/// rows on `n` variables.
+/// rows on `n` variables (module docs: [`Kkt::load`] once per step, then
+/// [`Kkt::solve_loaded`] per set of free variables).
 #[derive(Debug, Clone)]
 pub(crate) struct Kkt {
     n: usize,
     cap_sparse: usize,
     cap_dense: usize,
-    /// Column lists of the sparse rows over the free variables: column j holds
-    /// `col_row/col_val[col_ptr[j]..col_ptr[j+1]]`.
+    /// The loaded sparse rows by rows: row k holds `row_col/row_val[row_ptr[k]..row_ptr[k+1]]`.
+    row_ptr: Vec<usize>,
+    row_col: Vec<usize>,
+    row_val: Vec<f64>,
+    /// ... and by columns (row indices increasing).
     col_ptr: Vec<usize>,
     col_row: Vec<usize>,
     col_val: Vec<f64>,
-    /// `C Cᵀ + D_C`, lower triangle, `p × p` row-major; overwritten by the factor.
+    /// Next free slot of each column while the column lists are built.
+    col_fill: Vec<usize>,
+    /// Scratch for `C_F C_Fᵀ + D_C` (lower triangle, `p × p` row-major). Zero outside a
+    /// factorisation: the factorisation clears every entry it touched.
     kcc: Vec<f64>,
-    /// The strictly lower part of `L` by columns (row indices and values).
+    /// The strictly lower part of `L` by columns (row indices and values); the pattern is
+    /// the symbolic one of [`Kkt::load`], the values those of the last solve.
     l_ptr: Vec<usize>,
     l_row: Vec<usize>,
     l_val: Vec<f64>,
     l_diag: Vec<f64>,
     dropped: Vec<bool>,
+    /// Elimination tree while the pattern is built: first child and next sibling.
+    child: Vec<usize>,
+    sibling: Vec<usize>,
+    mark: Vec<usize>,
     /// `W = L⁻¹ C Jᵀ`, one length-p column per dense row.
     w: Vec<f64>,
     /// The dense Schur complement, `m × m` row-major, overwritten by its factor.
@@ -101,27 +120,57 @@ pub(crate) struct Kkt {
     rhs: Vec<f64>,
     /// The right-hand side of the last solve.
     rhs0: Vec<f64>,
+    /// Sparse rows loaded.
+    loaded: usize,
     p: usize,
     m: usize,
     dropped_rows: usize,
+    sparse_dropped: usize,
+    /// Whether the rows are few enough for the dense path ([`SMALL_ROWS`]); then the
+    /// loaded sparse rows are `c_dense` (p × n row-major) and the factor is `gram`.
+    small: bool,
+    c_dense: Vec<f64>,
+    /// `R_F R_Fᵀ + D` over all rows (sparse first), `(p + m)²` row-major, overwritten by
+    /// its Cholesky factor.
+    gram: Vec<f64>,
+    g_dropped: Vec<bool>,
 }
 
 impl Kkt {
     /// Buffers for `n` variables, up to `cap_sparse` sparse and `cap_dense` dense rows.
     pub(crate) fn new(n: usize, cap_sparse: usize, cap_dense: usize) -> Self {
+        let small = cap_sparse + cap_dense <= SMALL_ROWS;
+        let (cap_sparse_lists, cap_tri) = if small {
+            (0, 0)
+        } else {
+            (cap_sparse, cap_sparse * cap_sparse.saturating_sub(1) / 2)
+        };
+        let tri = cap_tri;
+        let q = cap_sparse + cap_dense;
         Self {
+            small,
+            c_dense: vec![0.0; if small { cap_sparse * n } else { 0 }],
+            gram: vec![0.0; if small { q * q } else { 0 }],
+            g_dropped: vec![false; if small { q } else { 0 }],
             n,
             cap_sparse,
             cap_dense,
+            row_ptr: vec![0; cap_sparse_lists + 1],
+            row_col: vec![0; cap_sparse_lists * n],
+            row_val: vec![0.0; cap_sparse_lists * n],
             col_ptr: vec![0; n + 1],
-            col_row: vec![0; cap_sparse * n],
-            col_val: vec![0.0; cap_sparse * n],
-            kcc: vec![0.0; cap_sparse * cap_sparse],
-            l_ptr: vec![0; cap_sparse + 1],
-            l_row: vec![0; cap_sparse * cap_sparse.saturating_sub(1) / 2],
-            l_val: vec![0.0; cap_sparse * cap_sparse.saturating_sub(1) / 2],
+            col_row: vec![0; cap_sparse_lists * n],
+            col_val: vec![0.0; cap_sparse_lists * n],
+            col_fill: vec![0; n],
+            kcc: vec![0.0; cap_sparse_lists * cap_sparse_lists],
+            l_ptr: vec![0; cap_sparse_lists + 1],
+            l_row: vec![0; tri],
+            l_val: vec![0.0; tri],
             l_diag: vec![0.0; cap_sparse],
             dropped: vec![false; cap_sparse],
+            child: vec![NONE; cap_sparse],
+            sibling: vec![NONE; cap_sparse],
+            mark: vec![NONE; cap_sparse],
             w: vec![0.0; cap_sparse * cap_dense],
             s: vec![0.0; cap_dense * cap_dense],
             s_dropped: vec![false; cap_dense],
@@ -129,9 +178,11 @@ impl Kkt {
             y: vec![0.0; cap_sparse],
             rhs: vec![0.0; cap_sparse + cap_dense],
             rhs0: vec![0.0; cap_sparse + cap_dense],
+            loaded: 0,
             p: 0,
             m: 0,
             dropped_rows: 0,
+            sparse_dropped: 0,
         }
     }
 
@@ -141,12 +192,167 @@ impl Kkt {
         self.dropped_rows
     }
 
-    /// Solves the problem of the module docs. `free[j] = false` keeps `d[j]` at the value
-    /// it holds on entry; the free entries of `d` are overwritten.
+    /// Sparse rows dropped as dependent in the last solve.
+    pub(crate) fn sparse_dropped(&self) -> usize {
+        self.sparse_dropped
+    }
+
+    /// Whether sparse row k was dropped as dependent in the last solve.
+    pub(crate) fn is_dropped(&self, k: usize) -> bool {
+        k < self.p
+            && if self.small {
+                self.g_dropped[k]
+            } else {
+                self.dropped[k]
+            }
+    }
+
+    /// The columns where loaded sparse row k has a non-zero, into `out` (cleared first).
+    pub(crate) fn row_columns_into(&self, k: usize, out: &mut Vec<usize>) {
+        out.clear();
+        if k >= self.loaded {
+            return;
+        }
+        if self.small {
+            let row = &self.c_dense[k * self.n..(k + 1) * self.n];
+            out.extend((0..self.n).filter(|&j| row[j] != 0.0));
+        } else {
+            out.extend_from_slice(&self.row_col[self.row_ptr[k]..self.row_ptr[k + 1]]);
+        }
+    }
+
+    /// Loaded sparse rows with a non-zero in column j.
+    pub(crate) fn column_count(&self, j: usize) -> usize {
+        if self.small {
+            (0..self.loaded)
+                .filter(|&k| self.c_dense[k * self.n + j] != 0.0)
+                .count()
+        } else {
+            self.col_ptr[j + 1] - self.col_ptr[j]
+        }
+    }
+
+    /// Largest `|C_k d − rhs_k| / (1 + |rhs_k|)` over the loaded sparse rows.
+    pub(crate) fn sparse_residual(&self, rhs: &[f64], d: &[f64]) -> f64 {
+        let mut worst = 0.0_f64;
+        for k in 0..self.loaded.min(rhs.len()) {
+            let mut r = -rhs[k];
+            if self.small {
+                r += dot(&self.c_dense[k * self.n..(k + 1) * self.n], d);
+            } else {
+                for t in self.row_ptr[k]..self.row_ptr[k + 1] {
+                    r += self.row_val[t] * d[self.row_col[t]];
+                }
+            }
+            worst = worst.max(r.abs() / (1.0 + rhs[k].abs()));
+        }
+        worst
+    }
+
+    /// Reads the sparse rows (their non-zeros by rows and by columns) and the pattern of
+    /// the factor of `C Cᵀ`; every [`Kkt::solve_loaded`] until the next load uses them.
+    pub(crate) fn load(&mut self, rows: Rows<'_>) {
+        let n = self.n;
+        let p = rows.rows().min(self.cap_sparse);
+        self.loaded = p;
+        if self.small {
+            self.c_dense[..p * n].copy_from_slice(&rows.as_slice()[..p * n]);
+            return;
+        }
+        // By rows.
+        let mut t = 0;
+        self.row_ptr[0] = 0;
+        self.col_ptr[..=n].fill(0);
+        for k in 0..p {
+            for (j, &v) in rows.row(k).iter().enumerate().take(n) {
+                if v != 0.0 {
+                    self.row_col[t] = j;
+                    self.row_val[t] = v;
+                    self.col_ptr[j + 1] += 1;
+                    t += 1;
+                }
+            }
+            self.row_ptr[k + 1] = t;
+        }
+        // By columns (rows increasing).
+        for j in 0..n {
+            self.col_ptr[j + 1] += self.col_ptr[j];
+            self.col_fill[j] = self.col_ptr[j];
+        }
+        for k in 0..p {
+            for t in self.row_ptr[k]..self.row_ptr[k + 1] {
+                let j = self.row_col[t];
+                let at = self.col_fill[j];
+                self.col_row[at] = k;
+                self.col_val[at] = self.row_val[t];
+                self.col_fill[j] += 1;
+            }
+        }
+        // The factor's pattern, column by column: the rows below k that share a column
+        // with row k, and those of the children of k in the elimination tree.
+        self.child[..p].fill(NONE);
+        self.mark[..p].fill(NONE);
+        let mut nnz = 0;
+        self.l_ptr[0] = 0;
+        for k in 0..p {
+            self.mark[k] = k;
+            for t in self.row_ptr[k]..self.row_ptr[k + 1] {
+                let j = self.row_col[t];
+                for u in self.col_ptr[j]..self.col_ptr[j + 1] {
+                    let i = self.col_row[u];
+                    if i > k && self.mark[i] != k {
+                        self.mark[i] = k;
+                        self.l_row[nnz] = i;
+                        nnz += 1;
+                    }
+                }
+            }
+            let mut c = self.child[k];
+            while c != NONE {
+                for x in self.l_ptr[c]..self.l_ptr[c + 1] {
+                    let i = self.l_row[x];
+                    if i > k && self.mark[i] != k {
+                        self.mark[i] = k;
+                        self.l_row[nnz] = i;
+                        nnz += 1;
+                    }
+                }
+                c = self.sibling[c];
+            }
+            self.l_ptr[k + 1] = nnz;
+            let parent = self.l_row[self.l_ptr[k]..nnz].iter().copied().min();
+            if let Some(parent) = parent {
+                self.sibling[k] = self.child[parent];
+                self.child[parent] = k;
+            }
+        }
+    }
+
+    /// Loads `rows` ([`Kkt::load`]) and solves ([`Kkt::solve_loaded`]).
+    ///
+    /// # Errors
+    /// As [`Kkt::solve_loaded`].
+    #[cfg(test)]
+    pub(crate) fn solve(
+        &mut self,
+        rows: Rows<'_>,
+        sparse: SparseRows<'_>,
+        dense: DenseRows<'_>,
+        free: &[bool],
+        d: &mut [f64],
+    ) -> Result<(), KktFailure> {
+        self.load(rows);
+        self.solve_loaded(sparse, dense, free, d)
+    }
+
+    /// Solves the problem of the module docs on the sparse rows of the last [`Kkt::load`]
+    /// (with `sparse`'s right-hand side and regularisation).
+    /// `free[j] = false` keeps `d[j]` at the value it holds on entry; the free entries of
+    /// `d` are overwritten.
     ///
     /// # Errors
     /// [`KktFailure::Singular`] when the dense block cannot be factored.
-    pub(crate) fn solve(
+    pub(crate) fn solve_loaded(
         &mut self,
         sparse: SparseRows<'_>,
         dense: DenseRows<'_>,
@@ -154,21 +360,28 @@ impl Kkt {
         d: &mut [f64],
     ) -> Result<(), KktFailure> {
         let n = self.n;
-        let p = sparse.rows.rows().min(self.cap_sparse);
+        let p = self.loaded;
         let m = dense.rows.rows().min(self.cap_dense);
+        if sparse.rhs.len() < p || dense.rhs.len() < m || dense.diag.len() < m {
+            return Err(KktFailure::Singular);
+        }
         self.p = p;
         self.m = m;
         self.dropped_rows = 0;
+        self.sparse_dropped = 0;
         let all_free = free.iter().all(|f| *f);
 
+        if self.small {
+            return self.solve_small(sparse, dense, free, all_free, d);
+        }
         // Right-hand sides minus the fixed variables' share.
         for k in 0..p {
             let mut r = sparse.rhs[k];
             if !all_free {
-                let row = sparse.rows.row(k);
-                for j in 0..n {
+                for t in self.row_ptr[k]..self.row_ptr[k + 1] {
+                    let j = self.row_col[t];
                     if !free[j] {
-                        r -= row[j] * d[j];
+                        r -= self.row_val[t] * d[j];
                     }
                 }
             }
@@ -188,10 +401,10 @@ impl Kkt {
         }
 
         if p > 0 {
-            self.factor_sparse(sparse, free);
+            self.factor_sparse(sparse.diag, free);
             self.schur_columns(dense, free);
         }
-        self.factor_dense(dense, free)?;
+        self.factor_dense(dense, free, all_free)?;
 
         self.rhs0[..p + m].copy_from_slice(&self.rhs[..p + m]);
         self.apply();
@@ -206,11 +419,11 @@ impl Kkt {
             for _ in 0..REFINE_STEPS {
                 let mut worst = 0.0_f64;
                 for k in 0..p {
-                    let row = sparse.rows.row(k);
                     let mut r = self.rhs0[k];
-                    for j in 0..n {
+                    for t in self.row_ptr[k]..self.row_ptr[k + 1] {
+                        let j = self.row_col[t];
                         if free[j] {
-                            r -= row[j] * d[j];
+                            r -= self.row_val[t] * d[j];
                         }
                     }
                     worst = worst.max(r.abs() / (1.0 + self.rhs0[k].abs()));
@@ -230,6 +443,155 @@ impl Kkt {
                 }
             }
             self.lam[..p].copy_from_slice(&self.rhs[..p]);
+        }
+        if d.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(KktFailure::Singular)
+        }
+    }
+
+    /// The dense path ([`SMALL_ROWS`]): `R_F R_Fᵀ + D = L Lᵀ` over all rows at once (the
+    /// same factor as the block one: the sparse rows first), the same dropping of
+    /// dependent hard rows and the same projection back onto the hard couplings.
+    fn solve_small(
+        &mut self,
+        sparse: SparseRows<'_>,
+        dense: DenseRows<'_>,
+        free: &[bool],
+        all_free: bool,
+        d: &mut [f64],
+    ) -> Result<(), KktFailure> {
+        let (n, p, m) = (self.n, self.p, self.m);
+        let q = p + m;
+        for a in 0..q {
+            let ra = small_row(&self.c_dense, n, p, &dense, a);
+            let mut r = if a < p {
+                sparse.rhs[a]
+            } else {
+                dense.rhs[a - p]
+            };
+            if !all_free {
+                for j in 0..n {
+                    if !free[j] {
+                        r -= ra[j] * d[j];
+                    }
+                }
+            }
+            self.rhs[a] = r;
+            for b in 0..=a {
+                let rb = small_row(&self.c_dense, n, p, &dense, b);
+                let v = if all_free {
+                    dot(ra, rb)
+                } else {
+                    masked_dot(ra, rb, free)
+                };
+                self.gram[a * q + b] = v;
+            }
+        }
+        // Cholesky with the drops of the block factorisation (a dependent hard row gives
+        // way; a soft task row that does is an error, as is a non-finite task pivot).
+        for k in 0..q {
+            let diag = if k < p {
+                sparse.diag
+            } else {
+                dense.diag[k - p]
+            };
+            let reference = self.gram[k * q + k].max(f64::MIN_POSITIVE) + diag;
+            let mut piv = self.gram[k * q + k] + diag;
+            for t in 0..k {
+                let v = self.gram[k * q + t];
+                piv -= v * v;
+            }
+            let drop = !piv.is_finite() || piv <= DROP * reference;
+            if drop && k >= p && (!piv.is_finite() || diag > 0.0) {
+                return Err(KktFailure::Singular);
+            }
+            self.g_dropped[k] = drop;
+            if drop {
+                self.dropped_rows += 1;
+                if k < p {
+                    self.sparse_dropped += 1;
+                }
+                for i in k + 1..q {
+                    self.gram[i * q + k] = 0.0;
+                }
+                for t in 0..k {
+                    self.gram[k * q + t] = 0.0;
+                }
+                self.gram[k * q + k] = 1.0;
+                continue;
+            }
+            let l = piv.sqrt();
+            self.gram[k * q + k] = l;
+            for i in k + 1..q {
+                let mut v = self.gram[i * q + k];
+                for t in 0..k {
+                    v -= self.gram[i * q + t] * self.gram[k * q + t];
+                }
+                self.gram[i * q + k] = v / l;
+            }
+        }
+        self.rhs0[..q].copy_from_slice(&self.rhs[..q]);
+        self.lam[..q].copy_from_slice(&self.rhs[..q]);
+        dense_solve_strided(&self.gram, q, &self.g_dropped, &mut self.lam[..q], q);
+        if all_free {
+            d[..n].fill(0.0);
+        } else {
+            for j in 0..n {
+                if free[j] {
+                    d[j] = 0.0;
+                }
+            }
+        }
+        for a in 0..q {
+            let la = self.lam[a];
+            if la == 0.0 {
+                continue;
+            }
+            let ra = small_row(&self.c_dense, n, p, &dense, a);
+            if all_free {
+                for (dj, &rj) in d.iter_mut().zip(ra) {
+                    *dj += rj * la;
+                }
+            } else {
+                for ((dj, &rj), &f) in d.iter_mut().zip(ra).zip(free) {
+                    if f {
+                        *dj += rj * la;
+                    }
+                }
+            }
+        }
+        // Projection back onto the hard couplings (see `solve_loaded`), with the leading
+        // p × p block of the factor, which is that of C_F C_Fᵀ.
+        if p > 0 && sparse.diag == 0.0 {
+            for _ in 0..REFINE_STEPS {
+                let mut worst = 0.0_f64;
+                for k in 0..p {
+                    let row = &self.c_dense[k * n..(k + 1) * n];
+                    let cd = if all_free {
+                        dot(row, d)
+                    } else {
+                        masked_dot(row, d, free)
+                    };
+                    let r = self.rhs0[k] - cd;
+                    worst = worst.max(r.abs() / (1.0 + self.rhs0[k].abs()));
+                    self.y[k] = r;
+                }
+                if worst <= REFINE {
+                    break;
+                }
+                dense_solve_strided(&self.gram, q, &self.g_dropped, &mut self.y[..p], p);
+                for k in 0..p {
+                    let yk = self.y[k];
+                    let row = &self.c_dense[k * n..(k + 1) * n];
+                    for ((dj, &rj), &f) in d.iter_mut().zip(row).zip(free) {
+                        if f {
+                            *dj += rj * yk;
+                        }
+                    }
+                }
+            }
         }
         if d.iter().all(|v| v.is_finite()) {
             Ok(())
@@ -276,26 +638,43 @@ impl Kkt {
     fn expand(&self, dense: DenseRows<'_>, free: &[bool], d: &mut [f64]) {
         let (p, m) = (self.p, self.m);
         for j in 0..self.n {
-            if !free[j] {
-                continue;
+            if free[j] {
+                d[j] = 0.0;
             }
-            let mut v = 0.0;
-            for t in self.col_ptr[j]..self.col_ptr[j + 1] {
-                v += self.col_val[t] * self.lam[self.col_row[t]];
+        }
+        for i in 0..m {
+            let li = self.lam[p + i];
+            for ((dj, &rj), &f) in d.iter_mut().zip(dense.rows.row(i)).zip(free) {
+                if f {
+                    *dj += rj * li;
+                }
             }
-            for i in 0..m {
-                v += dense.rows.get(i, j) * self.lam[p + i];
+        }
+        if p > 0 {
+            for j in 0..self.n {
+                if free[j] {
+                    let mut v = 0.0;
+                    for t in self.col_ptr[j]..self.col_ptr[j + 1] {
+                        v += self.col_val[t] * self.lam[self.col_row[t]];
+                    }
+                    d[j] += v;
+                }
             }
-            d[j] = v;
         }
     }
 
     /// `R_{:,j}ᵀ λ̃` of the last solve: how far the optimum without variable j's bound would
-    /// move it (module docs). The rows must be those of the last solve.
-    pub(crate) fn desired(&self, sparse: Rows<'_>, dense: Rows<'_>, j: usize) -> f64 {
+    /// move it (module docs). The dense rows must be those of the last solve.
+    pub(crate) fn desired(&self, dense: Rows<'_>, j: usize) -> f64 {
         let mut v = 0.0;
-        for k in 0..self.p {
-            v += sparse.get(k, j) * self.lam[k];
+        if self.small {
+            for k in 0..self.p {
+                v += self.c_dense[k * self.n + j] * self.lam[k];
+            }
+        } else if self.p > 0 {
+            for t in self.col_ptr[j]..self.col_ptr[j + 1] {
+                v += self.col_val[t] * self.lam[self.col_row[t]];
+            }
         }
         for i in 0..self.m {
             v += dense.get(i, j) * self.lam[self.p + i];
@@ -303,71 +682,62 @@ impl Kkt {
         v
     }
 
-    /// Column lists of C over the free variables, `C Cᵀ + D_C` and its factor.
-    fn factor_sparse(&mut self, sparse: SparseRows<'_>, free: &[bool]) {
+    /// `C_F C_Fᵀ + D_C` and its factor on the pattern of [`Kkt::load`].
+    fn factor_sparse(&mut self, diag: f64, free: &[bool]) {
         let (n, p) = (self.n, self.p);
-        // Column lists (row indices increasing).
-        let mut t = 0;
-        self.col_ptr[0] = 0;
+        // K = C_F C_Fᵀ + D (lower triangle; a column's rows increase).
         for j in 0..n {
-            if free[j] {
-                for k in 0..p {
-                    let v = sparse.rows.get(k, j);
-                    if v != 0.0 {
-                        self.col_row[t] = k;
-                        self.col_val[t] = v;
-                        t += 1;
-                    }
-                }
+            if !free[j] {
+                continue;
             }
-            self.col_ptr[j + 1] = t;
-        }
-        // K = C Cᵀ + D (lower triangle).
-        let k_mat = &mut self.kcc[..p * p];
-        k_mat.fill(0.0);
-        for j in 0..n {
             let (a, b) = (self.col_ptr[j], self.col_ptr[j + 1]);
             for x in a..b {
                 let (rx, vx) = (self.col_row[x], self.col_val[x]);
                 for y in a..=x {
-                    k_mat[rx * p + self.col_row[y]] += vx * self.col_val[y];
+                    self.kcc[rx * p + self.col_row[y]] += vx * self.col_val[y];
                 }
             }
         }
+        // Right-looking Cholesky on the symbolic pattern, clearing `kcc` as it goes.
         for k in 0..p {
-            k_mat[k * p + k] += sparse.diag;
-        }
-        // Right-looking Cholesky skipping zeros; column lists of L as it goes.
-        let mut nnz = 0;
-        self.l_ptr[0] = 0;
-        for k in 0..p {
-            let start = nnz;
-            // The pivot (already updated by the columns before).
-            let piv = self.kcc[k * p + k];
-            let reference = row_norm2(sparse.rows.row(k), free) + sparse.diag;
+            let piv = self.kcc[k * p + k] + diag;
+            self.kcc[k * p + k] = 0.0;
+            let (a, b) = (self.l_ptr[k], self.l_ptr[k + 1]);
+            let mut reference = 0.0;
+            for t in self.row_ptr[k]..self.row_ptr[k + 1] {
+                if free[self.row_col[t]] {
+                    reference += self.row_val[t] * self.row_val[t];
+                }
+            }
+            let reference = reference.max(f64::MIN_POSITIVE) + diag;
             if !piv.is_finite() || piv <= DROP * reference {
                 self.dropped[k] = true;
                 self.dropped_rows += 1;
+                self.sparse_dropped += 1;
                 self.l_diag[k] = 1.0;
-                self.l_ptr[k + 1] = nnz;
+                for x in a..b {
+                    self.kcc[self.l_row[x] * p + k] = 0.0;
+                    self.l_val[x] = 0.0;
+                }
                 continue;
             }
             self.dropped[k] = false;
             let l = piv.sqrt();
             self.l_diag[k] = l;
-            for i in k + 1..p {
-                let v = self.kcc[i * p + k];
-                if v != 0.0 {
-                    self.l_row[nnz] = i;
-                    self.l_val[nnz] = v / l;
-                    nnz += 1;
-                }
+            for x in a..b {
+                let at = self.l_row[x] * p + k;
+                self.l_val[x] = self.kcc[at] / l;
+                self.kcc[at] = 0.0;
             }
-            self.l_ptr[k + 1] = nnz;
-            for x in start..nnz {
+            for x in a..b {
                 let (ix, vx) = (self.l_row[x], self.l_val[x]);
-                for y in start..=x {
-                    self.kcc[ix * p + self.l_row[y]] -= vx * self.l_val[y];
+                if vx == 0.0 {
+                    continue;
+                }
+                for y in a..=x {
+                    let iy = self.l_row[y];
+                    let (hi, lo) = if ix >= iy { (ix, iy) } else { (iy, ix) };
+                    self.kcc[hi * p + lo] -= vx * self.l_val[y];
                 }
             }
         }
@@ -394,23 +764,22 @@ impl Kkt {
     }
 
     /// `S = J Jᵀ + D_J − Wᵀ W` and its Cholesky factor (dependent hard rows dropped).
-    fn factor_dense(&mut self, dense: DenseRows<'_>, free: &[bool]) -> Result<(), KktFailure> {
-        let (n, p, m) = (self.n, self.p, self.m);
-        let all_free = free.iter().all(|f| *f);
+    fn factor_dense(
+        &mut self,
+        dense: DenseRows<'_>,
+        free: &[bool],
+        all_free: bool,
+    ) -> Result<(), KktFailure> {
+        let (p, m) = (self.p, self.m);
         for a in 0..m {
             let ra = dense.rows.row(a);
             for b in 0..=a {
                 let rb = dense.rows.row(b);
-                let mut v = 0.0;
-                if all_free {
-                    v = dot(ra, rb);
+                let mut v = if all_free {
+                    dot(ra, rb)
                 } else {
-                    for j in 0..n {
-                        if free[j] {
-                            v += ra[j] * rb[j];
-                        }
-                    }
-                }
+                    masked_dot(ra, rb, free)
+                };
                 if p > 0 {
                     v -= dot(&self.w[a * p..(a + 1) * p], &self.w[b * p..(b + 1) * p]);
                 }
@@ -419,7 +788,13 @@ impl Kkt {
             self.s[a * m + a] += dense.diag[a];
         }
         for k in 0..m {
-            let reference = row_norm2(dense.rows.row(k), free) + dense.diag[k];
+            let row = dense.rows.row(k);
+            let norm = if all_free {
+                dot(row, row)
+            } else {
+                masked_dot(row, row, free)
+            };
+            let reference = norm.max(f64::MIN_POSITIVE) + dense.diag[k];
             let piv = self.s[k * m + k];
             if !piv.is_finite() {
                 return Err(KktFailure::Singular);
@@ -492,16 +867,23 @@ impl Kkt {
 
 /// Solves `L Lᵀ x = b` in place with the dense factor of [`Kkt::factor_dense`].
 fn dense_solve(l: &[f64], dropped: &[bool], b: &mut [f64], m: usize) {
+    dense_solve_strided(l, m, dropped, b, m);
+}
+
+/// [`dense_solve`] on the leading `m × m` block of a factor stored with row stride
+/// `stride`.
+fn dense_solve_strided(l: &[f64], stride: usize, dropped: &[bool], b: &mut [f64], m: usize) {
     for k in 0..m {
         if dropped[k] {
             b[k] = 0.0;
             continue;
         }
+        let row = &l[k * stride..k * stride + k + 1];
         let mut v = b[k];
-        for j in 0..k {
-            v -= l[k * m + j] * b[j];
+        for (lj, bj) in row[..k].iter().zip(&b[..k]) {
+            v -= lj * bj;
         }
-        b[k] = v / l[k * m + k];
+        b[k] = v / row[k];
     }
     for k in (0..m).rev() {
         if dropped[k] {
@@ -510,9 +892,9 @@ fn dense_solve(l: &[f64], dropped: &[bool], b: &mut [f64], m: usize) {
         }
         let mut v = b[k];
         for i in k + 1..m {
-            v -= l[i * m + k] * b[i];
+            v -= l[i * stride + k] * b[i];
         }
-        b[k] = v / l[k * m + k];
+        b[k] = v / l[k * stride + k];
     }
 }
 
@@ -521,13 +903,23 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-fn row_norm2(row: &[f64], free: &[bool]) -> f64 {
-    row.iter()
+/// Row `a` of `R = [C; J]` on the dense path (`c`: the p sparse rows, n wide).
+#[inline]
+fn small_row<'r>(c: &'r [f64], n: usize, p: usize, dense: &DenseRows<'r>, a: usize) -> &'r [f64] {
+    if a < p {
+        &c[a * n..(a + 1) * n]
+    } else {
+        dense.rows.row(a - p)
+    }
+}
+
+#[inline]
+fn masked_dot(a: &[f64], b: &[f64], free: &[bool]) -> f64 {
+    a.iter()
+        .zip(b)
         .zip(free)
-        .filter(|(_, f)| **f)
-        .map(|(v, _)| v * v)
-        .sum::<f64>()
-        .max(f64::MIN_POSITIVE)
+        .map(|((x, y), f)| if *f { x * y } else { 0.0 })
+        .sum()
 }
 
 #[cfg(test)]
@@ -634,8 +1026,8 @@ mod tests {
             free[jj] = false;
             d[jj] = v;
         }
+        let c_rows = Rows::new(&c, p, n).unwrap();
         let sparse = SparseRows {
-            rows: Rows::new(&c, p, n).unwrap(),
             rhs: &c_rhs,
             diag: soft.map_or(0.0, |w| mu / w),
         };
@@ -644,7 +1036,7 @@ mod tests {
             rhs: &j_rhs,
             diag: &j_diag,
         };
-        kkt.solve(sparse, dense, &free, &mut d).unwrap();
+        kkt.solve(c_rows, sparse, dense, &free, &mut d).unwrap();
         for a in 0..n {
             assert!(
                 (d[a] - expected[a]).abs() < 1e-9 * (1.0 + expected[a].abs()),
@@ -669,30 +1061,94 @@ mod tests {
 
     #[test]
     fn dependent_hard_rows_are_dropped() {
-        // Two identical coupling rows: the second is dropped, the first still holds.
+        // Two identical coupling rows: the second is dropped, the first still holds. A
+        // sparse capacity of 2 takes the dense path, 13 the sparse block path.
         let n = 4;
         let c = [1.0, -1.0, 0.0, 0.0, 1.0, -1.0, 0.0, 0.0];
         let c_rhs = [0.1, 0.1];
         let j = [0.0, 0.0, 1.0, 1.0];
-        let mut kkt = Kkt::new(n, 2, 1);
-        let mut d = vec![0.0; n];
-        kkt.solve(
-            SparseRows {
-                rows: Rows::new(&c, 2, n).unwrap(),
-                rhs: &c_rhs,
-                diag: 0.0,
-            },
-            DenseRows {
-                rows: Rows::new(&j, 1, n).unwrap(),
-                rhs: &[0.2],
-                diag: &[1e-6],
-            },
-            &[true; 4],
-            &mut d,
-        )
-        .unwrap();
-        assert_eq!(kkt.dropped_rows(), 1);
-        assert!((d[0] - d[1] - 0.1).abs() < 1e-12, "{d:?}");
+        for cap in [2, SMALL_ROWS + 1] {
+            let mut kkt = Kkt::new(n, cap, 1);
+            assert_eq!(kkt.small, cap == 2);
+            let mut d = vec![0.0; n];
+            kkt.solve(
+                Rows::new(&c, 2, n).unwrap(),
+                SparseRows {
+                    rhs: &c_rhs,
+                    diag: 0.0,
+                },
+                DenseRows {
+                    rows: Rows::new(&j, 1, n).unwrap(),
+                    rhs: &[0.2],
+                    diag: &[1e-6],
+                },
+                &[true; 4],
+                &mut d,
+            )
+            .unwrap();
+            assert_eq!(kkt.dropped_rows(), 1, "capacity {cap}");
+            assert_eq!(kkt.sparse_dropped(), 1, "capacity {cap}");
+            assert!(kkt.is_dropped(1) && !kkt.is_dropped(0), "capacity {cap}");
+            assert!((d[0] - d[1] - 0.1).abs() < 1e-12, "capacity {cap}: {d:?}");
+        }
+    }
+
+    #[test]
+    fn the_dense_and_the_sparse_path_agree() {
+        // The same problems (some variables fixed) through both paths: the same step and
+        // the same multiplier signs of the fixed variables.
+        let (n, p, m) = (9, 3, 3);
+        for seed in 1..30u64 {
+            let mut rng = Rng(seed);
+            let mut c = vec![0.0; p * n];
+            for k in 0..p {
+                c[k * n + 2 * k] = 1.0;
+                c[k * n + 2 * k + 1] = rng.next();
+                c[k * n + 8] = 0.3 * rng.next();
+            }
+            let c_rhs: Vec<f64> = (0..p).map(|_| 0.01 * rng.next()).collect();
+            let j: Vec<f64> = (0..m * n).map(|_| rng.next()).collect();
+            let j_rhs: Vec<f64> = (0..m).map(|_| 0.1 * rng.next()).collect();
+            let diag = [1e-4; 3];
+            let mut free = [true; 9];
+            free[(seed % 9) as usize] = false;
+            free[((seed + 4) % 9) as usize] = false;
+            let mut out = Vec::new();
+            for cap in [p, SMALL_ROWS + 1] {
+                let mut kkt = Kkt::new(n, cap, m);
+                let mut d = vec![0.02; n];
+                let dense = DenseRows {
+                    rows: Rows::new(&j, m, n).unwrap(),
+                    rhs: &j_rhs,
+                    diag: &diag,
+                };
+                kkt.solve(
+                    Rows::new(&c, p, n).unwrap(),
+                    SparseRows {
+                        rhs: &c_rhs,
+                        diag: 0.0,
+                    },
+                    dense,
+                    &free,
+                    &mut d,
+                )
+                .unwrap();
+                let want: Vec<f64> = (0..n).map(|v| kkt.desired(dense.rows, v)).collect();
+                out.push((d, want));
+            }
+            for v in 0..n {
+                let (a, b) = (out[0].0[v], out[1].0[v]);
+                assert!(
+                    (a - b).abs() < 1e-10 * (1.0 + a.abs()),
+                    "seed {seed}: d[{v}] {a} vs {b}"
+                );
+                let (a, b) = (out[0].1[v], out[1].1[v]);
+                assert!(
+                    (a - b).abs() < 1e-8 * (1.0 + a.abs()),
+                    "seed {seed}: want[{v}] {a} vs {b}"
+                );
+            }
+        }
     }
 
     #[test]
@@ -709,13 +1165,19 @@ mod tests {
             diag: &[mu],
         };
         let none = SparseRows {
-            rows: Rows::new(&[], 0, n).unwrap(),
             rhs: &[],
             diag: 0.0,
         };
-        kkt.solve(none, dense, &[false, true], &mut d).unwrap();
+        kkt.solve(
+            Rows::new(&[], 0, n).unwrap(),
+            none,
+            dense,
+            &[false, true],
+            &mut d,
+        )
+        .unwrap();
         assert!((d[1] - 1.0).abs() < 1e-5);
-        let want = kkt.desired(none.rows, dense.rows, 0);
+        let want = kkt.desired(dense.rows, 0);
         assert!(want > 0.5, "{want}");
     }
 }
