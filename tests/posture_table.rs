@@ -135,3 +135,44 @@ fn shared_tables_are_built_once_per_model_while_held() {
     assert!(!Arc::ptr_eq(&a, &c), "another model, another table");
     assert_eq!(a.posture(0), c.posture(0), "same model file, same draws");
 }
+
+#[test]
+fn a_leaf_budget_scans_fewer_cells_but_reports_exact_sorted_distances() {
+    let model = shipped("panda");
+    let table = PostureTable::build(&model, 4000, 5);
+    let targets = random_reachable_targets(&model, 200, 6).unwrap();
+    let mut full = Neighbours::new(4, table.key_dim());
+    let mut budget = Neighbours::new(4, table.key_dim()).with_leaf_budget(1);
+    let mut coarser = 0;
+    for target in &targets {
+        table.set_target(&model, target, &mut full);
+        table.nearest(&mut full);
+        table.set_target(&model, target, &mut budget);
+        table.nearest(&mut budget);
+        assert!(!budget.is_empty());
+        for k in 0..budget.len() {
+            if k > 0 {
+                assert!(budget.distance2(k - 1) <= budget.distance2(k), "sorted");
+            }
+            let q = table.neighbour(&budget, k).unwrap();
+            let i = (0..table.len()).find(|&i| table.posture(i) == q).unwrap();
+            let d = table.distance2(table.key(i), &budget);
+            assert!((d - budget.distance2(k)).abs() < 1e-12, "exact distance");
+        }
+        // one leaf is a subset of what the full search may scan: never
+        // nearer than the full search's slack allows, often farther
+        assert!(budget.distance2(0) * 4.0 + 1e-15 >= full.distance2(0));
+        if budget.distance2(0) > full.distance2(0) {
+            coarser += 1;
+        }
+    }
+    assert!(coarser > 0, "a one-leaf budget never changed the answer");
+    // a target at a table posture is in the query's own leaf
+    let mut state = model.chain().state();
+    for i in (0..table.len()).step_by(101) {
+        model.chain().update(&mut state, table.posture(i)).unwrap();
+        table.set_target(&model, &Target::frame(state.tip()), &mut budget);
+        table.nearest(&mut budget);
+        assert!(budget.distance2(0) < 1e-20, "posture {i}");
+    }
+}

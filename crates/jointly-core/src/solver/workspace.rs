@@ -299,8 +299,10 @@ impl Workspace {
                         }
                         self.error[row] = w * err[k];
                         if jacobians {
+                            // column-major 6 × n: entry (k, j) at 6j + k
                             let out = self.rows.row_mut(row);
-                            for (o, col) in out.iter_mut().zip(self.jac.column_iter()) {
+                            let jac = self.jac.as_slice();
+                            for (o, col) in out.iter_mut().zip(jac.chunks_exact(6)) {
                                 *o = w * col[k];
                             }
                         }

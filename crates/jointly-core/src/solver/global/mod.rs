@@ -240,6 +240,14 @@ enum Outcome {
     OutOfBudget,
 }
 
+/// Leaves of the posture table's k-d tree a seed query scans (4 postures
+/// each): the nearest cell and the three the backtracking reaches first.
+/// Measured on the Panda (2 000 targets, instructions per solve under
+/// callgrind): the unbudgeted query costs more than the iterations its
+/// nearer seeds save (p50 45.2 k instructions; 8 leaves 40.9 k, 4 leaves
+/// 39.4 k, 2 leaves 39.5 k).
+const SEED_LEAVES: usize = 4;
+
 /// Random draws of a restart before it takes a posture off the couplings.
 const RESTART_DRAWS: usize = 8;
 
@@ -268,8 +276,8 @@ impl GlobalSolver {
         let table = (samples > 0).then(|| PostureTable::shared(&model, samples, TABLE_SEED));
         let dim = table.as_ref().map_or(0, |t| t.key_dim());
         Ok(Self {
-            first: Neighbours::new(1, dim),
-            more: Neighbours::new(global.table_neighbours, dim),
+            first: Neighbours::new(1, dim).with_leaf_budget(SEED_LEAVES),
+            more: Neighbours::new(global.table_neighbours, dim).with_leaf_budget(SEED_LEAVES),
             seed_key: vec![0.0; dim],
             seed_q: vec![f64::NAN; n],
             table,

@@ -61,6 +61,10 @@ pub struct Neighbours {
     flipped: Vec<f64>,
     weight: Vec<f64>,
     off: Vec<f64>,
+    /// Leaves a search may scan before it stops opening new cells.
+    max_leaves: usize,
+    /// Leaves scanned by the current search.
+    leaves: usize,
 }
 
 impl Neighbours {
@@ -73,7 +77,21 @@ impl Neighbours {
             flipped: vec![0.0; dim],
             weight: vec![0.0; dim],
             off: vec![0.0; dim],
+            max_leaves: usize::MAX,
+            leaves: 0,
         }
+    }
+
+    /// A leaf budget: a search stops opening new cells once it has scanned
+    /// `leaves` leaves (at least 1), the leaf of the query first and then
+    /// the cells its backtracking reaches first. A coarser, cheaper search
+    /// (the found postures are still sorted and their distances exact);
+    /// without a budget ([`Neighbours::new`]) the search is only limited by
+    /// the approximation slack.
+    #[must_use]
+    pub fn with_leaf_budget(mut self, leaves: usize) -> Self {
+        self.max_leaves = leaves.max(1);
+        self
     }
 
     /// Number found.
@@ -475,13 +493,15 @@ impl PostureTable {
     }
 
     /// The k nearest postures (k given to [`Neighbours::new`]) to the key
-    /// set by [`PostureTable::set_target`], into `found`. Allocation-free.
+    /// set by [`PostureTable::set_target`], into `found`, within its leaf
+    /// budget ([`Neighbours::with_leaf_budget`]). Allocation-free.
     pub fn nearest(&self, found: &mut Neighbours) {
         found.found.clear();
         if self.nodes.is_empty() || found.key.len() != self.dim {
             return;
         }
         let key = std::mem::take(&mut found.key);
+        found.leaves = 0;
         self.search(&key, found);
         // The other sign of each quaternion, when its boundary is nearer
         // than the worst neighbour found.
@@ -514,6 +534,7 @@ impl PostureTable {
         let node = self.nodes[id];
         let d = self.dim;
         if node.right == 0 {
+            found.leaves += 1;
             for i in node.start..node.end {
                 let row = &self.keys[i as usize * d..(i as usize + 1) * d];
                 let mut s = 0.0;
@@ -535,7 +556,7 @@ impl PostureTable {
         let w = found.weight[dim];
         let old = off[dim];
         let far_rd = rd + w * (diff * diff - old * old);
-        if far_rd * SLACK < found.worst() {
+        if far_rd * SLACK < found.worst() && found.leaves < found.max_leaves {
             off[dim] = diff;
             self.descend(far, far_rd, key, off, found);
             off[dim] = old;
