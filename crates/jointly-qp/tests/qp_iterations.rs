@@ -85,12 +85,20 @@ fn targets(model: &Model, spread: f64, seed: u64) -> Vec<Target> {
 /// Solves the 100 targets with priority and each QP formulation from the home posture.
 /// Every target priority converges on, the QP converges on too; with `per_target`, in at
 /// most priority's iterations + 2 each, else in at most priority's + 1 on average.
-fn compare(name: &str, model: &Arc<Model>, spread: f64, per_target: bool) {
-    compare_with(name, model, spread, per_target, Settings::default());
+/// Returns on how many of the 100 targets priority converged.
+fn compare(name: &str, model: &Arc<Model>, spread: f64, per_target: bool) -> usize {
+    compare_with(name, model, spread, per_target, Settings::default())
 }
 
 /// [`compare`] with `settings` (a time step: velocity bounds for both solvers).
-fn compare_with(name: &str, model: &Arc<Model>, spread: f64, per_target: bool, settings: Settings) {
+fn compare_with(
+    name: &str,
+    model: &Arc<Model>,
+    spread: f64,
+    per_target: bool,
+    settings: Settings,
+) -> usize {
+    let mut converged = 0;
     let mut priority =
         PriorityIk::new(Arc::clone(model), PrioritySettings::default(), settings).unwrap();
     for kind in QpKind::ALL {
@@ -134,7 +142,9 @@ fn compare_with(name: &str, model: &Arc<Model>, spread: f64, per_target: bool, s
             mean_q <= mean_p + 1.0,
             "{name} {kind}: mean {mean_q} vs {mean_p}"
         );
+        converged = both;
     }
+    converged
 }
 
 #[test]
@@ -157,6 +167,17 @@ fn ur5_pose() {
 fn ur5_pose_from_its_singular_zero_posture() {
     let model = ur5(TaskKind::Pose, true);
     compare("ur5 pose from zero", &model, 0.3, false);
+}
+
+/// Priority's globalisation judged its steps from the first iteration at first: from the
+/// UR5's singular zero posture Gauss-Newton's first long steps pass through worse postures
+/// on their way, and rejecting them lost 4 of these 100 reachable targets (96/100, mean 6.2
+/// iterations; 100/100 and 4.98 before and since: judging starts at the fifth iteration).
+#[test]
+fn regression_judging_from_the_first_iteration_lost_ur5_targets_from_its_zero_posture() {
+    let model = ur5(TaskKind::Pose, true);
+    let converged = compare("ur5 pose from zero", &model, 0.3, false);
+    assert_eq!(converged, 100, "priority converged on {converged} of 100");
 }
 
 /// ±1 rad on the Panda: on average (one target of 100 takes priority's 5 + 3).

@@ -32,9 +32,13 @@
 //! the rule too, so it can relax. Merits within a relative 1e-9 are equal
 //! and tasks within tolerance count as 0: a step that meets a level never
 //! loses to one that was closer below tolerance.
-//! Tracking steps, which decrease the error, are never judged worse; out
-//! of reach this turns an oscillation at the step cap into convergence to a
-//! local optimum of the task error with the couplings held.
+//! Judging starts at the fifth iteration of a solve: tracking points and
+//! most reachable targets converge before it, and from a singular seed
+//! Gauss-Newton's first long steps may pass through worse postures on
+//! their way to the target (judged from the first iteration, 4 of 100 UR5
+//! pose targets from its zero posture no longer converged). Out of reach
+//! this turns an oscillation at the step cap into convergence to a local
+//! optimum of the task error with the couplings held.
 //!
 //! ## How a solve ends
 //! `Converged` when every link task is within tolerance and the couplings
@@ -156,6 +160,9 @@ const BAND_FLOOR: f64 = 1e-6;
 const PROGRESS: f64 = 1e-4;
 /// A step whose ∞-norm is below this (rad or m) does not move.
 const STILL: f64 = 1e-14;
+/// Globalisation judges the iterates from this iteration of a solve on
+/// (module docs).
+const JUDGE_FROM: usize = 5;
 
 impl<R: StepRule> IkSolver<R> {
     /// A solver for `model` running `rule`.
@@ -506,7 +513,7 @@ impl<R: StepRule> Solver for IkSolver<R> {
             {
                 break Status::Deadline;
             }
-            if globalised {
+            if globalised && iterations >= JUDGE_FROM {
                 rejected = self.judge(q, rejected);
                 if rejected {
                     iterations += 1;
