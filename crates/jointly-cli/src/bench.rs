@@ -5,8 +5,8 @@
 //! depend on rayon).
 //!
 //! Times are given in µs and in t_FKJ: the time of one FK plus tip Jacobian
-//! of the same model, measured in the same run just before and just after
-//! the solves (the fastest of 15 rounds over 64 postures, each time), so
+//! of the same model, measured in the same run before, during and after
+//! the solves (the median of rounds over 64 postures, [`FkjRounds`]), so
 //! that numbers from machines of different speeds compare. `--out DIR` writes `bench.csv` (one row per
 //! target) and `histogram.png`/`.svg` (time per target in t_FKJ, with the
 //! percentiles and the budget).
@@ -21,13 +21,15 @@
 use std::fmt::Write;
 use std::path::Path;
 use std::sync::Arc;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 use jointly::core::solver::{
     Budget, GlobalReport, GlobalSettings, Seeds, Settings, SplitMix64, mid_range,
     random_reachable_targets, sample_within_limits, solve_batch_on_threads,
 };
-use jointly::core::{Model, TaskKind};
+use jointly::core::{KinematicState, Model, TaskKind};
 use jointly::eval::files::OutDir;
 use jointly::nalgebra::Matrix6xX;
 use serde::Serialize;
@@ -98,57 +100,106 @@ struct BenchJson<'a> {
     /// Targets whose solve took more than the time budget + 10% (0 with an
     /// iteration budget).
     over_budget: usize,
-    /// One FK + tip Jacobian of this model in this run (ns).
+    /// One FK + tip Jacobian of this model in this run (ns): the median of
+    /// the rounds before, during and after the solves.
     t_fkj_ns: f64,
+    /// The fastest of those rounds (ns).
+    t_fkj_fastest_ns: f64,
+    /// Rounds timed.
+    t_fkj_rounds: usize,
     time_us: TimeJson,
     /// The times in units of `t_fkj_ns`.
     time_fkj: TimeJson,
     solutions: Vec<SolutionJson<'a>>,
 }
 
-/// Postures timed by [`fk_jacobian_ns`].
+/// Postures of one t_FKJ round.
 const FKJ_POSTURES: usize = 64;
-/// Rounds of [`fk_jacobian_ns`] (the fastest is kept).
-const FKJ_ROUNDS: usize = 15;
-/// Shortest round of [`fk_jacobian_ns`] (s).
-const FKJ_ROUND_S: f64 = 1e-3;
+/// t_FKJ rounds just before and just after the solves.
+const FKJ_EDGE_ROUNDS: usize = 15;
+/// Solved targets between two t_FKJ rounds during the solves.
+const FKJ_EVERY: usize = 128;
 
-/// t_FKJ: the time of one FK (`chain.update`) plus one tip Jacobian of
-/// `model` in ns, the fastest of [`FKJ_ROUNDS`] rounds of at least
-/// [`FKJ_ROUND_S`] each over [`FKJ_POSTURES`] random postures within the
-/// limits. The fastest round, not the median: on a loaded machine a round
-/// that was preempted says nothing about the code, and a smaller t_FKJ
-/// only makes the times in t_FKJ larger (the conservative side).
+/// t_FKJ, the time of one FK (`chain.update`) plus one tip Jacobian, timed
+/// in rounds over [`FKJ_POSTURES`] random postures within the limits:
+/// [`FKJ_EDGE_ROUNDS`] before the solves, one every [`FKJ_EVERY`] solved
+/// targets during them (on the worker that solved the target, from the
+/// progress callback, outside every target's own timing), and
+/// [`FKJ_EDGE_ROUNDS`] after.
 ///
-/// # Errors
-/// A posture the chain rejects (cannot happen for postures of its size).
-pub fn fk_jacobian_ns(model: &Model) -> Result<f64, jointly::core::SolveError> {
-    let chain = model.chain();
-    let n = model.dof();
-    let mut rng = SplitMix64::new(0x7f4b);
-    let mut postures = vec![0.0; FKJ_POSTURES * n];
-    for q in postures.chunks_exact_mut(n.max(1)) {
-        sample_within_limits(chain.limits(), &mut rng, q);
-    }
-    let mut state = chain.state();
-    let mut jac = Matrix6xX::<f64>::zeros(n);
-    let mut rounds = Vec::with_capacity(FKJ_ROUNDS);
-    let mut sink = 0.0;
-    for _ in 0..FKJ_ROUNDS {
-        let start = Instant::now();
-        let mut calls = 0_u64;
-        while start.elapsed().as_secs_f64() < FKJ_ROUND_S {
-            for q in postures.chunks_exact(n.max(1)) {
-                chain.update(&mut state, std::hint::black_box(q))?;
-                chain.tip_jacobian_into(&state, &mut jac);
-                sink += jac[(0, 0)];
-                calls += 1;
-            }
+/// The unit is the **median** round: the per-target times are percentiles
+/// of solves timed under the run's load, so the unit is measured under the
+/// same load and summarised the same way. (The fastest round, the unit
+/// before, is printed beside it: on a loaded machine the median solve
+/// slows with the load and the fastest round does not, which made times in
+/// t_FKJ grow with the load, by 1.4× at a load of 5.)
+pub struct FkjRounds<'m> {
+    model: &'m Model,
+    postures: Vec<f64>,
+    /// State, Jacobian and the ns per call of every round so far.
+    inner: Mutex<(KinematicState, Matrix6xX<f64>, Vec<f64>)>,
+    solved: AtomicUsize,
+}
+
+impl<'m> FkjRounds<'m> {
+    /// Postures and buffers for `model` (no round timed yet).
+    pub fn new(model: &'m Model) -> Self {
+        let chain = model.chain();
+        let n = model.dof();
+        let mut rng = SplitMix64::new(0x7f4b);
+        let mut postures = vec![0.0; FKJ_POSTURES * n];
+        for q in postures.chunks_exact_mut(n.max(1)) {
+            sample_within_limits(chain.limits(), &mut rng, q);
         }
-        rounds.push(start.elapsed().as_secs_f64() * 1e9 / calls.max(1) as f64);
+        Self {
+            model,
+            postures,
+            inner: Mutex::new((chain.state(), Matrix6xX::<f64>::zeros(n), Vec::new())),
+            solved: AtomicUsize::new(0),
+        }
     }
-    std::hint::black_box(sink);
-    Ok(rounds.iter().copied().fold(f64::INFINITY, f64::min))
+
+    /// Times `rounds` rounds.
+    ///
+    /// # Errors
+    /// A posture the chain rejects (cannot happen for postures of its size).
+    pub fn time(&self, rounds: usize) -> Result<(), jointly::core::SolveError> {
+        let chain = self.model.chain();
+        let n = self.model.dof().max(1);
+        let Ok(mut inner) = self.inner.lock() else {
+            return Ok(());
+        };
+        let (state, jac, times) = &mut *inner;
+        let mut sink = 0.0;
+        for _ in 0..rounds {
+            let start = Instant::now();
+            for q in self.postures.chunks_exact(n) {
+                chain.update(state, std::hint::black_box(q))?;
+                chain.tip_jacobian_into(state, jac);
+                sink += jac[(0, 0)];
+            }
+            times.push(start.elapsed().as_secs_f64() * 1e9 / FKJ_POSTURES as f64);
+        }
+        std::hint::black_box(sink);
+        Ok(())
+    }
+
+    /// One solved target: every [`FKJ_EVERY`]-th times a round.
+    pub fn solved(&self) {
+        if (self.solved.fetch_add(1, Ordering::Relaxed) + 1).is_multiple_of(FKJ_EVERY) {
+            // Cannot fail for postures of the chain's size; a failed
+            // round is only a round fewer.
+            let _ = self.time(1);
+        }
+    }
+
+    /// (median, fastest, number of rounds) in ns per FK + tip Jacobian.
+    pub fn summary(&self) -> (f64, f64, usize) {
+        let mut t = self.inner.lock().map(|i| i.2.clone()).unwrap_or_default();
+        t.sort_by(f64::total_cmp);
+        let median = percentile(&t, 0.5);
+        (median, t.first().copied().unwrap_or(f64::NAN), t.len())
+    }
 }
 
 /// Writes `bench.csv` and `histogram.{png,svg}` into `dir`.
@@ -259,7 +310,8 @@ pub fn run(args: &BenchArgs) -> Result<Outcome, CliError> {
         rng_seed: args.rng_seed,
         ..GlobalSettings::default()
     };
-    let before = fk_jacobian_ns(&model)?;
+    let fkj = FkjRounds::new(&model);
+    fkj.time(FKJ_EDGE_ROUNDS)?;
     let threads = args.threads.unwrap_or_else(|| {
         std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
     });
@@ -272,13 +324,16 @@ pub fn run(args: &BenchArgs) -> Result<Outcome, CliError> {
         Seeds::Same(&seed),
         global,
         settings,
-        &|| progress.inc(),
+        &|| {
+            progress.inc();
+            fkj.solved();
+        },
     );
     let wall = wall.elapsed();
     progress.finish();
     let results = results?;
-    // t_FKJ measured before and after the solves, the faster kept.
-    let t_fkj_ns = before.min(fk_jacobian_ns(&model)?);
+    fkj.time(FKJ_EDGE_ROUNDS)?;
+    let (t_fkj_ns, t_fkj_fastest_ns, fkj_rounds) = fkj.summary();
     let t_fkj_us = t_fkj_ns * 1e-3;
     let n = results.len();
     let ok = results.iter().filter(|r| r.success).count();
@@ -312,6 +367,8 @@ pub fn run(args: &BenchArgs) -> Result<Outcome, CliError> {
             },
             over_budget,
             t_fkj_ns,
+            t_fkj_fastest_ns,
+            t_fkj_rounds: fkj_rounds,
             time_us: time,
             time_fkj: time.over(t_fkj_us),
             solutions: results
@@ -353,7 +410,7 @@ pub fn run(args: &BenchArgs) -> Result<Outcome, CliError> {
     let _ = writeln!(s, "success: {:.2}% ({ok}/{n})", success_rate * 100.0);
     let _ = writeln!(
         s,
-        "t_FKJ (one FK + tip Jacobian, this run): {t_fkj_ns:.1} ns"
+        "t_FKJ (one FK + tip Jacobian, median of {fkj_rounds} rounds before, during and after the solves): {t_fkj_ns:.1} ns  (fastest round {t_fkj_fastest_ns:.1} ns)"
     );
     let _ = writeln!(
         s,

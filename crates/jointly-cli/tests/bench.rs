@@ -82,12 +82,21 @@ fn json_shape_of_random_targets() {
             "over_budget",
             "solutions",
             "success_rate",
+            "t_fkj_fastest_ns",
             "t_fkj_ns",
+            "t_fkj_rounds",
             "time_fkj",
             "time_us"
         ]
     );
     assert_eq!(v["n"], 20);
+    // 15 rounds before and 15 after the 20 solves (one more every 128)
+    assert_eq!(v["t_fkj_rounds"], 30);
+    let (median, fastest) = (
+        v["t_fkj_ns"].as_f64().unwrap(),
+        v["t_fkj_fastest_ns"].as_f64().unwrap(),
+    );
+    assert!(fastest > 0.0 && fastest <= median, "{fastest} {median}");
     let rate = v["success_rate"].as_f64().unwrap();
     assert!((0.9..=1.0).contains(&rate), "{rate}");
     let mut tk: Vec<&str> = v["time_us"]
@@ -226,4 +235,26 @@ fn bad_targets_file_names_file_and_line() {
     let empty = tmp("empty.csv", "# nothing\n");
     let o = jointly(&["bench", "panda", "--targets", &empty]);
     assert_eq!(o.status.code(), Some(1));
+}
+
+/// t_FKJ is timed during the solves too (one round every 128 solved targets,
+/// besides 15 before and 15 after), and the unit is the median round.
+#[test]
+fn t_fkj_is_timed_before_during_and_after_the_solves() {
+    let v = ok_json(&[
+        "bench",
+        "iiwa14",
+        "--n",
+        "300",
+        "--json",
+        "--threads",
+        "1",
+        "--budget-iterations",
+        "5000",
+    ]);
+    assert_eq!(v["t_fkj_rounds"], 32);
+    let median = v["t_fkj_ns"].as_f64().unwrap();
+    let p50_us = v["time_us"]["p50"].as_f64().unwrap();
+    let p50_fkj = v["time_fkj"]["p50"].as_f64().unwrap();
+    assert!((p50_us * 1e3 / median - p50_fkj).abs() <= 1e-9 * p50_fkj.max(1.0));
 }

@@ -293,20 +293,14 @@ impl Workspace {
                             );
                         }
                     }
-                    for (k, active) in active_rows(kind, goal).into_iter().enumerate() {
-                        if !active {
-                            continue;
-                        }
+                    let active = active_rows(kind, goal);
+                    let first = row;
+                    for (k, _) in active.iter().enumerate().filter(|(_, a)| **a) {
                         self.error[row] = w * err[k];
-                        if jacobians {
-                            // column-major 6 × n: entry (k, j) at 6j + k
-                            let out = self.rows.row_mut(row);
-                            let jac = self.jac.as_slice();
-                            for (o, col) in out.iter_mut().zip(jac.chunks_exact(6)) {
-                                *o = w * col[k];
-                            }
-                        }
                         row += 1;
+                    }
+                    if jacobians {
+                        copy_rows(&self.jac, &active, w, &mut self.rows, first);
                     }
                 }
                 TaskKind::Posture => {
@@ -385,13 +379,12 @@ impl Workspace {
         task_rows: bool,
         constraint_rows: bool,
     ) -> Result<(), SolveError> {
-        // v·0 is NaN exactly for a non-finite v, and a sum of zeros cannot overflow.
-        let zero = |s: &[f64]| s.iter().fold(0.0, |acc, v| acc + v * 0.0) == 0.0;
+        let finite = all_finite;
         let rows = self.rows.rows();
-        let ok = zero(&self.residuals)
-            && zero(&self.error[..rows])
-            && (!task_rows || zero(self.rows.view().as_slice()))
-            && (!constraint_rows || zero(self.constraint_rows.view().as_slice()));
+        let ok = finite(&self.residuals)
+            && finite(&self.error[..rows])
+            && (!task_rows || finite(self.rows.view().as_slice()))
+            && (!constraint_rows || finite(self.constraint_rows.view().as_slice()));
         if ok {
             return Ok(());
         }
@@ -468,6 +461,60 @@ fn active_rows(kind: TaskKind, goal: &Goal) -> [bool; 6] {
     a
 }
 
+/// Writes the active rows of the column-major 6 × n Jacobian `jac`, times
+/// `w`, into rows `first..` of `rows`. All six rows (a pose task): one pass
+/// over the columns, each column's six entries going to the six rows.
+fn copy_rows(jac: &Matrix6xX<f64>, active: &[bool; 6], w: f64, rows: &mut RowMatrix, first: usize) {
+    let n = rows.cols();
+    let jac = jac.as_slice();
+    if active.iter().all(|a| *a) {
+        let Some(block) = rows.data_mut().get_mut(first * n..(first + 6) * n) else {
+            return;
+        };
+        let (r0, rest) = block.split_at_mut(n);
+        let (r1, rest) = rest.split_at_mut(n);
+        let (r2, rest) = rest.split_at_mut(n);
+        let (r3, rest) = rest.split_at_mut(n);
+        let (r4, r5) = rest.split_at_mut(n);
+        for (j, col) in jac.chunks_exact(6).enumerate().take(n) {
+            r0[j] = w * col[0];
+            r1[j] = w * col[1];
+            r2[j] = w * col[2];
+            r3[j] = w * col[3];
+            r4[j] = w * col[4];
+            r5[j] = w * col[5];
+        }
+        return;
+    }
+    let active_k = active.iter().enumerate().filter(|(_, a)| **a);
+    for (row, (k, _)) in (first..).zip(active_k) {
+        // column-major 6 × n: entry (k, j) at 6j + k
+        let out = rows.row_mut(row);
+        for (o, col) in out.iter_mut().zip(jac.chunks_exact(6)) {
+            *o = w * col[k];
+        }
+    }
+}
+
+/// True when every value is finite: v·0 is NaN exactly for a non-finite v,
+/// and a sum of zeros cannot overflow. Four independent sums (one vector
+/// add per four values) instead of one chain of adds, each waiting for the
+/// one before.
+fn all_finite(s: &[f64]) -> bool {
+    let mut acc = [0.0_f64; 4];
+    let chunks = s.chunks_exact(4);
+    let tail = chunks.remainder();
+    for c in chunks {
+        for (a, v) in acc.iter_mut().zip(c) {
+            *a += v * 0.0;
+        }
+    }
+    for (a, v) in acc.iter_mut().zip(tail) {
+        *a += v * 0.0;
+    }
+    acc == [0.0; 4]
+}
+
 /// The 6-row error (target − current; rotation vector log(R_t·Rᵀ)) and the
 /// norms over the active rows.
 fn link_error(kind: TaskKind, goal: &Goal, frame: &crate::Frame) -> ([f64; 6], LinkTaskError) {
@@ -512,4 +559,56 @@ fn link_error(kind: TaskKind, goal: &Goal, frame: &crate::Frame) -> ([f64; 6], L
             orientation,
         },
     )
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn all_finite_finds_a_nan_or_an_infinity_anywhere_including_the_tail() {
+        for len in [0, 1, 3, 4, 5, 8, 42, 43] {
+            let mut v: Vec<f64> = (0..len).map(|i| i as f64 * 1e300).collect();
+            assert!(all_finite(&v), "len {len}");
+            for at in 0..len {
+                for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                    let keep = v[at];
+                    v[at] = bad;
+                    assert!(!all_finite(&v), "len {len}, {bad} at {at}");
+                    v[at] = keep;
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn copy_rows_writes_the_active_rows_of_the_jacobian_times_the_weight() {
+        let n = 7;
+        let jac = Matrix6xX::from_fn(n, |k, j| (10 * k + j) as f64);
+        let masks = [
+            [true; 6],
+            [true, true, true, false, false, false],
+            [false, false, false, true, true, true],
+            [true, false, true, false, true, false],
+        ];
+        for active in masks {
+            let mut rows = RowMatrix::with_capacity(9, n);
+            let first = 2;
+            copy_rows(&jac, &active, 0.5, &mut rows, first);
+            let mut row = first;
+            for (k, _) in active.iter().enumerate().filter(|(_, a)| **a) {
+                let want: Vec<f64> = (0..n).map(|j| 0.5 * jac[(k, j)]).collect();
+                assert_eq!(rows.row_mut(row), &want[..], "{active:?}, row {k}");
+                row += 1;
+            }
+            // nothing written outside the task's rows
+            for r in (0..first).chain(row..9) {
+                assert!(
+                    rows.row_mut(r).iter().all(|v| *v == 0.0),
+                    "{active:?}, row {r}"
+                );
+            }
+        }
+    }
 }
