@@ -15,6 +15,14 @@
 //!   was not what limited it) and the box doubles (it never exceeds the loop's box, which
 //!   holds `max_step`).
 //!
+//! The first five steps of a solve are not judged, as the loop does not judge priority's
+//! (`jointly_core::solver::IkSolver`, "Globalisation"): a ratio below 1/4 there changes
+//! neither μ nor the box and rejects nothing (a good ratio still relaxes them). Gauss-Newton's
+//! first long steps towards a reachable target may pass through worse postures on their
+//! way; rejected, the box shrank to a quarter of the step and the rule crept back in short
+//! steps: 3 iterations more than priority on the Panda (±1 rad) and from the UR5's singular
+//! zero posture (regression test in `tests/qp_iterations.rs`).
+//!
 //! The rule goes second order (`jointly_core::solver::newton`) when the Gauss-Newton
 //! model is persistently poor (the damping has had to grow to 100 μ₀), when, from the
 //! fifth step of a solve on,
@@ -133,6 +141,9 @@ const GN_POOR: f64 = 0.1;
 const SWITCH: f64 = 100.0;
 /// Length (∞-norm, rad or m) of a step along negative curvature at μ = μ₀.
 const ESCAPE: f64 = 0.1;
+/// Steps of a solve that are not judged (module docs): the loop's globalisation judges
+/// priority's iterates from its fifth iteration on, so its first five steps stand.
+const UNJUDGED: usize = 5;
 /// Steps of a solve after which the second-order term is computed and its model compared.
 const SECOND_ORDER_AFTER: usize = 5;
 
@@ -309,6 +320,11 @@ impl Damping {
             && (actual - predicted_second).abs() < 0.5 * gn_miss
         {
             self.newton = true;
+        }
+        if ratio < 0.25 && self.steps <= UNJUDGED {
+            // One of the first steps of a solve (module docs): it stands, and the damping
+            // and the box stay as they were.
+            return false;
         }
         let max = self.mu0 * MAX_DAMPING_RATIO;
         if ratio < REJECT {

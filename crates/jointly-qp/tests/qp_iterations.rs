@@ -1,10 +1,10 @@
 //! One-shot solves (no time step, so no velocity bounds): the QP formulations take no
 //! more iterations than `priority` + 2 on the same targets from the same seed, on the
 //! public UR5 URDF (tip `ee_link`, position and pose) and the shipped Panda (pose):
-//! target by target for goals within ±0.3 rad and ±1 rad of the UR5's ready posture per
-//! joint and ±0.3 rad of the Panda's home; on average (+1) for ±1 rad on the Panda and
-//! from the UR5's singular zero posture, where the two take different paths through
-//! capped steps and single targets differ either way (printed with `--nocapture`).
+//! target by target for goals within ±0.3 rad and ±1 rad of the UR5's ready posture and
+//! of the Panda's home per joint; on average (+1) from the UR5's singular zero posture,
+//! where the two take different paths and single targets differ either way (printed with
+//! `--nocapture`).
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
 use std::sync::Arc;
@@ -162,7 +162,8 @@ fn ur5_pose() {
 }
 
 /// From the singular zero posture the paths of the two solvers differ a lot: on average
-/// only (a few targets take up to 3 more iterations than priority, others fewer).
+/// only (one target, 85, takes priority's 6 + 3: it creeps along the wrist singularity,
+/// σ_min ≈ 5e-4, in steps damped by μ ≈ 1.6e-6 ≫ σ_min²; others take up to 4 fewer).
 #[test]
 fn ur5_pose_from_its_singular_zero_posture() {
     let model = ur5(TaskKind::Pose, true);
@@ -180,12 +181,12 @@ fn regression_judging_from_the_first_iteration_lost_ur5_targets_from_its_zero_po
     assert_eq!(converged, 100, "priority converged on {converged} of 100");
 }
 
-/// ±1 rad on the Panda: on average (one target of 100 takes priority's 5 + 3).
+/// Target by target at ±0.3 rad and ±1 rad on the Panda (see the regression test below).
 #[test]
 fn panda_pose() {
     let model = panda();
     compare("panda pose", &model, 0.3, true);
-    compare("panda pose", &model, 1.0, false);
+    compare("panda pose", &model, 1.0, true);
 }
 
 /// With a time step both solvers plan within the same velocity box (UR5: 3.15 rad/s ×
@@ -198,4 +199,25 @@ fn ur5_position_with_a_velocity_bound() {
     let model = ur5(TaskKind::Position, false);
     let settings = Settings::default().with_dt(Some(0.01));
     compare_with("ur5 position, dt 10 ms", &model, 1.0, true, settings);
+}
+
+/// The QP's Levenberg-Marquardt control judged its steps from the first, where the loop
+/// judges priority's only from the fifth iteration: on the Panda at ±1 rad, target 30's
+/// second step (0.5 rad, held by the box) made the pose error slightly worse (0.337 to
+/// 0.357), was rejected, the trust box shrank to 0.125 rad and the QP took 8 iterations
+/// against priority's 5, which had taken a similar step and kept it. The first five
+/// steps of a solve now stand: none is rejected on any of these targets.
+#[test]
+fn regression_the_qp_judging_its_first_steps_took_priority_plus_3_on_the_panda() {
+    let model = panda();
+    let first_five = Settings::default().with_max_iterations(5);
+    for kind in QpKind::ALL {
+        let mut qp =
+            qp_solver_of(kind, Arc::clone(&model), QpSettings::default(), first_five).unwrap();
+        for t in &targets(&model, 1.0, 7) {
+            let mut q = model.home().to_vec();
+            qp.solve(&mut q, t).unwrap();
+        }
+        assert_eq!(qp.rule().rejections(), 0, "{kind}");
+    }
 }
