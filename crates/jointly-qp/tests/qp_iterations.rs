@@ -162,8 +162,11 @@ fn ur5_pose() {
 }
 
 /// From the singular zero posture the paths of the two solvers differ a lot: on average
-/// only (one target, 85, takes priority's 6 + 3: it creeps along the wrist singularity,
-/// σ_min ≈ 5e-4, in steps damped by μ ≈ 1.6e-6 ≫ σ_min²; others take up to 4 fewer).
+/// only. One target (85) takes priority's 6 + 3: near the wrist singularity (σ_min of the
+/// task rows 5e-4 to 9e-4) the QP creeps in steps of ~0.02 rad with μ = 1.6e-6, 2 to 7
+/// times σ_min², where priority's damping is capped at ‖e‖² ≈ 1e-8. Capping the QP's μ the
+/// same way converges on it in 6 but sends target 69 across the elbow singularity (4 + 3),
+/// and over six seeds leaves as many targets above + 2 (10 of 600), so it is not done.
 #[test]
 fn ur5_pose_from_its_singular_zero_posture() {
     let model = ur5(TaskKind::Pose, true);
