@@ -188,9 +188,22 @@ impl Engine {
 
     /// Largest hard-row residual of `self.d`, relative to 1 + |rhs|.
     fn hard_residual(&self, data: &LiftedData<'_>) -> f64 {
+        self.hard_residual_with(data, None)
+    }
+
+    /// [`Engine::hard_residual`] right after [`Engine::exact`]: the coupling rows' part
+    /// as that solve computed it on its final step, when it did.
+    fn hard_residual_after_exact(&self, data: &LiftedData<'_>) -> f64 {
+        self.hard_residual_with(data, self.kkt.last_sparse_residual())
+    }
+
+    fn hard_residual_with(&self, data: &LiftedData<'_>, sparse: Option<f64>) -> f64 {
         let mut worst = 0.0_f64;
         if !self.lifted.layout().sparse_soft {
-            worst = self.kkt.sparse_residual(data.sparse_rhs, &self.d);
+            worst = match sparse {
+                Some(r) => r,
+                None => self.kkt.sparse_residual(data.sparse_rhs, &self.d),
+            };
         }
         for i in 0..self.hard_dense.min(data.dense.rows()) {
             let r = data.dense.dot_row(i, &self.d) - data.dense_rhs[i];
@@ -245,7 +258,9 @@ impl Engine {
             let ok = self.exact(data);
             self.record_base_drops(ok.is_ok());
             if ok.is_ok() {
-                if self.hard_residual(data) <= EXACT_RESIDUAL && self.clamp_if_inside(data) {
+                if self.hard_residual_after_exact(data) <= EXACT_RESIDUAL
+                    && self.clamp_if_inside(data)
+                {
                     self.counts.exact += 1;
                     return Ok(QpPath::Exact);
                 }

@@ -134,6 +134,11 @@ pub(crate) struct Kkt {
     /// its Cholesky factor.
     gram: Vec<f64>,
     g_dropped: Vec<bool>,
+    /// The hard sparse rows' residual ([`Kkt::sparse_residual`]) of the last solve's `d`,
+    /// when the solve computed it (the dense path's all-free solve does).
+    last_sparse_residual: Option<f64>,
+    /// Tests: the dense path's general solve also with every variable free.
+    force_general: bool,
 }
 
 impl Kkt {
@@ -155,9 +160,10 @@ impl Kkt {
             n,
             cap_sparse,
             cap_dense,
-            row_ptr: vec![0; cap_sparse_lists + 1],
-            row_col: vec![0; cap_sparse_lists * n],
-            row_val: vec![0.0; cap_sparse_lists * n],
+            // (the dense path keeps the rows' non-zeros too, for its all-free solve)
+            row_ptr: vec![0; cap_sparse + 1],
+            row_col: vec![0; cap_sparse * n],
+            row_val: vec![0.0; cap_sparse * n],
             col_ptr: vec![0; n + 1],
             col_row: vec![0; cap_sparse_lists * n],
             col_val: vec![0.0; cap_sparse_lists * n],
@@ -183,6 +189,8 @@ impl Kkt {
             m: 0,
             dropped_rows: 0,
             sparse_dropped: 0,
+            last_sparse_residual: None,
+            force_general: false,
         }
     }
 
@@ -257,6 +265,18 @@ impl Kkt {
         self.loaded = p;
         if self.small {
             self.c_dense[..p * n].copy_from_slice(&rows.as_slice()[..p * n]);
+            let mut t = 0;
+            self.row_ptr[0] = 0;
+            for k in 0..p {
+                for (j, &v) in self.c_dense[k * n..(k + 1) * n].iter().enumerate() {
+                    if v != 0.0 {
+                        self.row_col[t] = j;
+                        self.row_val[t] = v;
+                        t += 1;
+                    }
+                }
+                self.row_ptr[k + 1] = t;
+            }
             return;
         }
         // By rows.
@@ -369,9 +389,13 @@ impl Kkt {
         self.m = m;
         self.dropped_rows = 0;
         self.sparse_dropped = 0;
+        self.last_sparse_residual = None;
         let all_free = free.iter().all(|f| *f);
 
         if self.small {
+            if all_free && !self.force_general {
+                return self.solve_small_free(sparse, dense, d);
+            }
             return self.solve_small(sparse, dense, free, all_free, d);
         }
         // Right-hand sides minus the fixed variables' share.
@@ -451,6 +475,117 @@ impl Kkt {
         }
     }
 
+    /// The hard sparse rows' residual of the last solve's `d` (as
+    /// [`Kkt::sparse_residual`] with that solve's right-hand side), when the solve computed
+    /// it on its final `d`.
+    pub(crate) fn last_sparse_residual(&self) -> Option<f64> {
+        self.last_sparse_residual
+    }
+
+    /// Tests: whether the dense path's all-free solves go through the general
+    /// [`Kkt::solve_small`] instead of [`Kkt::solve_small_free`].
+    #[cfg(test)]
+    pub(crate) fn set_force_general(&mut self, on: bool) {
+        self.force_general = on;
+    }
+
+    /// The dense path with every variable free (most steps of a tracking run): the
+    /// arithmetic of [`Kkt::solve_small`] in the same order, so the same step to the last
+    /// bit (up to the sign of a zero), with the coupling rows read through their non-zeros
+    /// (a mirror coupling has two) and none of the masks' branches.
+    fn solve_small_free(
+        &mut self,
+        sparse: SparseRows<'_>,
+        dense: DenseRows<'_>,
+        d: &mut [f64],
+    ) -> Result<(), KktFailure> {
+        let (n, p, m) = (self.n, self.p, self.m);
+        let q = p + m;
+        let d = &mut d[..n];
+        let rhs = &mut self.rhs[..q];
+        rhs[..p].copy_from_slice(&sparse.rhs[..p]);
+        rhs[p..].copy_from_slice(&dense.rhs[..m]);
+        let ptr = &self.row_ptr[..=p];
+        let (col, val) = (&self.row_col[..], &self.row_val[..]);
+        let nz = |k: usize| (&col[ptr[k]..ptr[k + 1]], &val[ptr[k]..ptr[k + 1]]);
+        let c = &self.c_dense[..p * n];
+        let gram = &mut self.gram[..q * q];
+        for a in 0..p {
+            let (cols, vals) = nz(a);
+            let g = &mut gram[a * q..a * q + a + 1];
+            for (b, gb) in g.iter_mut().enumerate() {
+                *gb = sparse_dot(cols, vals, &c[b * n..(b + 1) * n]);
+            }
+        }
+        for i in 0..m {
+            let ri = &dense.rows.row(i)[..n];
+            let a = p + i;
+            let g = &mut gram[a * q..a * q + a + 1];
+            for (b, gb) in g[..p].iter_mut().enumerate() {
+                let (cols, vals) = nz(b);
+                *gb = sparse_dot(cols, vals, ri);
+            }
+            for (b, gb) in g[p..].iter_mut().enumerate() {
+                *gb = dot(ri, &dense.rows.row(b)[..n]);
+            }
+        }
+        let dropped = &mut self.g_dropped[..q];
+        let (rows_dropped, sparse_dropped) =
+            small_cholesky(gram, q, p, sparse.diag, &dense.diag[..m], dropped)?;
+        self.dropped_rows += rows_dropped;
+        self.sparse_dropped += sparse_dropped;
+        self.rhs0[..q].copy_from_slice(rhs);
+        let lam = &mut self.lam[..q];
+        lam.copy_from_slice(rhs);
+        dense_solve_strided(gram, q, dropped, lam, q);
+        d.fill(0.0);
+        for (k, &la) in lam[..p].iter().enumerate() {
+            if la != 0.0 {
+                let (cols, vals) = nz(k);
+                for (&j, &v) in cols.iter().zip(vals) {
+                    d[j] += v * la;
+                }
+            }
+        }
+        for (i, &la) in lam[p..].iter().enumerate() {
+            if la != 0.0 {
+                for (dj, &rj) in d.iter_mut().zip(dense.rows.row(i)) {
+                    *dj += rj * la;
+                }
+            }
+        }
+        // Projection back onto the hard couplings (see `solve_loaded`).
+        if p > 0 && sparse.diag == 0.0 {
+            let rhs0 = &self.rhs0[..p];
+            let y = &mut self.y[..p];
+            for _ in 0..REFINE_STEPS {
+                let mut worst = 0.0_f64;
+                for (k, (yk, &r0)) in y.iter_mut().zip(rhs0).enumerate() {
+                    let (cols, vals) = nz(k);
+                    let r = r0 - sparse_dot(cols, vals, d);
+                    worst = worst.max(r.abs() / (1.0 + r0.abs()));
+                    *yk = r;
+                }
+                if worst <= REFINE {
+                    self.last_sparse_residual = Some(worst);
+                    break;
+                }
+                dense_solve_strided(gram, q, dropped, y, p);
+                for (k, &yk) in y.iter().enumerate() {
+                    let (cols, vals) = nz(k);
+                    for (&j, &v) in cols.iter().zip(vals) {
+                        d[j] += v * yk;
+                    }
+                }
+            }
+        }
+        if d.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(KktFailure::Singular)
+        }
+    }
+
     /// The dense path ([`SMALL_ROWS`]): `R_F R_Fᵀ + D = L Lᵀ` over all rows at once (the
     /// same factor as the block one: the sparse rows first), the same dropping of
     /// dependent hard rows and the same projection back onto the hard couplings.
@@ -489,49 +624,16 @@ impl Kkt {
                 self.gram[a * q + b] = v;
             }
         }
-        // Cholesky with the drops of the block factorisation (a dependent hard row gives
-        // way; a soft task row that does is an error, as is a non-finite task pivot).
-        for k in 0..q {
-            let diag = if k < p {
-                sparse.diag
-            } else {
-                dense.diag[k - p]
-            };
-            let reference = self.gram[k * q + k].max(f64::MIN_POSITIVE) + diag;
-            let mut piv = self.gram[k * q + k] + diag;
-            for t in 0..k {
-                let v = self.gram[k * q + t];
-                piv -= v * v;
-            }
-            let drop = !piv.is_finite() || piv <= DROP * reference;
-            if drop && k >= p && (!piv.is_finite() || diag > 0.0) {
-                return Err(KktFailure::Singular);
-            }
-            self.g_dropped[k] = drop;
-            if drop {
-                self.dropped_rows += 1;
-                if k < p {
-                    self.sparse_dropped += 1;
-                }
-                for i in k + 1..q {
-                    self.gram[i * q + k] = 0.0;
-                }
-                for t in 0..k {
-                    self.gram[k * q + t] = 0.0;
-                }
-                self.gram[k * q + k] = 1.0;
-                continue;
-            }
-            let l = piv.sqrt();
-            self.gram[k * q + k] = l;
-            for i in k + 1..q {
-                let mut v = self.gram[i * q + k];
-                for t in 0..k {
-                    v -= self.gram[i * q + t] * self.gram[k * q + t];
-                }
-                self.gram[i * q + k] = v / l;
-            }
-        }
+        let (rows_dropped, sparse_dropped) = small_cholesky(
+            &mut self.gram[..q * q],
+            q,
+            p,
+            sparse.diag,
+            &dense.diag[..m],
+            &mut self.g_dropped[..q],
+        )?;
+        self.dropped_rows += rows_dropped;
+        self.sparse_dropped += sparse_dropped;
         self.rhs0[..q].copy_from_slice(&self.rhs[..q]);
         self.lam[..q].copy_from_slice(&self.rhs[..q]);
         dense_solve_strided(&self.gram, q, &self.g_dropped, &mut self.lam[..q], q);
@@ -898,6 +1000,77 @@ fn dense_solve_strided(l: &[f64], stride: usize, dropped: &[bool], b: &mut [f64]
     }
 }
 
+/// Cholesky factor of the dense path's `R Rᵀ + D` (`gram`, `q × q` row-major, lower
+/// triangle; the first `p` rows sparse with regularisation `sparse_diag`, then the dense
+/// rows with `dense_diag`) in place, with the drops of the block factorisation: a dependent
+/// hard row gives way (its row and column of the factor become those of the identity, and
+/// `dropped` marks it); a soft task row that does is an error, as is a non-finite task
+/// pivot. Returns (rows dropped, sparse rows dropped).
+fn small_cholesky(
+    gram: &mut [f64],
+    q: usize,
+    p: usize,
+    sparse_diag: f64,
+    dense_diag: &[f64],
+    dropped: &mut [bool],
+) -> Result<(usize, usize), KktFailure> {
+    let (mut rows_dropped, mut sparse_dropped) = (0, 0);
+    for k in 0..q {
+        let diag = if k < p {
+            sparse_diag
+        } else {
+            dense_diag[k - p]
+        };
+        let (_, tail) = gram.split_at_mut(k * q);
+        let (row_k, below) = tail.split_at_mut(q);
+        let gkk = row_k[k];
+        let reference = gkk.max(f64::MIN_POSITIVE) + diag;
+        let mut piv = gkk + diag;
+        for &v in &row_k[..k] {
+            piv -= v * v;
+        }
+        let drop = !piv.is_finite() || piv <= DROP * reference;
+        if drop && k >= p && (!piv.is_finite() || diag > 0.0) {
+            return Err(KktFailure::Singular);
+        }
+        dropped[k] = drop;
+        if drop {
+            rows_dropped += 1;
+            if k < p {
+                sparse_dropped += 1;
+            }
+            for row_i in below.chunks_exact_mut(q) {
+                row_i[k] = 0.0;
+            }
+            row_k[..k].fill(0.0);
+            row_k[k] = 1.0;
+            continue;
+        }
+        let l = piv.sqrt();
+        row_k[k] = l;
+        let lk = &row_k[..k];
+        for row_i in below.chunks_exact_mut(q) {
+            let mut v = row_i[k];
+            for (a, b) in row_i[..k].iter().zip(lk) {
+                v -= a * b;
+            }
+            row_i[k] = v / l;
+        }
+    }
+    Ok((rows_dropped, sparse_dropped))
+}
+
+/// `Σ_t vals[t] · x[cols[t]]` in the order of `cols` (a row's non-zeros, columns
+/// increasing: the order of [`dot`] on the dense row, without its zero terms).
+#[inline]
+fn sparse_dot(cols: &[usize], vals: &[f64], x: &[f64]) -> f64 {
+    let mut s = -0.0;
+    for (&j, &v) in cols.iter().zip(vals) {
+        s += v * x[j];
+    }
+    s
+}
+
 #[inline]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
@@ -1148,6 +1321,73 @@ mod tests {
                     "seed {seed}: want[{v}] {a} vs {b}"
                 );
             }
+        }
+    }
+
+    #[test]
+    fn the_all_free_dense_solve_is_the_general_one_to_the_bit() {
+        // Random problems on the dense path (hard and soft couplings, a repeated coupling
+        // row that is dropped, couplings with few non-zeros): the all-free solve gives the
+        // general solve's step, drops and multipliers exactly.
+        let n = 8;
+        for seed in 1..60u64 {
+            let mut rng = Rng(seed);
+            let p = 1 + (seed % 3) as usize;
+            let m = 3;
+            let mut c = vec![0.0; p * n];
+            for k in 0..p {
+                c[k * n + (2 * k + 1) % n] = 1.0;
+                c[k * n + (3 * k + 4) % n] = rng.next();
+                if seed % 2 == 0 {
+                    for j in 0..n {
+                        if rng.next() > 0.3 {
+                            c[k * n + j] = rng.next();
+                        }
+                    }
+                }
+            }
+            if seed % 5 == 0 && p > 1 {
+                let (first, rest) = c.split_at_mut(n);
+                rest[..n].copy_from_slice(first);
+            }
+            let c_rhs: Vec<f64> = (0..p).map(|_| 0.01 * rng.next()).collect();
+            let j: Vec<f64> = (0..m * n).map(|_| rng.next()).collect();
+            let j_rhs: Vec<f64> = (0..m).map(|_| 0.1 * rng.next()).collect();
+            let diag = [1e-4 * (1.0 + rng.next().abs()); 3];
+            let sparse_diag = if seed % 3 == 0 { 1e-10 } else { 0.0 };
+            let mut out = Vec::new();
+            for general in [false, true] {
+                let mut kkt = Kkt::new(n, p, m);
+                assert!(kkt.small);
+                kkt.set_force_general(general);
+                let mut d = vec![0.5; n];
+                let dense = DenseRows {
+                    rows: Rows::new(&j, m, n).unwrap(),
+                    rhs: &j_rhs,
+                    diag: &diag,
+                };
+                kkt.solve(
+                    Rows::new(&c, p, n).unwrap(),
+                    SparseRows {
+                        rhs: &c_rhs,
+                        diag: sparse_diag,
+                    },
+                    dense,
+                    &[true; 8],
+                    &mut d,
+                )
+                .unwrap();
+                let want: Vec<f64> = (0..n).map(|v| kkt.desired(dense.rows, v)).collect();
+                let drops: Vec<bool> = (0..p).map(|k| kkt.is_dropped(k)).collect();
+                if !general && sparse_diag == 0.0 {
+                    let r = kkt.sparse_residual(&c_rhs, &d);
+                    if let Some(cached) = kkt.last_sparse_residual() {
+                        assert_eq!(cached, r, "seed {seed}");
+                    }
+                }
+                out.push((d, want, drops, kkt.dropped_rows()));
+            }
+            assert_eq!(out[0], out[1], "seed {seed}");
         }
     }
 
