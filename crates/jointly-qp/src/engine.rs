@@ -215,8 +215,7 @@ impl Engine {
     /// Clamps `d` into the box when it is within [`BOUND_SLACK`] of it; false otherwise.
     fn clamp_if_inside(&mut self, data: &LiftedData<'_>) -> bool {
         let mut outside = false;
-        for j in 0..self.n {
-            let (lo, hi, v) = (data.lower[j], data.upper[j], self.d[j]);
+        for ((&v, &lo), &hi) in self.d.iter().zip(data.lower).zip(data.upper) {
             if v < lo {
                 if v < lo - BOUND_SLACK * (1.0 + lo.abs()) {
                     return false;

@@ -394,7 +394,7 @@ impl Kkt {
 
         if self.small {
             if all_free && !self.force_general {
-                return self.solve_small_free(sparse, dense, d);
+                return self.solve_small_free(sparse, dense, free, d);
             }
             return self.solve_small(sparse, dense, free, all_free, d);
         }
@@ -491,94 +491,140 @@ impl Kkt {
 
     /// The dense path with every variable free (most steps of a tracking run): the
     /// arithmetic of [`Kkt::solve_small`] in the same order, so the same step to the last
-    /// bit (up to the sign of a zero), with the coupling rows read through their non-zeros
-    /// (a mirror coupling has two) and none of the masks' branches.
+    /// bit (up to the sign of a zero), on fixed-size arrays for the `p + m` rows (one
+    /// instance per row count up to [`SMALL_ROWS`]: the factorisation and the triangular
+    /// solves unrolled, nothing bounds-checked), with the coupling rows read through their
+    /// non-zeros (a mirror coupling has two).
     fn solve_small_free(
+        &mut self,
+        sparse: SparseRows<'_>,
+        dense: DenseRows<'_>,
+        free: &[bool],
+        d: &mut [f64],
+    ) -> Result<(), KktFailure> {
+        macro_rules! by_rows {
+            ($($q:literal)*) => {
+                match self.p + self.m {
+                    $($q => self.small_free::<$q>(sparse, dense, d),)*
+                    _ => self.solve_small(sparse, dense, free, true, d),
+                }
+            };
+        }
+        // (one arm per row count the dense path takes)
+        const _: () = assert!(SMALL_ROWS == 12);
+        by_rows!(0 1 2 3 4 5 6 7 8 9 10 11 12)
+    }
+
+    /// [`Kkt::solve_small_free`] for `Q = p + m` rows.
+    fn small_free<const Q: usize>(
         &mut self,
         sparse: SparseRows<'_>,
         dense: DenseRows<'_>,
         d: &mut [f64],
     ) -> Result<(), KktFailure> {
-        let (n, p, m) = (self.n, self.p, self.m);
-        let q = p + m;
+        let (n, p, m) = (self.n, self.p.min(Q), self.m);
+        if p + m != Q || d.len() < n || dense.rows.cols() != n {
+            return Err(KktFailure::Singular);
+        }
         let d = &mut d[..n];
-        let rhs = &mut self.rhs[..q];
-        rhs[..p].copy_from_slice(&sparse.rhs[..p]);
-        rhs[p..].copy_from_slice(&dense.rhs[..m]);
+        let c = &self.c_dense[..p * n];
         let ptr = &self.row_ptr[..=p];
         let (col, val) = (&self.row_col[..], &self.row_val[..]);
         let nz = |k: usize| (&col[ptr[k]..ptr[k + 1]], &val[ptr[k]..ptr[k + 1]]);
-        let c = &self.c_dense[..p * n];
-        let gram = &mut self.gram[..q * q];
-        for a in 0..p {
-            let (cols, vals) = nz(a);
-            let g = &mut gram[a * q..a * q + a + 1];
-            for (b, gb) in g.iter_mut().enumerate() {
-                *gb = sparse_dot(cols, vals, &c[b * n..(b + 1) * n]);
+        // A coupling row is read by its non-zeros when they are at most half of it (a
+        // dense read then costs less than the indirection).
+        let mut sparse_row = [false; Q];
+        for (k, s) in sparse_row[..p].iter_mut().enumerate() {
+            *s = 2 * (ptr[k + 1] - ptr[k]) <= n;
+        }
+        let mut rows: [&[f64]; Q] = [&[]; Q];
+        let mut rhs = [0.0; Q];
+        let mut diag = [0.0; Q];
+        for a in 0..Q {
+            if a < p {
+                rows[a] = &c[a * n..(a + 1) * n];
+                rhs[a] = sparse.rhs[a];
+                diag[a] = sparse.diag;
+            } else {
+                rows[a] = dense.rows.row(a - p);
+                rhs[a] = dense.rhs[a - p];
+                diag[a] = dense.diag[a - p];
             }
         }
-        for i in 0..m {
-            let ri = &dense.rows.row(i)[..n];
-            let a = p + i;
-            let g = &mut gram[a * q..a * q + a + 1];
-            for (b, gb) in g[..p].iter_mut().enumerate() {
-                let (cols, vals) = nz(b);
-                *gb = sparse_dot(cols, vals, ri);
-            }
-            for (b, gb) in g[p..].iter_mut().enumerate() {
-                *gb = dot(ri, &dense.rows.row(b)[..n]);
+        let mut g = [[0.0; Q]; Q];
+        for a in 0..Q {
+            for b in 0..=a {
+                g[a][b] = if sparse_row[b] {
+                    let (cols, vals) = nz(b);
+                    sparse_dot(cols, vals, rows[a])
+                } else if sparse_row[a] {
+                    let (cols, vals) = nz(a);
+                    sparse_dot(cols, vals, rows[b])
+                } else {
+                    dot(rows[a], rows[b])
+                };
             }
         }
-        let dropped = &mut self.g_dropped[..q];
-        let (rows_dropped, sparse_dropped) =
-            small_cholesky(gram, q, p, sparse.diag, &dense.diag[..m], dropped)?;
+        let mut dropped = [false; Q];
+        let (rows_dropped, sparse_dropped) = fixed_cholesky(&mut g, p, &diag, &mut dropped)?;
         self.dropped_rows += rows_dropped;
         self.sparse_dropped += sparse_dropped;
-        self.rhs0[..q].copy_from_slice(rhs);
-        let lam = &mut self.lam[..q];
-        lam.copy_from_slice(rhs);
-        dense_solve_strided(gram, q, dropped, lam, q);
+        let mut lam = rhs;
+        fixed_solve(&g, &dropped, &mut lam, Q);
         d.fill(0.0);
-        for (k, &la) in lam[..p].iter().enumerate() {
-            if la != 0.0 {
-                let (cols, vals) = nz(k);
+        for a in 0..Q {
+            let la = lam[a];
+            if la == 0.0 {
+                continue;
+            }
+            if sparse_row[a] {
+                let (cols, vals) = nz(a);
                 for (&j, &v) in cols.iter().zip(vals) {
                     d[j] += v * la;
                 }
-            }
-        }
-        for (i, &la) in lam[p..].iter().enumerate() {
-            if la != 0.0 {
-                for (dj, &rj) in d.iter_mut().zip(dense.rows.row(i)) {
+            } else {
+                for (dj, &rj) in d.iter_mut().zip(rows[a]) {
                     *dj += rj * la;
                 }
             }
         }
         // Projection back onto the hard couplings (see `solve_loaded`).
         if p > 0 && sparse.diag == 0.0 {
-            let rhs0 = &self.rhs0[..p];
-            let y = &mut self.y[..p];
+            let mut y = [0.0; Q];
             for _ in 0..REFINE_STEPS {
                 let mut worst = 0.0_f64;
-                for (k, (yk, &r0)) in y.iter_mut().zip(rhs0).enumerate() {
-                    let (cols, vals) = nz(k);
-                    let r = r0 - sparse_dot(cols, vals, d);
-                    worst = worst.max(r.abs() / (1.0 + r0.abs()));
-                    *yk = r;
+                for k in 0..p {
+                    let cd = if sparse_row[k] {
+                        let (cols, vals) = nz(k);
+                        sparse_dot(cols, vals, d)
+                    } else {
+                        dot(rows[k], d)
+                    };
+                    let r = rhs[k] - cd;
+                    worst = worst.max(r.abs() / (1.0 + rhs[k].abs()));
+                    y[k] = r;
                 }
                 if worst <= REFINE {
                     self.last_sparse_residual = Some(worst);
                     break;
                 }
-                dense_solve_strided(gram, q, dropped, y, p);
-                for (k, &yk) in y.iter().enumerate() {
-                    let (cols, vals) = nz(k);
-                    for (&j, &v) in cols.iter().zip(vals) {
-                        d[j] += v * yk;
+                fixed_solve(&g, &dropped, &mut y, p);
+                for k in 0..p {
+                    if sparse_row[k] {
+                        let (cols, vals) = nz(k);
+                        for (&j, &v) in cols.iter().zip(vals) {
+                            d[j] += v * y[k];
+                        }
+                    } else {
+                        for (dj, &v) in d.iter_mut().zip(rows[k]) {
+                            *dj += v * y[k];
+                        }
                     }
                 }
             }
         }
+        self.lam[..Q].copy_from_slice(&lam);
+        self.g_dropped[..Q].copy_from_slice(&dropped);
         if d.iter().all(|v| v.is_finite()) {
             Ok(())
         } else {
@@ -1060,6 +1106,80 @@ fn small_cholesky(
     Ok((rows_dropped, sparse_dropped))
 }
 
+/// [`small_cholesky`] on a fixed-size matrix (`diag`: each row's regularisation).
+fn fixed_cholesky<const Q: usize>(
+    g: &mut [[f64; Q]; Q],
+    p: usize,
+    diag: &[f64; Q],
+    dropped: &mut [bool; Q],
+) -> Result<(usize, usize), KktFailure> {
+    let (mut rows_dropped, mut sparse_dropped) = (0, 0);
+    for k in 0..Q {
+        let gkk = g[k][k];
+        let reference = gkk.max(f64::MIN_POSITIVE) + diag[k];
+        let mut piv = gkk + diag[k];
+        for t in 0..k {
+            piv -= g[k][t] * g[k][t];
+        }
+        let drop = !piv.is_finite() || piv <= DROP * reference;
+        if drop && k >= p && (!piv.is_finite() || diag[k] > 0.0) {
+            return Err(KktFailure::Singular);
+        }
+        dropped[k] = drop;
+        if drop {
+            rows_dropped += 1;
+            if k < p {
+                sparse_dropped += 1;
+            }
+            for i in k + 1..Q {
+                g[i][k] = 0.0;
+            }
+            for t in 0..k {
+                g[k][t] = 0.0;
+            }
+            g[k][k] = 1.0;
+            continue;
+        }
+        let l = piv.sqrt();
+        g[k][k] = l;
+        for i in k + 1..Q {
+            let mut v = g[i][k];
+            for t in 0..k {
+                v -= g[i][t] * g[k][t];
+            }
+            g[i][k] = v / l;
+        }
+    }
+    Ok((rows_dropped, sparse_dropped))
+}
+
+/// [`dense_solve_strided`] on the leading `m × m` block of a fixed-size factor.
+fn fixed_solve<const Q: usize>(l: &[[f64; Q]; Q], dropped: &[bool; Q], b: &mut [f64; Q], m: usize) {
+    let m = m.min(Q);
+    for k in 0..m {
+        if dropped[k] {
+            b[k] = 0.0;
+            continue;
+        }
+        let mut v = b[k];
+        for t in 0..k {
+            v -= l[k][t] * b[t];
+        }
+        b[k] = v / l[k][k];
+    }
+    for k in (0..m).rev() {
+        if dropped[k] {
+            b[k] = 0.0;
+            continue;
+        }
+        let mut v = b[k];
+        for i in k + 1..m {
+            v -= l[i][k] * b[i];
+        }
+        b[k] = v / l[k][k];
+    }
+}
+
 /// `Σ_t vals[t] · x[cols[t]]` in the order of `cols` (a row's non-zeros, columns
 /// increasing: the order of [`dot`] on the dense row, without its zero terms).
 #[inline]
@@ -1333,7 +1453,7 @@ mod tests {
         for seed in 1..60u64 {
             let mut rng = Rng(seed);
             let p = 1 + (seed % 3) as usize;
-            let m = 3;
+            let m = (seed % 4) as usize + usize::from(seed % 7 == 0) * 5;
             let mut c = vec![0.0; p * n];
             for k in 0..p {
                 c[k * n + (2 * k + 1) % n] = 1.0;
@@ -1353,7 +1473,7 @@ mod tests {
             let c_rhs: Vec<f64> = (0..p).map(|_| 0.01 * rng.next()).collect();
             let j: Vec<f64> = (0..m * n).map(|_| rng.next()).collect();
             let j_rhs: Vec<f64> = (0..m).map(|_| 0.1 * rng.next()).collect();
-            let diag = [1e-4 * (1.0 + rng.next().abs()); 3];
+            let diag = vec![1e-4 * (1.0 + rng.next().abs()); m];
             let sparse_diag = if seed % 3 == 0 { 1e-10 } else { 0.0 };
             let mut out = Vec::new();
             for general in [false, true] {

@@ -197,8 +197,10 @@ impl std::fmt::Display for QpKind {
 /// overflow on a target 1e300 m away.
 const MAX_ERROR: f64 = 1e6;
 
+/// Largest |v_i| (NaN entries ignored, as `f64::max` would).
 fn inf_norm(v: &[f64]) -> f64 {
-    v.iter().fold(0.0_f64, |m, x| m.max(x.abs()))
+    v.iter()
+        .fold(0.0_f64, |m, x| if x.abs() > m { x.abs() } else { m })
 }
 
 /// The QP step rule of one [`QpKind`] (module docs).
@@ -433,7 +435,7 @@ impl QpRule {
 
     /// The task error, scaled down to [`MAX_ERROR`] when larger.
     fn scaled_error(&mut self, e: &[f64]) {
-        let big = e.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        let big = inf_norm(e);
         let s = if big > MAX_ERROR {
             MAX_ERROR / big
         } else {
@@ -626,12 +628,18 @@ impl QpRule {
             return Ok(false);
         }
         // The box always leaves room to restore the couplings.
-        let c_max = input.residuals.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        let c_max = inf_norm(input.residuals);
         let r = self.lm.radius.max(10.0 * c_max);
-        for j in 0..self.n {
-            let (lo, hi) = (input.lower[j], input.upper[j]);
-            self.lo[j] = lo.max(-r).min(lo.max(0.0));
-            self.hi[j] = hi.min(r).max(hi.min(0.0));
+        // lo.max(−r).min(lo.max(0)) and hi.min(r).max(hi.min(0)) by comparisons (r is
+        // never NaN; a NaN bound gives what `f64::max` / `min` give).
+        let (max, min) = (
+            |a: f64, b: f64| if a > b { a } else { b },
+            |a: f64, b: f64| if a < b { a } else { b },
+        );
+        let boxes = self.lo.iter_mut().zip(self.hi.iter_mut());
+        for ((l, h), (&lo, &hi)) in boxes.zip(input.lower.iter().zip(input.upper)) {
+            *l = min(max(lo, -r), max(lo, 0.0));
+            *h = max(min(hi, r), min(hi, 0.0));
         }
         let soft = (self.kind == QpKind::QpSoft).then_some(self.settings.coupling_weight);
         if self.lm.newton
