@@ -137,8 +137,12 @@ pub(crate) struct Kkt {
     /// The hard sparse rows' residual ([`Kkt::sparse_residual`]) of the last solve's `d`,
     /// when the solve computed it (the dense path's all-free solve does).
     last_sparse_residual: Option<f64>,
-    /// Tests: the dense path's general solve also with every variable free.
+    /// Tests: the dense path's general solve ([`Kkt::solve_small`]).
     force_general: bool,
+    /// The dense path with fixed variables: the rows' free columns (`(p + m) × n`) and
+    /// the free part of the step.
+    compact: Vec<f64>,
+    d_compact: Vec<f64>,
 }
 
 impl Kkt {
@@ -191,6 +195,8 @@ impl Kkt {
             sparse_dropped: 0,
             last_sparse_residual: None,
             force_general: false,
+            compact: vec![0.0; if small { q * n } else { 0 }],
+            d_compact: vec![0.0; if small { n } else { 0 }],
         }
     }
 
@@ -393,10 +399,10 @@ impl Kkt {
         let all_free = free.iter().all(|f| *f);
 
         if self.small {
-            if all_free && !self.force_general {
-                return self.solve_small_free(sparse, dense, free, d);
+            if self.force_general {
+                return self.solve_small(sparse, dense, free, all_free, d);
             }
-            return self.solve_small(sparse, dense, free, all_free, d);
+            return self.solve_small_fixed(sparse, dense, free, all_free, d);
         }
         // Right-hand sides minus the fixed variables' share.
         for k in 0..p {
@@ -482,31 +488,32 @@ impl Kkt {
         self.last_sparse_residual
     }
 
-    /// Tests: whether the dense path's all-free solves go through the general
-    /// [`Kkt::solve_small`] instead of [`Kkt::solve_small_free`].
+    /// Tests: whether the dense path's solves go through the general
+    /// [`Kkt::solve_small`] instead of [`Kkt::solve_small_fixed`].
     #[cfg(test)]
     pub(crate) fn set_force_general(&mut self, on: bool) {
         self.force_general = on;
     }
 
-    /// The dense path with every variable free (most steps of a tracking run): the
-    /// arithmetic of [`Kkt::solve_small`] in the same order, so the same step to the last
-    /// bit (up to the sign of a zero), on fixed-size arrays for the `p + m` rows (one
-    /// instance per row count up to [`SMALL_ROWS`]: the factorisation and the triangular
-    /// solves unrolled, nothing bounds-checked), with the coupling rows read through their
-    /// non-zeros (a mirror coupling has two).
-    fn solve_small_free(
+    /// The dense path on fixed-size arrays for the `p + m` rows (one instance per row
+    /// count up to [`SMALL_ROWS`]: the factorisation and the triangular solves unrolled,
+    /// nothing bounds-checked): the arithmetic of [`Kkt::solve_small`] in the same order,
+    /// so the same step to the last bit (up to the sign of a zero). With every variable
+    /// free the coupling rows are read through their non-zeros (a mirror coupling has two);
+    /// otherwise the free columns are copied out first (the active-set rounds).
+    fn solve_small_fixed(
         &mut self,
         sparse: SparseRows<'_>,
         dense: DenseRows<'_>,
         free: &[bool],
+        all_free: bool,
         d: &mut [f64],
     ) -> Result<(), KktFailure> {
         macro_rules! by_rows {
             ($($q:literal)*) => {
                 match self.p + self.m {
-                    $($q => self.small_free::<$q>(sparse, dense, d),)*
-                    _ => self.solve_small(sparse, dense, free, true, d),
+                    $($q => self.small_fixed::<$q>(sparse, dense, free, all_free, d),)*
+                    _ => self.solve_small(sparse, dense, free, all_free, d),
                 }
             };
         }
@@ -515,117 +522,100 @@ impl Kkt {
         by_rows!(0 1 2 3 4 5 6 7 8 9 10 11 12)
     }
 
-    /// [`Kkt::solve_small_free`] for `Q = p + m` rows.
-    fn small_free<const Q: usize>(
+    /// [`Kkt::solve_small_fixed`] for `Q = p + m` rows.
+    fn small_fixed<const Q: usize>(
         &mut self,
         sparse: SparseRows<'_>,
         dense: DenseRows<'_>,
+        free: &[bool],
+        all_free: bool,
         d: &mut [f64],
     ) -> Result<(), KktFailure> {
         let (n, p, m) = (self.n, self.p.min(Q), self.m);
-        if p + m != Q || d.len() < n || dense.rows.cols() != n {
+        if p + m != Q || d.len() < n || dense.rows.cols() != n || (!all_free && free.len() < n) {
             return Err(KktFailure::Singular);
         }
         let d = &mut d[..n];
         let c = &self.c_dense[..p * n];
-        let ptr = &self.row_ptr[..=p];
-        let (col, val) = (&self.row_col[..], &self.row_val[..]);
-        let nz = |k: usize| (&col[ptr[k]..ptr[k + 1]], &val[ptr[k]..ptr[k + 1]]);
-        // A coupling row is read by its non-zeros when they are at most half of it (a
-        // dense read then costs less than the indirection).
-        let mut sparse_row = [false; Q];
-        for (k, s) in sparse_row[..p].iter_mut().enumerate() {
-            *s = 2 * (ptr[k + 1] - ptr[k]) <= n;
-        }
-        let mut rows: [&[f64]; Q] = [&[]; Q];
-        let mut rhs = [0.0; Q];
-        let mut diag = [0.0; Q];
-        for a in 0..Q {
+        let full_row = |a: usize| {
             if a < p {
-                rows[a] = &c[a * n..(a + 1) * n];
-                rhs[a] = sparse.rhs[a];
-                diag[a] = sparse.diag;
+                &c[a * n..(a + 1) * n]
             } else {
-                rows[a] = dense.rows.row(a - p);
-                rhs[a] = dense.rhs[a - p];
-                diag[a] = dense.diag[a - p];
+                dense.rows.row(a - p)
             }
-        }
-        let mut g = [[0.0; Q]; Q];
+        };
+        let mut f = FixedRows::<Q> {
+            rows: [&[]; Q],
+            nz: [(&[], &[]); Q],
+            sparse_row: [false; Q],
+            rhs: [0.0; Q],
+            diag: [0.0; Q],
+            p,
+            hard_sparse: sparse.diag == 0.0,
+        };
         for a in 0..Q {
-            for b in 0..=a {
-                g[a][b] = if sparse_row[b] {
-                    let (cols, vals) = nz(b);
-                    sparse_dot(cols, vals, rows[a])
-                } else if sparse_row[a] {
-                    let (cols, vals) = nz(a);
-                    sparse_dot(cols, vals, rows[b])
-                } else {
-                    dot(rows[a], rows[b])
-                };
-            }
-        }
-        let mut dropped = [false; Q];
-        let (rows_dropped, sparse_dropped) = fixed_cholesky(&mut g, p, &diag, &mut dropped)?;
-        self.dropped_rows += rows_dropped;
-        self.sparse_dropped += sparse_dropped;
-        let mut lam = rhs;
-        fixed_solve(&g, &dropped, &mut lam, Q);
-        d.fill(0.0);
-        for a in 0..Q {
-            let la = lam[a];
-            if la == 0.0 {
-                continue;
-            }
-            if sparse_row[a] {
-                let (cols, vals) = nz(a);
-                for (&j, &v) in cols.iter().zip(vals) {
-                    d[j] += v * la;
-                }
+            (f.rhs[a], f.diag[a]) = if a < p {
+                (sparse.rhs[a], sparse.diag)
             } else {
-                for (dj, &rj) in d.iter_mut().zip(rows[a]) {
-                    *dj += rj * la;
+                (dense.rhs[a - p], dense.diag[a - p])
+            };
+        }
+        let out = if all_free {
+            let ptr = &self.row_ptr[..=p];
+            let (col, val) = (&self.row_col[..], &self.row_val[..]);
+            for a in 0..Q {
+                f.rows[a] = full_row(a);
+                if a < p {
+                    let (s, e) = (ptr[a], ptr[a + 1]);
+                    f.nz[a] = (&col[s..e], &val[s..e]);
+                    // Read by its non-zeros when they are at most half of the row (a dense
+                    // read then costs less than the indirection).
+                    f.sparse_row[a] = 2 * (e - s) <= n;
                 }
             }
-        }
-        // Projection back onto the hard couplings (see `solve_loaded`).
-        if p > 0 && sparse.diag == 0.0 {
-            let mut y = [0.0; Q];
-            for _ in 0..REFINE_STEPS {
-                let mut worst = 0.0_f64;
-                for k in 0..p {
-                    let cd = if sparse_row[k] {
-                        let (cols, vals) = nz(k);
-                        sparse_dot(cols, vals, d)
+            let out = fixed_kernel(&f, d)?;
+            self.last_sparse_residual = out.residual;
+            out
+        } else {
+            // The free columns of every row, and the right-hand sides minus the fixed
+            // variables' share.
+            let nf = free[..n].iter().filter(|f| **f).count();
+            let buf = &mut self.compact[..Q * nf];
+            for a in 0..Q {
+                let src = full_row(a);
+                let mut r = f.rhs[a];
+                let mut t = 0;
+                for j in 0..n {
+                    if free[j] {
+                        buf[a * nf + t] = src[j];
+                        t += 1;
                     } else {
-                        dot(rows[k], d)
-                    };
-                    let r = rhs[k] - cd;
-                    worst = worst.max(r.abs() / (1.0 + rhs[k].abs()));
-                    y[k] = r;
-                }
-                if worst <= REFINE {
-                    self.last_sparse_residual = Some(worst);
-                    break;
-                }
-                fixed_solve(&g, &dropped, &mut y, p);
-                for k in 0..p {
-                    if sparse_row[k] {
-                        let (cols, vals) = nz(k);
-                        for (&j, &v) in cols.iter().zip(vals) {
-                            d[j] += v * y[k];
-                        }
-                    } else {
-                        for (dj, &v) in d.iter_mut().zip(rows[k]) {
-                            *dj += v * y[k];
-                        }
+                        r -= src[j] * d[j];
                     }
                 }
+                f.rhs[a] = r;
             }
-        }
-        self.lam[..Q].copy_from_slice(&lam);
-        self.g_dropped[..Q].copy_from_slice(&dropped);
-        if d.iter().all(|v| v.is_finite()) {
+            let buf = &self.compact[..Q * nf];
+            for a in 0..Q {
+                f.rows[a] = &buf[a * nf..(a + 1) * nf];
+            }
+            let dc = &mut self.d_compact[..nf];
+            let out = fixed_kernel(&f, dc)?;
+            let mut t = 0;
+            for j in 0..n {
+                if free[j] {
+                    d[j] = dc[t];
+                    t += 1;
+                }
+            }
+            out
+        };
+        self.dropped_rows += out.rows_dropped;
+        self.sparse_dropped += out.sparse_dropped;
+        self.lam[..Q].copy_from_slice(&out.lam);
+        self.g_dropped[..Q].copy_from_slice(&out.dropped);
+        // (d · 0 is 0 exactly when every entry is finite)
+        if d.iter().fold(0.0, |s, v| s + v * 0.0) == 0.0 {
             Ok(())
         } else {
             Err(KktFailure::Singular)
@@ -1106,6 +1096,110 @@ fn small_cholesky(
     Ok((rows_dropped, sparse_dropped))
 }
 
+/// The rows of one dense-path solve on fixed-size arrays ([`Kkt::small_fixed`]).
+struct FixedRows<'a, const Q: usize> {
+    /// Each row over the variables solved for (all of the same length).
+    rows: [&'a [f64]; Q],
+    /// A coupling row's non-zeros (columns into `rows`), read instead of the row where
+    /// `sparse_row`.
+    nz: [(&'a [usize], &'a [f64]); Q],
+    sparse_row: [bool; Q],
+    rhs: [f64; Q],
+    /// Regularisation of each row (0 = hard).
+    diag: [f64; Q],
+    /// The first `p` rows are the couplings ...
+    p: usize,
+    /// ... and hard.
+    hard_sparse: bool,
+}
+
+/// What [`fixed_kernel`] found besides the step.
+struct FixedOut<const Q: usize> {
+    lam: [f64; Q],
+    dropped: [bool; Q],
+    rows_dropped: usize,
+    sparse_dropped: usize,
+    /// The hard couplings' residual of the step, when the projection measured it last.
+    residual: Option<f64>,
+}
+
+/// The dense path's solve ([`Kkt::solve_small`]'s arithmetic) on fixed-size arrays, into
+/// `d` (the length of the rows).
+fn fixed_kernel<const Q: usize>(
+    f: &FixedRows<'_, Q>,
+    d: &mut [f64],
+) -> Result<FixedOut<Q>, KktFailure> {
+    let p = f.p.min(Q);
+    // `row · x` by the row's non-zeros or densely (the same sum up to the sign of a zero).
+    let row_dot = |k: usize, x: &[f64]| {
+        if f.sparse_row[k] {
+            sparse_dot(f.nz[k].0, f.nz[k].1, x)
+        } else {
+            dot(f.rows[k], x)
+        }
+    };
+    let mut g = [[0.0; Q]; Q];
+    for a in 0..Q {
+        for b in 0..=a {
+            g[a][b] = if f.sparse_row[b] {
+                row_dot(b, f.rows[a])
+            } else {
+                row_dot(a, f.rows[b])
+            };
+        }
+    }
+    let mut dropped = [false; Q];
+    let (rows_dropped, sparse_dropped) = fixed_cholesky(&mut g, p, &f.diag, &mut dropped)?;
+    let mut lam = f.rhs;
+    fixed_solve(&g, &dropped, &mut lam, Q);
+    // d = Rᵀ λ (row by row: the order of the general path).
+    let add_row = |d: &mut [f64], k: usize, s: f64| {
+        if f.sparse_row[k] {
+            for (&j, &v) in f.nz[k].0.iter().zip(f.nz[k].1) {
+                d[j] += v * s;
+            }
+        } else {
+            for (dj, &v) in d.iter_mut().zip(f.rows[k]) {
+                *dj += v * s;
+            }
+        }
+    };
+    d.fill(0.0);
+    for (a, &la) in lam.iter().enumerate() {
+        if la != 0.0 {
+            add_row(d, a, la);
+        }
+    }
+    // Projection back onto the hard couplings (see `solve_loaded`).
+    let mut residual = None;
+    if p > 0 && f.hard_sparse {
+        let mut y = [0.0; Q];
+        for _ in 0..REFINE_STEPS {
+            let mut worst = 0.0_f64;
+            for k in 0..p {
+                let r = f.rhs[k] - row_dot(k, d);
+                worst = worst.max(r.abs() / (1.0 + f.rhs[k].abs()));
+                y[k] = r;
+            }
+            if worst <= REFINE {
+                residual = Some(worst);
+                break;
+            }
+            fixed_solve(&g, &dropped, &mut y, p);
+            for k in 0..p {
+                add_row(d, k, y[k]);
+            }
+        }
+    }
+    Ok(FixedOut {
+        lam,
+        dropped,
+        rows_dropped,
+        sparse_dropped,
+        residual,
+    })
+}
+
 /// [`small_cholesky`] on a fixed-size matrix (`diag`: each row's regularisation).
 fn fixed_cholesky<const Q: usize>(
     g: &mut [[f64; Q]; Q],
@@ -1445,10 +1539,10 @@ mod tests {
     }
 
     #[test]
-    fn the_all_free_dense_solve_is_the_general_one_to_the_bit() {
+    fn the_fixed_size_dense_solve_is_the_general_one_to_the_bit() {
         // Random problems on the dense path (hard and soft couplings, a repeated coupling
-        // row that is dropped, couplings with few non-zeros): the all-free solve gives the
-        // general solve's step, drops and multipliers exactly.
+        // row that is dropped, couplings with few non-zeros, some variables fixed): the
+        // fixed-size solve gives the general solve's step, drops and multipliers exactly.
         let n = 8;
         for seed in 1..60u64 {
             let mut rng = Rng(seed);
@@ -1475,6 +1569,9 @@ mod tests {
             let j_rhs: Vec<f64> = (0..m).map(|_| 0.1 * rng.next()).collect();
             let diag = vec![1e-4 * (1.0 + rng.next().abs()); m];
             let sparse_diag = if seed % 3 == 0 { 1e-10 } else { 0.0 };
+            let free: Vec<bool> = (0..n)
+                .map(|v| seed % 4 == 1 || (v + seed as usize) % 3 != 0)
+                .collect();
             let mut out = Vec::new();
             for general in [false, true] {
                 let mut kkt = Kkt::new(n, p, m);
@@ -1493,7 +1590,7 @@ mod tests {
                         diag: sparse_diag,
                     },
                     dense,
-                    &[true; 8],
+                    &free,
                     &mut d,
                 )
                 .unwrap();
