@@ -504,28 +504,40 @@ impl QpRule {
         let mut relaxed = false;
         let mut above = 0; // padded rows of the levels above
         let mut level = 0;
-        while level < input.levels.len().min(self.level_caps.len()) {
+        let levels = input.levels.len().min(self.level_caps.len());
+        while level < levels {
             let cap = self.level_caps[level];
             let range = input.levels[level].clone();
-            // Rows of this level, padded to its capacity; right-hand side = its error.
-            for t in 0..cap {
-                let at = (above + t) * n;
-                let src = range.start + t;
-                if src < range.end {
-                    self.rows[at..at + n].copy_from_slice(input.rows.row(src));
-                    self.rhs[above + t] = self.error[src];
-                } else {
-                    self.rows[at..at + n].fill(0.0);
-                    self.rhs[above + t] = 0.0;
-                }
-            }
             let total = above + cap;
-            let Some(dense) = Rows::new(&self.rows, total, n) else {
-                return Err(QpError::Solver("internal buffer sizes".into()));
+            // A single level that fills its capacity is solved on the input's rows (no
+            // copy, and nothing achieved to record for a level below).
+            let direct = level + 1 == levels
+                && above == 0
+                && range.len() == cap
+                && range.end <= input.rows.rows().min(self.error.len());
+            let (dense, dense_rhs) = if direct {
+                (input.rows.range(range.clone()), &self.error[range.clone()])
+            } else {
+                // Rows of this level, padded to its capacity; right-hand side = its error.
+                for t in 0..cap {
+                    let at = (above + t) * n;
+                    let src = range.start + t;
+                    if src < range.end {
+                        self.rows[at..at + n].copy_from_slice(input.rows.row(src));
+                        self.rhs[above + t] = self.error[src];
+                    } else {
+                        self.rows[at..at + n].fill(0.0);
+                        self.rhs[above + t] = 0.0;
+                    }
+                }
+                let Some(dense) = Rows::new(&self.rows, total, n) else {
+                    return Err(QpError::Solver("internal buffer sizes".into()));
+                };
+                (dense, &self.rhs[..total])
             };
             let data = LiftedData {
                 dense,
-                dense_rhs: &self.rhs[..total],
+                dense_rhs,
                 dense_weight: &self.ones,
                 sparse: crows,
                 sparse_rhs: &self.achieved_c,
@@ -549,6 +561,9 @@ impl QpRule {
             }
             let d = self.engines[level].d();
             dtheta.copy_from_slice(d);
+            if direct {
+                break;
+            }
             // What this level achieved becomes an equality for the levels below.
             for t in 0..cap {
                 let at = (above + t) * n;
