@@ -536,6 +536,111 @@ impl Kkt {
             return Err(KktFailure::Singular);
         }
         let d = &mut d[..n];
+        let out = if n <= 8 {
+            self.small_padded::<Q, 8>(sparse, dense, free, all_free, d)?
+        } else if n <= 16 {
+            self.small_padded::<Q, 16>(sparse, dense, free, all_free, d)?
+        } else {
+            self.small_slices::<Q>(sparse, dense, free, all_free, d)?
+        };
+        self.dropped_rows += out.rows_dropped;
+        self.sparse_dropped += out.sparse_dropped;
+        self.lam[..Q].copy_from_slice(&out.lam);
+        self.g_dropped[..Q].copy_from_slice(&out.dropped);
+        // (d · 0 is 0 exactly when every entry is finite)
+        if d.iter().fold(0.0, |s, v| s + v * 0.0) == 0.0 {
+            Ok(())
+        } else {
+            Err(KktFailure::Singular)
+        }
+    }
+
+    /// [`Kkt::small_fixed`] for rows of at most `N` entries: the rows (or their free
+    /// columns) are copied into arrays of width `N` padded with zeros, so that every loop
+    /// over a row is unrolled (the padding adds `+0` terms: the same sums).
+    fn small_padded<const Q: usize, const N: usize>(
+        &mut self,
+        sparse: SparseRows<'_>,
+        dense: DenseRows<'_>,
+        free: &[bool],
+        all_free: bool,
+        d: &mut [f64],
+    ) -> Result<FixedOut<Q>, KktFailure> {
+        let (n, p) = (self.n.min(N), self.p.min(Q));
+        let c = &self.c_dense[..p * n];
+        let full_row = |a: usize| {
+            if a < p {
+                &c[a * n..(a + 1) * n]
+            } else {
+                &dense.rows.row(a - p)[..n]
+            }
+        };
+        let mut f = FixedRows::<Q, [f64; N]> {
+            rows: [[0.0; N]; Q],
+            nz: [(&[], &[]); Q],
+            sparse_row: [false; Q],
+            rhs: [0.0; Q],
+            diag: [0.0; Q],
+            p,
+            hard_sparse: sparse.diag == 0.0,
+        };
+        f.load_rhs(sparse, dense);
+        let mut dp = [0.0; N];
+        if all_free {
+            let ptr = &self.row_ptr[..=p];
+            let (col, val) = (&self.row_col[..], &self.row_val[..]);
+            for a in 0..Q {
+                f.rows[a][..n].copy_from_slice(full_row(a));
+                if a < p {
+                    let (s, e) = (ptr[a], ptr[a + 1]);
+                    f.nz[a] = (&col[s..e], &val[s..e]);
+                    // Read by its non-zeros when they are at most half of the row (a dense
+                    // read then costs less than the indirection).
+                    f.sparse_row[a] = 2 * (e - s) <= n;
+                }
+            }
+            let out = fixed_kernel(&f, &mut dp)?;
+            self.last_sparse_residual = out.residual;
+            d[..n].copy_from_slice(&dp[..n]);
+            return Ok(out);
+        }
+        // The free columns of every row, and the right-hand sides minus the fixed
+        // variables' share.
+        for a in 0..Q {
+            let src = full_row(a);
+            let mut r = f.rhs[a];
+            let mut t = 0;
+            for j in 0..n {
+                if free[j] {
+                    f.rows[a][t] = src[j];
+                    t += 1;
+                } else {
+                    r -= src[j] * d[j];
+                }
+            }
+            f.rhs[a] = r;
+        }
+        let out = fixed_kernel(&f, &mut dp)?;
+        let mut t = 0;
+        for j in 0..n {
+            if free[j] {
+                d[j] = dp[t];
+                t += 1;
+            }
+        }
+        Ok(out)
+    }
+
+    /// [`Kkt::small_fixed`] for longer rows, read in place.
+    fn small_slices<const Q: usize>(
+        &mut self,
+        sparse: SparseRows<'_>,
+        dense: DenseRows<'_>,
+        free: &[bool],
+        all_free: bool,
+        d: &mut [f64],
+    ) -> Result<FixedOut<Q>, KktFailure> {
+        let (n, p) = (self.n, self.p.min(Q));
         let c = &self.c_dense[..p * n];
         let full_row = |a: usize| {
             if a < p {
@@ -544,7 +649,7 @@ impl Kkt {
                 dense.rows.row(a - p)
             }
         };
-        let mut f = FixedRows::<Q> {
+        let mut f = FixedRows::<Q, &[f64]> {
             rows: [&[]; Q],
             nz: [(&[], &[]); Q],
             sparse_row: [false; Q],
@@ -553,13 +658,7 @@ impl Kkt {
             p,
             hard_sparse: sparse.diag == 0.0,
         };
-        for a in 0..Q {
-            (f.rhs[a], f.diag[a]) = if a < p {
-                (sparse.rhs[a], sparse.diag)
-            } else {
-                (dense.rhs[a - p], dense.diag[a - p])
-            };
-        }
+        f.load_rhs(sparse, dense);
         let out = if all_free {
             let ptr = &self.row_ptr[..=p];
             let (col, val) = (&self.row_col[..], &self.row_val[..]);
@@ -573,7 +672,8 @@ impl Kkt {
                     f.sparse_row[a] = 2 * (e - s) <= n;
                 }
             }
-            let out = fixed_kernel(&f, d)?;
+            let mut d = &mut *d;
+            let out = fixed_kernel(&f, &mut d)?;
             self.last_sparse_residual = out.residual;
             out
         } else {
@@ -599,8 +699,8 @@ impl Kkt {
             for a in 0..Q {
                 f.rows[a] = &buf[a * nf..(a + 1) * nf];
             }
-            let dc = &mut self.d_compact[..nf];
-            let out = fixed_kernel(&f, dc)?;
+            let mut dc = &mut self.d_compact[..nf];
+            let out = fixed_kernel(&f, &mut dc)?;
             let mut t = 0;
             for j in 0..n {
                 if free[j] {
@@ -610,16 +710,7 @@ impl Kkt {
             }
             out
         };
-        self.dropped_rows += out.rows_dropped;
-        self.sparse_dropped += out.sparse_dropped;
-        self.lam[..Q].copy_from_slice(&out.lam);
-        self.g_dropped[..Q].copy_from_slice(&out.dropped);
-        // (d · 0 is 0 exactly when every entry is finite)
-        if d.iter().fold(0.0, |s, v| s + v * 0.0) == 0.0 {
-            Ok(())
-        } else {
-            Err(KktFailure::Singular)
-        }
+        Ok(out)
     }
 
     /// The dense path ([`SMALL_ROWS`]): `R_F R_Fᵀ + D = L Lᵀ` over all rows at once (the
@@ -1097,9 +1188,11 @@ fn small_cholesky(
 }
 
 /// The rows of one dense-path solve on fixed-size arrays ([`Kkt::small_fixed`]).
-struct FixedRows<'a, const Q: usize> {
-    /// Each row over the variables solved for (all of the same length).
-    rows: [&'a [f64]; Q],
+struct FixedRows<'a, const Q: usize, R> {
+    /// Each row over the variables solved for (all of the same length): slices, or
+    /// arrays of a fixed width padded with zeros (then every loop over a row has a
+    /// length known when compiling).
+    rows: [R; Q],
     /// A coupling row's non-zeros (columns into `rows`), read instead of the row where
     /// `sparse_row`.
     nz: [(&'a [usize], &'a [f64]); Q],
@@ -1111,6 +1204,20 @@ struct FixedRows<'a, const Q: usize> {
     p: usize,
     /// ... and hard.
     hard_sparse: bool,
+}
+
+impl<const Q: usize, R> FixedRows<'_, Q, R> {
+    /// The right-hand sides and regularisations of the rows (couplings first).
+    fn load_rhs(&mut self, sparse: SparseRows<'_>, dense: DenseRows<'_>) {
+        let p = self.p;
+        for a in 0..Q {
+            (self.rhs[a], self.diag[a]) = if a < p {
+                (sparse.rhs[a], sparse.diag)
+            } else {
+                (dense.rhs[a - p], dense.diag[a - p])
+            };
+        }
+    }
 }
 
 /// What [`fixed_kernel`] found besides the step.
@@ -1125,26 +1232,27 @@ struct FixedOut<const Q: usize> {
 
 /// The dense path's solve ([`Kkt::solve_small`]'s arithmetic) on fixed-size arrays, into
 /// `d` (the length of the rows).
-fn fixed_kernel<const Q: usize>(
-    f: &FixedRows<'_, Q>,
-    d: &mut [f64],
+fn fixed_kernel<const Q: usize, R: AsRef<[f64]>, D: AsMut<[f64]>>(
+    f: &FixedRows<'_, Q, R>,
+    d: &mut D,
 ) -> Result<FixedOut<Q>, KktFailure> {
+    let d = d.as_mut();
     let p = f.p.min(Q);
     // `row · x` by the row's non-zeros or densely (the same sum up to the sign of a zero).
     let row_dot = |k: usize, x: &[f64]| {
         if f.sparse_row[k] {
             sparse_dot(f.nz[k].0, f.nz[k].1, x)
         } else {
-            dot(f.rows[k], x)
+            dot(f.rows[k].as_ref(), x)
         }
     };
     let mut g = [[0.0; Q]; Q];
     for a in 0..Q {
         for b in 0..=a {
             g[a][b] = if f.sparse_row[b] {
-                row_dot(b, f.rows[a])
+                row_dot(b, f.rows[a].as_ref())
             } else {
-                row_dot(a, f.rows[b])
+                row_dot(a, f.rows[b].as_ref())
             };
         }
     }
@@ -1159,7 +1267,7 @@ fn fixed_kernel<const Q: usize>(
                 d[j] += v * s;
             }
         } else {
-            for (dj, &v) in d.iter_mut().zip(f.rows[k]) {
+            for (dj, &v) in d.iter_mut().zip(f.rows[k].as_ref()) {
                 *dj += v * s;
             }
         }
@@ -1200,78 +1308,137 @@ fn fixed_kernel<const Q: usize>(
     })
 }
 
-/// [`small_cholesky`] on a fixed-size matrix (`diag`: each row's regularisation).
+/// Runs `$body` for k = 0, 1, …, `$q` − 1 (or down from `$q` − 1 with `rev`) with k a
+/// constant, so that the loops inside, bounded by k and `Q`, unroll; at most
+/// [`SMALL_ROWS`] rows.
+macro_rules! for_each_row {
+    ($q:expr, $k:ident => $body:block) => {
+        for_each_row!(@ $q, $k, $body; 0 1 2 3 4 5 6 7 8 9 10 11)
+    };
+    (rev $q:expr, $k:ident => $body:block) => {
+        for_each_row!(@ $q, $k, $body; 11 10 9 8 7 6 5 4 3 2 1 0)
+    };
+    (@ $q:expr, $k:ident, $body:block; $($n:literal)*) => {
+        $(if $n < $q {
+            let $k: usize = $n;
+            $body
+        })*
+    };
+}
+
+/// [`small_cholesky`] on a fixed-size matrix (`diag`: each row's regularisation), the
+/// same operations in the same order, unrolled.
 fn fixed_cholesky<const Q: usize>(
     g: &mut [[f64; Q]; Q],
     p: usize,
     diag: &[f64; Q],
     dropped: &mut [bool; Q],
 ) -> Result<(usize, usize), KktFailure> {
+    const _: () = assert!(SMALL_ROWS == 12);
     let (mut rows_dropped, mut sparse_dropped) = (0, 0);
-    for k in 0..Q {
-        let gkk = g[k][k];
-        let reference = gkk.max(f64::MIN_POSITIVE) + diag[k];
-        let mut piv = gkk + diag[k];
-        for t in 0..k {
-            piv -= g[k][t] * g[k][t];
-        }
-        let drop = !piv.is_finite() || piv <= DROP * reference;
-        if drop && k >= p && (!piv.is_finite() || diag[k] > 0.0) {
-            return Err(KktFailure::Singular);
-        }
+    for_each_row!(Q, k => {
+        let drop = cholesky_row(g, k, p, diag)?;
         dropped[k] = drop;
         if drop {
             rows_dropped += 1;
-            if k < p {
-                sparse_dropped += 1;
-            }
-            for i in k + 1..Q {
-                g[i][k] = 0.0;
-            }
-            for t in 0..k {
-                g[k][t] = 0.0;
-            }
-            g[k][k] = 1.0;
-            continue;
+            sparse_dropped += usize::from(k < p);
         }
-        let l = piv.sqrt();
-        g[k][k] = l;
-        for i in k + 1..Q {
-            let mut v = g[i][k];
-            for t in 0..k {
-                v -= g[i][t] * g[k][t];
-            }
-            g[i][k] = v / l;
-        }
-    }
+    });
     Ok((rows_dropped, sparse_dropped))
 }
 
-/// [`dense_solve_strided`] on the leading `m × m` block of a fixed-size factor.
-fn fixed_solve<const Q: usize>(l: &[[f64; Q]; Q], dropped: &[bool; Q], b: &mut [f64; Q], m: usize) {
-    let m = m.min(Q);
-    for k in 0..m {
-        if dropped[k] {
-            b[k] = 0.0;
-            continue;
+/// Row k of [`fixed_cholesky`]; true when it is dropped.
+#[inline(always)]
+fn cholesky_row<const Q: usize>(
+    g: &mut [[f64; Q]; Q],
+    k: usize,
+    p: usize,
+    diag: &[f64; Q],
+) -> Result<bool, KktFailure> {
+    let gkk = g[k][k];
+    let reference = gkk.max(f64::MIN_POSITIVE) + diag[k];
+    let mut piv = gkk + diag[k];
+    for t in 0..k {
+        piv -= g[k][t] * g[k][t];
+    }
+    let drop = !piv.is_finite() || piv <= DROP * reference;
+    if drop && k >= p && (!piv.is_finite() || diag[k] > 0.0) {
+        return Err(KktFailure::Singular);
+    }
+    if drop {
+        for i in k + 1..Q {
+            g[i][k] = 0.0;
         }
-        let mut v = b[k];
         for t in 0..k {
-            v -= l[k][t] * b[t];
+            g[k][t] = 0.0;
         }
-        b[k] = v / l[k][k];
+        g[k][k] = 1.0;
+        return Ok(true);
     }
-    for k in (0..m).rev() {
-        if dropped[k] {
-            b[k] = 0.0;
-            continue;
+    let l = piv.sqrt();
+    g[k][k] = l;
+    for i in k + 1..Q {
+        let mut v = g[i][k];
+        for t in 0..k {
+            v -= g[i][t] * g[k][t];
         }
-        let mut v = b[k];
-        for i in k + 1..m {
-            v -= l[i][k] * b[i];
-        }
-        b[k] = v / l[k][k];
+        g[i][k] = v / l;
     }
+    Ok(false)
+}
+
+/// [`dense_solve_strided`] on the leading `m × m` block of a fixed-size factor (unrolled
+/// for the whole factor, `m = Q`).
+fn fixed_solve<const Q: usize>(l: &[[f64; Q]; Q], dropped: &[bool; Q], b: &mut [f64; Q], m: usize) {
+    if m >= Q {
+        for_each_row!(Q, k => {
+            forward_row(l, dropped, b, k);
+        });
+        for_each_row!(rev Q, k => {
+            backward_row(l, dropped, b, k, Q);
+        });
+    } else {
+        for k in 0..m {
+            forward_row(l, dropped, b, k);
+        }
+        for k in (0..m).rev() {
+            backward_row(l, dropped, b, k, m);
+        }
+    }
+}
+
+/// Row k of the forward substitution of [`fixed_solve`].
+#[inline(always)]
+fn forward_row<const Q: usize>(l: &[[f64; Q]; Q], dropped: &[bool; Q], b: &mut [f64; Q], k: usize) {
+    if dropped[k] {
+        b[k] = 0.0;
+        return;
+    }
+    let mut v = b[k];
+    for t in 0..k {
+        v -= l[k][t] * b[t];
+    }
+    b[k] = v / l[k][k];
+}
+
+/// Row k of the back substitution of [`fixed_solve`] on the leading `m` rows.
+#[inline(always)]
+fn backward_row<const Q: usize>(
+    l: &[[f64; Q]; Q],
+    dropped: &[bool; Q],
+    b: &mut [f64; Q],
+    k: usize,
+    m: usize,
+) {
+    if dropped[k] {
+        b[k] = 0.0;
+        return;
+    }
+    let mut v = b[k];
+    for i in k + 1..m.min(Q) {
+        v -= l[i][k] * b[i];
+    }
+    b[k] = v / l[k][k];
 }
 
 /// `Σ_t vals[t] · x[cols[t]]` in the order of `cols` (a row's non-zeros, columns
@@ -1542,9 +1709,12 @@ mod tests {
     fn the_fixed_size_dense_solve_is_the_general_one_to_the_bit() {
         // Random problems on the dense path (hard and soft couplings, a repeated coupling
         // row that is dropped, couplings with few non-zeros, some variables fixed): the
-        // fixed-size solve gives the general solve's step, drops and multipliers exactly.
-        let n = 8;
-        for seed in 1..60u64 {
+        // fixed-size solve gives the general solve's step, drops and multipliers exactly,
+        // on rows padded to 8 or 16 entries and on longer rows read in place.
+        for (n, seed) in [5, 8, 12, 20]
+            .into_iter()
+            .flat_map(|n| (1..60u64).map(move |seed| (n, seed)))
+        {
             let mut rng = Rng(seed);
             let p = 1 + (seed % 3) as usize;
             let m = (seed % 4) as usize + usize::from(seed % 7 == 0) * 5;
