@@ -48,6 +48,24 @@ const NONE: usize = usize::MAX;
 /// 3 task rows; an arm without couplings): the sparse machinery costs more than it saves.
 const SMALL_ROWS: usize = 12;
 
+/// Runs `$body` for k = 0, 1, …, `$q` − 1 (or down from `$q` − 1 with `rev`) with k a
+/// constant, so that the loops inside, bounded by k and `Q`, unroll; at most
+/// [`SMALL_ROWS`] rows.
+macro_rules! for_each_row {
+    ($q:expr, $k:ident => $body:block) => {
+        for_each_row!(@ $q, $k, $body; 0 1 2 3 4 5 6 7 8 9 10 11)
+    };
+    (rev $q:expr, $k:ident => $body:block) => {
+        for_each_row!(@ $q, $k, $body; 11 10 9 8 7 6 5 4 3 2 1 0)
+    };
+    (@ $q:expr, $k:ident, $body:block; $($n:literal)*) => {
+        $(if $n < $q {
+            let $k: usize = $n;
+            $body
+        })*
+    };
+}
+
 /// The right-hand side of the loaded sparse rows ([`Kkt::load`]) in one solve: `C d = rhs`
 /// (hard, `diag = 0`) or soft with `diag = μ / w` on every row.
 #[derive(Debug, Clone, Copy)]
@@ -1247,7 +1265,7 @@ fn fixed_kernel<const Q: usize, R: AsRef<[f64]>, D: AsMut<[f64]>>(
         }
     };
     let mut g = [[0.0; Q]; Q];
-    for a in 0..Q {
+    for_each_row!(Q, a => {
         for b in 0..=a {
             g[a][b] = if f.sparse_row[b] {
                 row_dot(b, f.rows[a].as_ref())
@@ -1255,7 +1273,7 @@ fn fixed_kernel<const Q: usize, R: AsRef<[f64]>, D: AsMut<[f64]>>(
                 row_dot(a, f.rows[b].as_ref())
             };
         }
-    }
+    });
     let mut dropped = [false; Q];
     let (rows_dropped, sparse_dropped) = fixed_cholesky(&mut g, p, &f.diag, &mut dropped)?;
     let mut lam = f.rhs;
@@ -1306,24 +1324,6 @@ fn fixed_kernel<const Q: usize, R: AsRef<[f64]>, D: AsMut<[f64]>>(
         sparse_dropped,
         residual,
     })
-}
-
-/// Runs `$body` for k = 0, 1, …, `$q` − 1 (or down from `$q` − 1 with `rev`) with k a
-/// constant, so that the loops inside, bounded by k and `Q`, unroll; at most
-/// [`SMALL_ROWS`] rows.
-macro_rules! for_each_row {
-    ($q:expr, $k:ident => $body:block) => {
-        for_each_row!(@ $q, $k, $body; 0 1 2 3 4 5 6 7 8 9 10 11)
-    };
-    (rev $q:expr, $k:ident => $body:block) => {
-        for_each_row!(@ $q, $k, $body; 11 10 9 8 7 6 5 4 3 2 1 0)
-    };
-    (@ $q:expr, $k:ident, $body:block; $($n:literal)*) => {
-        $(if $n < $q {
-            let $k: usize = $n;
-            $body
-        })*
-    };
 }
 
 /// [`small_cholesky`] on a fixed-size matrix (`diag`: each row's regularisation), the
