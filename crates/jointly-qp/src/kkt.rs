@@ -289,15 +289,18 @@ impl Kkt {
         self.loaded = p;
         if self.small {
             self.c_dense[..p * n].copy_from_slice(&rows.as_slice()[..p * n]);
+            // The non-zeros by rows, branch-free (each entry is written, the next one
+            // overwrites it unless it is a non-zero).
             let mut t = 0;
             self.row_ptr[0] = 0;
+            let (cols, vals) = (&mut self.row_col[..p * n], &mut self.row_val[..p * n]);
             for k in 0..p {
                 for (j, &v) in self.c_dense[k * n..(k + 1) * n].iter().enumerate() {
-                    if v != 0.0 {
-                        self.row_col[t] = j;
-                        self.row_val[t] = v;
-                        t += 1;
+                    if let (Some(c), Some(x)) = (cols.get_mut(t), vals.get_mut(t)) {
+                        *c = j;
+                        *x = v;
                     }
+                    t += usize::from(v != 0.0);
                 }
                 self.row_ptr[k + 1] = t;
             }
@@ -565,12 +568,7 @@ impl Kkt {
         self.sparse_dropped += out.sparse_dropped;
         self.lam[..Q].copy_from_slice(&out.lam);
         self.g_dropped[..Q].copy_from_slice(&out.dropped);
-        // (d · 0 is 0 exactly when every entry is finite)
-        if d.iter().fold(0.0, |s, v| s + v * 0.0) == 0.0 {
-            Ok(())
-        } else {
-            Err(KktFailure::Singular)
-        }
+        Ok(())
     }
 
     /// [`Kkt::small_fixed`] for rows of at most `N` entries: the rows (or their free
@@ -619,6 +617,8 @@ impl Kkt {
             }
             let out = fixed_kernel(&f, &mut dp)?;
             self.last_sparse_residual = out.residual;
+            // (the padding stays 0, or not finite with the rest)
+            all_finite(&dp)?;
             d[..n].copy_from_slice(&dp[..n]);
             return Ok(out);
         }
@@ -646,6 +646,7 @@ impl Kkt {
                 t += 1;
             }
         }
+        all_finite(d)?;
         Ok(out)
     }
 
@@ -728,6 +729,7 @@ impl Kkt {
             }
             out
         };
+        all_finite(d)?;
         Ok(out)
     }
 
@@ -1439,6 +1441,17 @@ fn backward_row<const Q: usize>(
         v -= l[i][k] * b[i];
     }
     b[k] = v / l[k][k];
+}
+
+/// [`KktFailure::Singular`] unless every entry of `d` is finite (`d · 0` is 0 exactly
+/// then; no branch per entry).
+#[inline]
+fn all_finite(d: &[f64]) -> Result<(), KktFailure> {
+    if d.iter().fold(0.0, |s, v| s + v * 0.0) == 0.0 {
+        Ok(())
+    } else {
+        Err(KktFailure::Singular)
+    }
 }
 
 /// `Σ_t vals[t] · x[cols[t]]` in the order of `cols` (a row's non-zeros, columns
