@@ -166,6 +166,8 @@ pub(crate) struct Damping {
     steps: usize,
     /// ∞-norm of the last step returned.
     pub step_norm: f64,
+    /// Scratch: the step the loop applied, in [`Damping::reject`].
+    step: Vec<f64>,
     rejections: u64,
 }
 
@@ -189,6 +191,7 @@ impl Damping {
             second_prev: false,
             steps: 0,
             step_norm: 0.0,
+            step: vec![0.0; n],
             rejections: 0,
         }
     }
@@ -247,34 +250,40 @@ impl Damping {
         if !phi.is_finite() || !self.phi_prev.is_finite() {
             return false;
         }
-        let n = q.len();
+        let n = q.len().min(self.step.len());
         let prev = &self.snapshot;
-        let applied = q
-            .iter()
-            .zip(&prev.q)
-            .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+        // The step actually applied (after scaling and clamping), and its ∞-norm (NaN
+        // entries ignored, as `f64::max` would).
+        let mut applied = 0.0_f64;
+        for ((s, a), b) in self.step.iter_mut().zip(q).zip(&prev.q) {
+            *s = a - b;
+            if s.abs() > applied {
+                applied = s.abs();
+            }
+        }
+        let step = &self.step[..n];
         let capped = applied < 0.999 * self.step_norm;
-        // The model's value at the step actually applied (after scaling and clamping).
+        // The model's value at that step.
         let mut model = 0.0;
         for i in 0..prev.nrows {
             let row = &prev.rows[i * n..(i + 1) * n];
             let mut r = -prev.error[i];
-            for j in 0..n {
-                r += row[j] * (q[j] - prev.q[j]);
+            for (rj, sj) in row.iter().zip(step) {
+                r += rj * sj;
             }
             model += r * r;
         }
         let mut sws = 0.0;
         if self.w_known {
             for a in 0..n {
-                let sa = q[a] - prev.q[a];
+                let sa = step[a];
                 if sa == 0.0 {
                     continue;
                 }
                 let row = &self.w_prev[a * n..(a + 1) * n];
                 let mut r = 0.0;
-                for b in 0..n {
-                    r += row[b] * (q[b] - prev.q[b]);
+                for (wb, sb) in row.iter().zip(step) {
+                    r += wb * sb;
                 }
                 sws += sa * r;
             }
