@@ -1753,7 +1753,7 @@ mod tests {
             let diag = vec![1e-4 * (1.0 + rng.next().abs()); m];
             let sparse_diag = if seed % 3 == 0 { 1e-10 } else { 0.0 };
             let free: Vec<bool> = (0..n)
-                .map(|v| seed % 4 == 1 || (v + seed as usize) % 3 != 0)
+                .map(|v| seed % 4 == 1 || !(v + seed as usize).is_multiple_of(3))
                 .collect();
             let mut out = Vec::new();
             for general in [false, true] {
