@@ -41,6 +41,9 @@ const DROP: f64 = 1e-12;
 const REFINE: f64 = 1e-15;
 /// At most this many projections (each reuses the factor: two triangular solves).
 const REFINE_STEPS: usize = 2;
+/// The dense path pads rows of at most this many entries to 8 or 16 (loops of a width
+/// known when compiling); longer rows are read in place, the couplings by their non-zeros.
+const PADDED_WIDTH: usize = 16;
 /// No entry in the elimination tree.
 const NONE: usize = usize::MAX;
 /// With at most this many rows (sparse capacity + dense capacity), the rows are solved
@@ -289,6 +292,10 @@ impl Kkt {
         self.loaded = p;
         if self.small {
             self.c_dense[..p * n].copy_from_slice(&rows.as_slice()[..p * n]);
+            if n <= PADDED_WIDTH {
+                // (rows this short are read densely, unrolled: no lists)
+                return;
+            }
             // The non-zeros by rows, branch-free (each entry is written, the next one
             // overwrites it unless it is a non-zero).
             let mut t = 0;
@@ -519,9 +526,11 @@ impl Kkt {
     /// The dense path on fixed-size arrays for the `p + m` rows (one instance per row
     /// count up to [`SMALL_ROWS`]: the factorisation and the triangular solves unrolled,
     /// nothing bounds-checked): the arithmetic of [`Kkt::solve_small`] in the same order,
-    /// so the same step to the last bit (up to the sign of a zero). With every variable
-    /// free the coupling rows are read through their non-zeros (a mirror coupling has two);
-    /// otherwise the free columns are copied out first (the active-set rounds).
+    /// so the same step to the last bit (up to the sign of a zero). Rows of at most
+    /// [`PADDED_WIDTH`] entries (or their free columns, in the active-set rounds) are
+    /// copied into zero-padded arrays of width 8 or 16, so every loop over a row unrolls;
+    /// longer rows are read in place, the couplings by their non-zeros (a mirror coupling
+    /// has two), and with fixed variables the free columns are copied out first.
     fn solve_small_fixed(
         &mut self,
         sparse: SparseRows<'_>,
@@ -557,6 +566,7 @@ impl Kkt {
             return Err(KktFailure::Singular);
         }
         let d = &mut d[..n];
+        const _: () = assert!(PADDED_WIDTH == 16);
         let out = if n <= 8 {
             self.small_padded::<Q, 8>(sparse, dense, free, all_free, d)?
         } else if n <= 16 {
@@ -603,17 +613,10 @@ impl Kkt {
         f.load_rhs(sparse, dense);
         let mut dp = [0.0; N];
         if all_free {
-            let ptr = &self.row_ptr[..=p];
-            let (col, val) = (&self.row_col[..], &self.row_val[..]);
+            // (every row read densely: with the width known, a dense read costs about what
+            // the non-zeros of a mirror coupling cost through their indices)
             for a in 0..Q {
                 f.rows[a][..n].copy_from_slice(full_row(a));
-                if a < p {
-                    let (s, e) = (ptr[a], ptr[a + 1]);
-                    f.nz[a] = (&col[s..e], &val[s..e]);
-                    // Read by its non-zeros when they are at most half of the row (a dense
-                    // read then costs less than the indirection).
-                    f.sparse_row[a] = 2 * (e - s) <= n;
-                }
             }
             let out = fixed_kernel(&f, &mut dp)?;
             self.last_sparse_residual = out.residual;
