@@ -41,12 +41,33 @@ const DROP: f64 = 1e-12;
 const REFINE: f64 = 1e-15;
 /// At most this many projections (each reuses the factor: two triangular solves).
 const REFINE_STEPS: usize = 2;
+/// The dense path pads rows of at most this many entries to 8 or 16 (loops of a width
+/// known when compiling); longer rows are read in place, the couplings by their non-zeros.
+const PADDED_WIDTH: usize = 16;
 /// No entry in the elimination tree.
 const NONE: usize = usize::MAX;
 /// With at most this many rows (sparse capacity + dense capacity), the rows are solved
 /// together by a dense Cholesky factorisation of `R_F R_Fᵀ + D` (Harmony: 2 couplings and
 /// 3 task rows; an arm without couplings): the sparse machinery costs more than it saves.
 const SMALL_ROWS: usize = 12;
+
+/// Runs `$body` for k = 0, 1, …, `$q` − 1 (or down from `$q` − 1 with `rev`) with k a
+/// constant, so that the loops inside, bounded by k and `Q`, unroll; at most
+/// [`SMALL_ROWS`] rows.
+macro_rules! for_each_row {
+    ($q:expr, $k:ident => $body:block) => {
+        for_each_row!(@ $q, $k, $body; 0 1 2 3 4 5 6 7 8 9 10 11)
+    };
+    (rev $q:expr, $k:ident => $body:block) => {
+        for_each_row!(@ $q, $k, $body; 11 10 9 8 7 6 5 4 3 2 1 0)
+    };
+    (@ $q:expr, $k:ident, $body:block; $($n:literal)*) => {
+        $(if $n < $q {
+            let $k: usize = $n;
+            $body
+        })*
+    };
+}
 
 /// The right-hand side of the loaded sparse rows ([`Kkt::load`]) in one solve: `C d = rhs`
 /// (hard, `diag = 0`) or soft with `diag = μ / w` on every row.
@@ -134,6 +155,15 @@ pub(crate) struct Kkt {
     /// its Cholesky factor.
     gram: Vec<f64>,
     g_dropped: Vec<bool>,
+    /// The hard sparse rows' residual ([`Kkt::sparse_residual`]) of the last solve's `d`,
+    /// when the solve computed it (the dense path's all-free solve does).
+    last_sparse_residual: Option<f64>,
+    /// Tests: the dense path's general solve ([`Kkt::solve_small`]).
+    force_general: bool,
+    /// The dense path with fixed variables: the rows' free columns (`(p + m) × n`) and
+    /// the free part of the step.
+    compact: Vec<f64>,
+    d_compact: Vec<f64>,
 }
 
 impl Kkt {
@@ -155,9 +185,10 @@ impl Kkt {
             n,
             cap_sparse,
             cap_dense,
-            row_ptr: vec![0; cap_sparse_lists + 1],
-            row_col: vec![0; cap_sparse_lists * n],
-            row_val: vec![0.0; cap_sparse_lists * n],
+            // (the dense path keeps the rows' non-zeros too, for its all-free solve)
+            row_ptr: vec![0; cap_sparse + 1],
+            row_col: vec![0; cap_sparse * n],
+            row_val: vec![0.0; cap_sparse * n],
             col_ptr: vec![0; n + 1],
             col_row: vec![0; cap_sparse_lists * n],
             col_val: vec![0.0; cap_sparse_lists * n],
@@ -183,6 +214,10 @@ impl Kkt {
             m: 0,
             dropped_rows: 0,
             sparse_dropped: 0,
+            last_sparse_residual: None,
+            force_general: false,
+            compact: vec![0.0; if small { q * n } else { 0 }],
+            d_compact: vec![0.0; if small { n } else { 0 }],
         }
     }
 
@@ -257,6 +292,25 @@ impl Kkt {
         self.loaded = p;
         if self.small {
             self.c_dense[..p * n].copy_from_slice(&rows.as_slice()[..p * n]);
+            if n <= PADDED_WIDTH {
+                // (rows this short are read densely, unrolled: no lists)
+                return;
+            }
+            // The non-zeros by rows, branch-free (each entry is written, the next one
+            // overwrites it unless it is a non-zero).
+            let mut t = 0;
+            self.row_ptr[0] = 0;
+            let (cols, vals) = (&mut self.row_col[..p * n], &mut self.row_val[..p * n]);
+            for k in 0..p {
+                for (j, &v) in self.c_dense[k * n..(k + 1) * n].iter().enumerate() {
+                    if let (Some(c), Some(x)) = (cols.get_mut(t), vals.get_mut(t)) {
+                        *c = j;
+                        *x = v;
+                    }
+                    t += usize::from(v != 0.0);
+                }
+                self.row_ptr[k + 1] = t;
+            }
             return;
         }
         // By rows.
@@ -369,10 +423,14 @@ impl Kkt {
         self.m = m;
         self.dropped_rows = 0;
         self.sparse_dropped = 0;
+        self.last_sparse_residual = None;
         let all_free = free.iter().all(|f| *f);
 
         if self.small {
-            return self.solve_small(sparse, dense, free, all_free, d);
+            if self.force_general {
+                return self.solve_small(sparse, dense, free, all_free, d);
+            }
+            return self.solve_small_fixed(sparse, dense, free, all_free, d);
         }
         // Right-hand sides minus the fixed variables' share.
         for k in 0..p {
@@ -451,6 +509,233 @@ impl Kkt {
         }
     }
 
+    /// The hard sparse rows' residual of the last solve's `d` (as
+    /// [`Kkt::sparse_residual`] with that solve's right-hand side), when the solve computed
+    /// it on its final `d`.
+    pub(crate) fn last_sparse_residual(&self) -> Option<f64> {
+        self.last_sparse_residual
+    }
+
+    /// Tests: whether the dense path's solves go through the general
+    /// [`Kkt::solve_small`] instead of [`Kkt::solve_small_fixed`].
+    #[cfg(test)]
+    pub(crate) fn set_force_general(&mut self, on: bool) {
+        self.force_general = on;
+    }
+
+    /// The dense path on fixed-size arrays for the `p + m` rows (one instance per row
+    /// count up to [`SMALL_ROWS`]: the factorisation and the triangular solves unrolled,
+    /// nothing bounds-checked): the arithmetic of [`Kkt::solve_small`] in the same order,
+    /// so the same step to the last bit (up to the sign of a zero). Rows of at most
+    /// [`PADDED_WIDTH`] entries (or their free columns, in the active-set rounds) are
+    /// copied into zero-padded arrays of width 8 or 16, so every loop over a row unrolls;
+    /// longer rows are read in place, the couplings by their non-zeros (a mirror coupling
+    /// has two), and with fixed variables the free columns are copied out first.
+    fn solve_small_fixed(
+        &mut self,
+        sparse: SparseRows<'_>,
+        dense: DenseRows<'_>,
+        free: &[bool],
+        all_free: bool,
+        d: &mut [f64],
+    ) -> Result<(), KktFailure> {
+        macro_rules! by_rows {
+            ($($q:literal)*) => {
+                match self.p + self.m {
+                    $($q => self.small_fixed::<$q>(sparse, dense, free, all_free, d),)*
+                    _ => self.solve_small(sparse, dense, free, all_free, d),
+                }
+            };
+        }
+        // (one arm per row count the dense path takes)
+        const _: () = assert!(SMALL_ROWS == 12);
+        by_rows!(0 1 2 3 4 5 6 7 8 9 10 11 12)
+    }
+
+    /// [`Kkt::solve_small_fixed`] for `Q = p + m` rows.
+    fn small_fixed<const Q: usize>(
+        &mut self,
+        sparse: SparseRows<'_>,
+        dense: DenseRows<'_>,
+        free: &[bool],
+        all_free: bool,
+        d: &mut [f64],
+    ) -> Result<(), KktFailure> {
+        let (n, p, m) = (self.n, self.p.min(Q), self.m);
+        if p + m != Q || d.len() < n || dense.rows.cols() != n || (!all_free && free.len() < n) {
+            return Err(KktFailure::Singular);
+        }
+        let d = &mut d[..n];
+        const _: () = assert!(PADDED_WIDTH == 16);
+        let out = if n <= 8 {
+            self.small_padded::<Q, 8>(sparse, dense, free, all_free, d)?
+        } else if n <= 16 {
+            self.small_padded::<Q, 16>(sparse, dense, free, all_free, d)?
+        } else {
+            self.small_slices::<Q>(sparse, dense, free, all_free, d)?
+        };
+        self.dropped_rows += out.rows_dropped;
+        self.sparse_dropped += out.sparse_dropped;
+        self.lam[..Q].copy_from_slice(&out.lam);
+        self.g_dropped[..Q].copy_from_slice(&out.dropped);
+        Ok(())
+    }
+
+    /// [`Kkt::small_fixed`] for rows of at most `N` entries: the rows (or their free
+    /// columns) are copied into arrays of width `N` padded with zeros, so that every loop
+    /// over a row is unrolled (the padding adds `+0` terms: the same sums).
+    fn small_padded<const Q: usize, const N: usize>(
+        &mut self,
+        sparse: SparseRows<'_>,
+        dense: DenseRows<'_>,
+        free: &[bool],
+        all_free: bool,
+        d: &mut [f64],
+    ) -> Result<FixedOut<Q>, KktFailure> {
+        let (n, p) = (self.n.min(N), self.p.min(Q));
+        let c = &self.c_dense[..p * n];
+        let full_row = |a: usize| {
+            if a < p {
+                &c[a * n..(a + 1) * n]
+            } else {
+                &dense.rows.row(a - p)[..n]
+            }
+        };
+        let mut f = FixedRows::<Q, [f64; N]> {
+            rows: [[0.0; N]; Q],
+            nz: [(&[], &[]); Q],
+            sparse_row: [false; Q],
+            rhs: [0.0; Q],
+            diag: [0.0; Q],
+            p,
+            hard_sparse: sparse.diag == 0.0,
+        };
+        f.load_rhs(sparse, dense);
+        let mut dp = [0.0; N];
+        if all_free {
+            // (every row read densely: with the width known, a dense read costs about what
+            // the non-zeros of a mirror coupling cost through their indices)
+            for a in 0..Q {
+                f.rows[a][..n].copy_from_slice(full_row(a));
+            }
+            let out = fixed_kernel(&f, &mut dp)?;
+            self.last_sparse_residual = out.residual;
+            // (the padding stays 0, or not finite with the rest)
+            all_finite(&dp)?;
+            d[..n].copy_from_slice(&dp[..n]);
+            return Ok(out);
+        }
+        // The free columns of every row, and the right-hand sides minus the fixed
+        // variables' share.
+        for a in 0..Q {
+            let src = full_row(a);
+            let mut r = f.rhs[a];
+            let mut t = 0;
+            for j in 0..n {
+                if free[j] {
+                    f.rows[a][t] = src[j];
+                    t += 1;
+                } else {
+                    r -= src[j] * d[j];
+                }
+            }
+            f.rhs[a] = r;
+        }
+        let out = fixed_kernel(&f, &mut dp)?;
+        let mut t = 0;
+        for j in 0..n {
+            if free[j] {
+                d[j] = dp[t];
+                t += 1;
+            }
+        }
+        all_finite(d)?;
+        Ok(out)
+    }
+
+    /// [`Kkt::small_fixed`] for longer rows, read in place.
+    fn small_slices<const Q: usize>(
+        &mut self,
+        sparse: SparseRows<'_>,
+        dense: DenseRows<'_>,
+        free: &[bool],
+        all_free: bool,
+        d: &mut [f64],
+    ) -> Result<FixedOut<Q>, KktFailure> {
+        let (n, p) = (self.n, self.p.min(Q));
+        let c = &self.c_dense[..p * n];
+        let full_row = |a: usize| {
+            if a < p {
+                &c[a * n..(a + 1) * n]
+            } else {
+                dense.rows.row(a - p)
+            }
+        };
+        let mut f = FixedRows::<Q, &[f64]> {
+            rows: [&[]; Q],
+            nz: [(&[], &[]); Q],
+            sparse_row: [false; Q],
+            rhs: [0.0; Q],
+            diag: [0.0; Q],
+            p,
+            hard_sparse: sparse.diag == 0.0,
+        };
+        f.load_rhs(sparse, dense);
+        let out = if all_free {
+            let ptr = &self.row_ptr[..=p];
+            let (col, val) = (&self.row_col[..], &self.row_val[..]);
+            for a in 0..Q {
+                f.rows[a] = full_row(a);
+                if a < p {
+                    let (s, e) = (ptr[a], ptr[a + 1]);
+                    f.nz[a] = (&col[s..e], &val[s..e]);
+                    // Read by its non-zeros when they are at most half of the row (a dense
+                    // read then costs less than the indirection).
+                    f.sparse_row[a] = 2 * (e - s) <= n;
+                }
+            }
+            let mut d = &mut *d;
+            let out = fixed_kernel(&f, &mut d)?;
+            self.last_sparse_residual = out.residual;
+            out
+        } else {
+            // The free columns of every row, and the right-hand sides minus the fixed
+            // variables' share.
+            let nf = free[..n].iter().filter(|f| **f).count();
+            let buf = &mut self.compact[..Q * nf];
+            for a in 0..Q {
+                let src = full_row(a);
+                let mut r = f.rhs[a];
+                let mut t = 0;
+                for j in 0..n {
+                    if free[j] {
+                        buf[a * nf + t] = src[j];
+                        t += 1;
+                    } else {
+                        r -= src[j] * d[j];
+                    }
+                }
+                f.rhs[a] = r;
+            }
+            let buf = &self.compact[..Q * nf];
+            for a in 0..Q {
+                f.rows[a] = &buf[a * nf..(a + 1) * nf];
+            }
+            let mut dc = &mut self.d_compact[..nf];
+            let out = fixed_kernel(&f, &mut dc)?;
+            let mut t = 0;
+            for j in 0..n {
+                if free[j] {
+                    d[j] = dc[t];
+                    t += 1;
+                }
+            }
+            out
+        };
+        all_finite(d)?;
+        Ok(out)
+    }
+
     /// The dense path ([`SMALL_ROWS`]): `R_F R_Fᵀ + D = L Lᵀ` over all rows at once (the
     /// same factor as the block one: the sparse rows first), the same dropping of
     /// dependent hard rows and the same projection back onto the hard couplings.
@@ -489,49 +774,16 @@ impl Kkt {
                 self.gram[a * q + b] = v;
             }
         }
-        // Cholesky with the drops of the block factorisation (a dependent hard row gives
-        // way; a soft task row that does is an error, as is a non-finite task pivot).
-        for k in 0..q {
-            let diag = if k < p {
-                sparse.diag
-            } else {
-                dense.diag[k - p]
-            };
-            let reference = self.gram[k * q + k].max(f64::MIN_POSITIVE) + diag;
-            let mut piv = self.gram[k * q + k] + diag;
-            for t in 0..k {
-                let v = self.gram[k * q + t];
-                piv -= v * v;
-            }
-            let drop = !piv.is_finite() || piv <= DROP * reference;
-            if drop && k >= p && (!piv.is_finite() || diag > 0.0) {
-                return Err(KktFailure::Singular);
-            }
-            self.g_dropped[k] = drop;
-            if drop {
-                self.dropped_rows += 1;
-                if k < p {
-                    self.sparse_dropped += 1;
-                }
-                for i in k + 1..q {
-                    self.gram[i * q + k] = 0.0;
-                }
-                for t in 0..k {
-                    self.gram[k * q + t] = 0.0;
-                }
-                self.gram[k * q + k] = 1.0;
-                continue;
-            }
-            let l = piv.sqrt();
-            self.gram[k * q + k] = l;
-            for i in k + 1..q {
-                let mut v = self.gram[i * q + k];
-                for t in 0..k {
-                    v -= self.gram[i * q + t] * self.gram[k * q + t];
-                }
-                self.gram[i * q + k] = v / l;
-            }
-        }
+        let (rows_dropped, sparse_dropped) = small_cholesky(
+            &mut self.gram[..q * q],
+            q,
+            p,
+            sparse.diag,
+            &dense.diag[..m],
+            &mut self.g_dropped[..q],
+        )?;
+        self.dropped_rows += rows_dropped;
+        self.sparse_dropped += sparse_dropped;
         self.rhs0[..q].copy_from_slice(&self.rhs[..q]);
         self.lam[..q].copy_from_slice(&self.rhs[..q]);
         dense_solve_strided(&self.gram, q, &self.g_dropped, &mut self.lam[..q], q);
@@ -898,6 +1150,324 @@ fn dense_solve_strided(l: &[f64], stride: usize, dropped: &[bool], b: &mut [f64]
     }
 }
 
+/// Cholesky factor of the dense path's `R Rᵀ + D` (`gram`, `q × q` row-major, lower
+/// triangle; the first `p` rows sparse with regularisation `sparse_diag`, then the dense
+/// rows with `dense_diag`) in place, with the drops of the block factorisation: a dependent
+/// hard row gives way (its row and column of the factor become those of the identity, and
+/// `dropped` marks it); a soft task row that does is an error, as is a non-finite task
+/// pivot. Returns (rows dropped, sparse rows dropped).
+fn small_cholesky(
+    gram: &mut [f64],
+    q: usize,
+    p: usize,
+    sparse_diag: f64,
+    dense_diag: &[f64],
+    dropped: &mut [bool],
+) -> Result<(usize, usize), KktFailure> {
+    let (mut rows_dropped, mut sparse_dropped) = (0, 0);
+    for k in 0..q {
+        let diag = if k < p {
+            sparse_diag
+        } else {
+            dense_diag[k - p]
+        };
+        let (_, tail) = gram.split_at_mut(k * q);
+        let (row_k, below) = tail.split_at_mut(q);
+        let gkk = row_k[k];
+        let reference = gkk.max(f64::MIN_POSITIVE) + diag;
+        let mut piv = gkk + diag;
+        for &v in &row_k[..k] {
+            piv -= v * v;
+        }
+        let drop = !piv.is_finite() || piv <= DROP * reference;
+        if drop && k >= p && (!piv.is_finite() || diag > 0.0) {
+            return Err(KktFailure::Singular);
+        }
+        dropped[k] = drop;
+        if drop {
+            rows_dropped += 1;
+            if k < p {
+                sparse_dropped += 1;
+            }
+            for row_i in below.chunks_exact_mut(q) {
+                row_i[k] = 0.0;
+            }
+            row_k[..k].fill(0.0);
+            row_k[k] = 1.0;
+            continue;
+        }
+        let l = piv.sqrt();
+        row_k[k] = l;
+        let lk = &row_k[..k];
+        for row_i in below.chunks_exact_mut(q) {
+            let mut v = row_i[k];
+            for (a, b) in row_i[..k].iter().zip(lk) {
+                v -= a * b;
+            }
+            row_i[k] = v / l;
+        }
+    }
+    Ok((rows_dropped, sparse_dropped))
+}
+
+/// The rows of one dense-path solve on fixed-size arrays ([`Kkt::small_fixed`]).
+struct FixedRows<'a, const Q: usize, R> {
+    /// Each row over the variables solved for (all of the same length): slices, or
+    /// arrays of a fixed width padded with zeros (then every loop over a row has a
+    /// length known when compiling).
+    rows: [R; Q],
+    /// A coupling row's non-zeros (columns into `rows`), read instead of the row where
+    /// `sparse_row`.
+    nz: [(&'a [usize], &'a [f64]); Q],
+    sparse_row: [bool; Q],
+    rhs: [f64; Q],
+    /// Regularisation of each row (0 = hard).
+    diag: [f64; Q],
+    /// The first `p` rows are the couplings ...
+    p: usize,
+    /// ... and hard.
+    hard_sparse: bool,
+}
+
+impl<const Q: usize, R> FixedRows<'_, Q, R> {
+    /// The right-hand sides and regularisations of the rows (couplings first).
+    fn load_rhs(&mut self, sparse: SparseRows<'_>, dense: DenseRows<'_>) {
+        let p = self.p;
+        for a in 0..Q {
+            (self.rhs[a], self.diag[a]) = if a < p {
+                (sparse.rhs[a], sparse.diag)
+            } else {
+                (dense.rhs[a - p], dense.diag[a - p])
+            };
+        }
+    }
+}
+
+/// What [`fixed_kernel`] found besides the step.
+struct FixedOut<const Q: usize> {
+    lam: [f64; Q],
+    dropped: [bool; Q],
+    rows_dropped: usize,
+    sparse_dropped: usize,
+    /// The hard couplings' residual of the step, when the projection measured it last.
+    residual: Option<f64>,
+}
+
+/// The dense path's solve ([`Kkt::solve_small`]'s arithmetic) on fixed-size arrays, into
+/// `d` (the length of the rows).
+fn fixed_kernel<const Q: usize, R: AsRef<[f64]>, D: AsMut<[f64]>>(
+    f: &FixedRows<'_, Q, R>,
+    d: &mut D,
+) -> Result<FixedOut<Q>, KktFailure> {
+    let d = d.as_mut();
+    let p = f.p.min(Q);
+    // `row · x` by the row's non-zeros or densely (the same sum up to the sign of a zero).
+    let row_dot = |k: usize, x: &[f64]| {
+        if f.sparse_row[k] {
+            sparse_dot(f.nz[k].0, f.nz[k].1, x)
+        } else {
+            dot(f.rows[k].as_ref(), x)
+        }
+    };
+    let mut g = [[0.0; Q]; Q];
+    for_each_row!(Q, a => {
+        for b in 0..=a {
+            g[a][b] = if f.sparse_row[b] {
+                row_dot(b, f.rows[a].as_ref())
+            } else {
+                row_dot(a, f.rows[b].as_ref())
+            };
+        }
+    });
+    let mut dropped = [false; Q];
+    let (rows_dropped, sparse_dropped) = fixed_cholesky(&mut g, p, &f.diag, &mut dropped)?;
+    let mut lam = f.rhs;
+    fixed_solve(&g, &dropped, &mut lam, Q);
+    // d = Rᵀ λ (row by row: the order of the general path).
+    let add_row = |d: &mut [f64], k: usize, s: f64| {
+        if f.sparse_row[k] {
+            for (&j, &v) in f.nz[k].0.iter().zip(f.nz[k].1) {
+                d[j] += v * s;
+            }
+        } else {
+            for (dj, &v) in d.iter_mut().zip(f.rows[k].as_ref()) {
+                *dj += v * s;
+            }
+        }
+    };
+    d.fill(0.0);
+    for (a, &la) in lam.iter().enumerate() {
+        if la != 0.0 {
+            add_row(d, a, la);
+        }
+    }
+    // Projection back onto the hard couplings (see `solve_loaded`).
+    let mut residual = None;
+    if p > 0 && f.hard_sparse {
+        let mut y = [0.0; Q];
+        for _ in 0..REFINE_STEPS {
+            let mut worst = 0.0_f64;
+            for k in 0..p {
+                let r = f.rhs[k] - row_dot(k, d);
+                worst = worst.max(r.abs() / (1.0 + f.rhs[k].abs()));
+                y[k] = r;
+            }
+            if worst <= REFINE {
+                residual = Some(worst);
+                break;
+            }
+            fixed_solve(&g, &dropped, &mut y, p);
+            for k in 0..p {
+                add_row(d, k, y[k]);
+            }
+        }
+    }
+    Ok(FixedOut {
+        lam,
+        dropped,
+        rows_dropped,
+        sparse_dropped,
+        residual,
+    })
+}
+
+/// [`small_cholesky`] on a fixed-size matrix (`diag`: each row's regularisation), the
+/// same operations in the same order, unrolled.
+fn fixed_cholesky<const Q: usize>(
+    g: &mut [[f64; Q]; Q],
+    p: usize,
+    diag: &[f64; Q],
+    dropped: &mut [bool; Q],
+) -> Result<(usize, usize), KktFailure> {
+    const _: () = assert!(SMALL_ROWS == 12);
+    let (mut rows_dropped, mut sparse_dropped) = (0, 0);
+    for_each_row!(Q, k => {
+        let drop = cholesky_row(g, k, p, diag)?;
+        dropped[k] = drop;
+        if drop {
+            rows_dropped += 1;
+            sparse_dropped += usize::from(k < p);
+        }
+    });
+    Ok((rows_dropped, sparse_dropped))
+}
+
+/// Row k of [`fixed_cholesky`]; true when it is dropped.
+#[inline(always)]
+fn cholesky_row<const Q: usize>(
+    g: &mut [[f64; Q]; Q],
+    k: usize,
+    p: usize,
+    diag: &[f64; Q],
+) -> Result<bool, KktFailure> {
+    let gkk = g[k][k];
+    let reference = gkk.max(f64::MIN_POSITIVE) + diag[k];
+    let mut piv = gkk + diag[k];
+    for t in 0..k {
+        piv -= g[k][t] * g[k][t];
+    }
+    let drop = !piv.is_finite() || piv <= DROP * reference;
+    if drop && k >= p && (!piv.is_finite() || diag[k] > 0.0) {
+        return Err(KktFailure::Singular);
+    }
+    if drop {
+        for i in k + 1..Q {
+            g[i][k] = 0.0;
+        }
+        for t in 0..k {
+            g[k][t] = 0.0;
+        }
+        g[k][k] = 1.0;
+        return Ok(true);
+    }
+    let l = piv.sqrt();
+    g[k][k] = l;
+    for i in k + 1..Q {
+        let mut v = g[i][k];
+        for t in 0..k {
+            v -= g[i][t] * g[k][t];
+        }
+        g[i][k] = v / l;
+    }
+    Ok(false)
+}
+
+/// [`dense_solve_strided`] on the leading `m × m` block of a fixed-size factor (unrolled
+/// for the whole factor, `m = Q`).
+fn fixed_solve<const Q: usize>(l: &[[f64; Q]; Q], dropped: &[bool; Q], b: &mut [f64; Q], m: usize) {
+    if m >= Q {
+        for_each_row!(Q, k => {
+            forward_row(l, dropped, b, k);
+        });
+        for_each_row!(rev Q, k => {
+            backward_row(l, dropped, b, k, Q);
+        });
+    } else {
+        for k in 0..m {
+            forward_row(l, dropped, b, k);
+        }
+        for k in (0..m).rev() {
+            backward_row(l, dropped, b, k, m);
+        }
+    }
+}
+
+/// Row k of the forward substitution of [`fixed_solve`].
+#[inline(always)]
+fn forward_row<const Q: usize>(l: &[[f64; Q]; Q], dropped: &[bool; Q], b: &mut [f64; Q], k: usize) {
+    if dropped[k] {
+        b[k] = 0.0;
+        return;
+    }
+    let mut v = b[k];
+    for t in 0..k {
+        v -= l[k][t] * b[t];
+    }
+    b[k] = v / l[k][k];
+}
+
+/// Row k of the back substitution of [`fixed_solve`] on the leading `m` rows.
+#[inline(always)]
+fn backward_row<const Q: usize>(
+    l: &[[f64; Q]; Q],
+    dropped: &[bool; Q],
+    b: &mut [f64; Q],
+    k: usize,
+    m: usize,
+) {
+    if dropped[k] {
+        b[k] = 0.0;
+        return;
+    }
+    let mut v = b[k];
+    for i in k + 1..m.min(Q) {
+        v -= l[i][k] * b[i];
+    }
+    b[k] = v / l[k][k];
+}
+
+/// [`KktFailure::Singular`] unless every entry of `d` is finite (`d · 0` is 0 exactly
+/// then; no branch per entry).
+#[inline]
+fn all_finite(d: &[f64]) -> Result<(), KktFailure> {
+    if d.iter().fold(0.0, |s, v| s + v * 0.0) == 0.0 {
+        Ok(())
+    } else {
+        Err(KktFailure::Singular)
+    }
+}
+
+/// `Σ_t vals[t] · x[cols[t]]` in the order of `cols` (a row's non-zeros, columns
+/// increasing: the order of [`dot`] on the dense row, without its zero terms).
+#[inline]
+fn sparse_dot(cols: &[usize], vals: &[f64], x: &[f64]) -> f64 {
+    let mut s = -0.0;
+    for (&j, &v) in cols.iter().zip(vals) {
+        s += v * x[j];
+    }
+    s
+}
+
 #[inline]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
@@ -1148,6 +1718,79 @@ mod tests {
                     "seed {seed}: want[{v}] {a} vs {b}"
                 );
             }
+        }
+    }
+
+    #[test]
+    fn the_fixed_size_dense_solve_is_the_general_one_to_the_bit() {
+        // Random problems on the dense path (hard and soft couplings, a repeated coupling
+        // row that is dropped, couplings with few non-zeros, some variables fixed): the
+        // fixed-size solve gives the general solve's step, drops and multipliers exactly,
+        // on rows padded to 8 or 16 entries and on longer rows read in place.
+        for (n, seed) in [5, 8, 12, 20]
+            .into_iter()
+            .flat_map(|n| (1..60u64).map(move |seed| (n, seed)))
+        {
+            let mut rng = Rng(seed);
+            let p = 1 + (seed % 3) as usize;
+            let m = (seed % 4) as usize + usize::from(seed % 7 == 0) * 5;
+            let mut c = vec![0.0; p * n];
+            for k in 0..p {
+                c[k * n + (2 * k + 1) % n] = 1.0;
+                c[k * n + (3 * k + 4) % n] = rng.next();
+                if seed % 2 == 0 {
+                    for j in 0..n {
+                        if rng.next() > 0.3 {
+                            c[k * n + j] = rng.next();
+                        }
+                    }
+                }
+            }
+            if seed % 5 == 0 && p > 1 {
+                let (first, rest) = c.split_at_mut(n);
+                rest[..n].copy_from_slice(first);
+            }
+            let c_rhs: Vec<f64> = (0..p).map(|_| 0.01 * rng.next()).collect();
+            let j: Vec<f64> = (0..m * n).map(|_| rng.next()).collect();
+            let j_rhs: Vec<f64> = (0..m).map(|_| 0.1 * rng.next()).collect();
+            let diag = vec![1e-4 * (1.0 + rng.next().abs()); m];
+            let sparse_diag = if seed % 3 == 0 { 1e-10 } else { 0.0 };
+            let free: Vec<bool> = (0..n)
+                .map(|v| seed % 4 == 1 || !(v + seed as usize).is_multiple_of(3))
+                .collect();
+            let mut out = Vec::new();
+            for general in [false, true] {
+                let mut kkt = Kkt::new(n, p, m);
+                assert!(kkt.small);
+                kkt.set_force_general(general);
+                let mut d = vec![0.5; n];
+                let dense = DenseRows {
+                    rows: Rows::new(&j, m, n).unwrap(),
+                    rhs: &j_rhs,
+                    diag: &diag,
+                };
+                kkt.solve(
+                    Rows::new(&c, p, n).unwrap(),
+                    SparseRows {
+                        rhs: &c_rhs,
+                        diag: sparse_diag,
+                    },
+                    dense,
+                    &free,
+                    &mut d,
+                )
+                .unwrap();
+                let want: Vec<f64> = (0..n).map(|v| kkt.desired(dense.rows, v)).collect();
+                let drops: Vec<bool> = (0..p).map(|k| kkt.is_dropped(k)).collect();
+                if !general && sparse_diag == 0.0 {
+                    let r = kkt.sparse_residual(&c_rhs, &d);
+                    if let Some(cached) = kkt.last_sparse_residual() {
+                        assert_eq!(cached, r, "seed {seed}");
+                    }
+                }
+                out.push((d, want, drops, kkt.dropped_rows()));
+            }
+            assert_eq!(out[0], out[1], "seed {seed}");
         }
     }
 

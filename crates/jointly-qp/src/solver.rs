@@ -197,8 +197,10 @@ impl std::fmt::Display for QpKind {
 /// overflow on a target 1e300 m away.
 const MAX_ERROR: f64 = 1e6;
 
+/// Largest |v_i| (NaN entries ignored, as `f64::max` would).
 fn inf_norm(v: &[f64]) -> f64 {
-    v.iter().fold(0.0_f64, |m, x| m.max(x.abs()))
+    v.iter()
+        .fold(0.0_f64, |m, x| if x.abs() > m { x.abs() } else { m })
 }
 
 /// The QP step rule of one [`QpKind`] (module docs).
@@ -433,7 +435,7 @@ impl QpRule {
 
     /// The task error, scaled down to [`MAX_ERROR`] when larger.
     fn scaled_error(&mut self, e: &[f64]) {
-        let big = e.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        let big = inf_norm(e);
         let s = if big > MAX_ERROR {
             MAX_ERROR / big
         } else {
@@ -502,28 +504,40 @@ impl QpRule {
         let mut relaxed = false;
         let mut above = 0; // padded rows of the levels above
         let mut level = 0;
-        while level < input.levels.len().min(self.level_caps.len()) {
+        let levels = input.levels.len().min(self.level_caps.len());
+        while level < levels {
             let cap = self.level_caps[level];
             let range = input.levels[level].clone();
-            // Rows of this level, padded to its capacity; right-hand side = its error.
-            for t in 0..cap {
-                let at = (above + t) * n;
-                let src = range.start + t;
-                if src < range.end {
-                    self.rows[at..at + n].copy_from_slice(input.rows.row(src));
-                    self.rhs[above + t] = self.error[src];
-                } else {
-                    self.rows[at..at + n].fill(0.0);
-                    self.rhs[above + t] = 0.0;
-                }
-            }
             let total = above + cap;
-            let Some(dense) = Rows::new(&self.rows, total, n) else {
-                return Err(QpError::Solver("internal buffer sizes".into()));
+            // A single level that fills its capacity is solved on the input's rows (no
+            // copy, and nothing achieved to record for a level below).
+            let direct = level + 1 == levels
+                && above == 0
+                && range.len() == cap
+                && range.end <= input.rows.rows().min(self.error.len());
+            let (dense, dense_rhs) = if direct {
+                (input.rows.range(range.clone()), &self.error[range.clone()])
+            } else {
+                // Rows of this level, padded to its capacity; right-hand side = its error.
+                for t in 0..cap {
+                    let at = (above + t) * n;
+                    let src = range.start + t;
+                    if src < range.end {
+                        self.rows[at..at + n].copy_from_slice(input.rows.row(src));
+                        self.rhs[above + t] = self.error[src];
+                    } else {
+                        self.rows[at..at + n].fill(0.0);
+                        self.rhs[above + t] = 0.0;
+                    }
+                }
+                let Some(dense) = Rows::new(&self.rows, total, n) else {
+                    return Err(QpError::Solver("internal buffer sizes".into()));
+                };
+                (dense, &self.rhs[..total])
             };
             let data = LiftedData {
                 dense,
-                dense_rhs: &self.rhs[..total],
+                dense_rhs,
                 dense_weight: &self.ones,
                 sparse: crows,
                 sparse_rhs: &self.achieved_c,
@@ -547,6 +561,9 @@ impl QpRule {
             }
             let d = self.engines[level].d();
             dtheta.copy_from_slice(d);
+            if direct {
+                break;
+            }
             // What this level achieved becomes an equality for the levels below.
             for t in 0..cap {
                 let at = (above + t) * n;
@@ -626,12 +643,18 @@ impl QpRule {
             return Ok(false);
         }
         // The box always leaves room to restore the couplings.
-        let c_max = input.residuals.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        let c_max = inf_norm(input.residuals);
         let r = self.lm.radius.max(10.0 * c_max);
-        for j in 0..self.n {
-            let (lo, hi) = (input.lower[j], input.upper[j]);
-            self.lo[j] = lo.max(-r).min(lo.max(0.0));
-            self.hi[j] = hi.min(r).max(hi.min(0.0));
+        // lo.max(−r).min(lo.max(0)) and hi.min(r).max(hi.min(0)) by comparisons (r is
+        // never NaN; a NaN bound gives what `f64::max` / `min` give).
+        let (max, min) = (
+            |a: f64, b: f64| if a > b { a } else { b },
+            |a: f64, b: f64| if a < b { a } else { b },
+        );
+        let boxes = self.lo.iter_mut().zip(self.hi.iter_mut());
+        for ((l, h), (&lo, &hi)) in boxes.zip(input.lower.iter().zip(input.upper)) {
+            *l = min(max(lo, -r), max(lo, 0.0));
+            *h = max(min(hi, r), min(hi, 0.0));
         }
         let soft = (self.kind == QpKind::QpSoft).then_some(self.settings.coupling_weight);
         if self.lm.newton
