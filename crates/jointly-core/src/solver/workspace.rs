@@ -294,13 +294,29 @@ impl Workspace {
                         }
                     }
                     let active = active_rows(kind, goal);
-                    let first = row;
-                    for (k, _) in active.iter().enumerate().filter(|(_, a)| **a) {
-                        self.error[row] = w * err[k];
-                        row += 1;
-                    }
-                    if jacobians {
-                        copy_rows(&self.jac, &active, w, &mut self.rows, first);
+                    if jacobians && active == [true; 6] {
+                        // a pose task: its six rows in one pass over the columns
+                        for (o, e) in self.error[row..row + 6].iter_mut().zip(err) {
+                            *o = w * e;
+                        }
+                        copy_pose_rows(&self.jac, w, &mut self.rows, row);
+                        row += 6;
+                    } else {
+                        for (k, active) in active.into_iter().enumerate() {
+                            if !active {
+                                continue;
+                            }
+                            self.error[row] = w * err[k];
+                            if jacobians {
+                                // column-major 6 × n: entry (k, j) at 6j + k
+                                let out = self.rows.row_mut(row);
+                                let jac = self.jac.as_slice();
+                                for (o, col) in out.iter_mut().zip(jac.chunks_exact(6)) {
+                                    *o = w * col[k];
+                                }
+                            }
+                            row += 1;
+                        }
                     }
                 }
                 TaskKind::Posture => {
@@ -461,38 +477,27 @@ fn active_rows(kind: TaskKind, goal: &Goal) -> [bool; 6] {
     a
 }
 
-/// Writes the active rows of the column-major 6 × n Jacobian `jac`, times
-/// `w`, into rows `first..` of `rows`. All six rows (a pose task): one pass
-/// over the columns, each column's six entries going to the six rows.
-fn copy_rows(jac: &Matrix6xX<f64>, active: &[bool; 6], w: f64, rows: &mut RowMatrix, first: usize) {
+/// Writes the six rows of the column-major 6 × n Jacobian `jac`, times
+/// `w`, into rows `first..first + 6` of `rows`: one pass over the columns,
+/// each column's six entries going to the six rows (a row at a time would
+/// read every column six times).
+fn copy_pose_rows(jac: &Matrix6xX<f64>, w: f64, rows: &mut RowMatrix, first: usize) {
     let n = rows.cols();
-    let jac = jac.as_slice();
-    if active.iter().all(|a| *a) {
-        let Some(block) = rows.data_mut().get_mut(first * n..(first + 6) * n) else {
-            return;
-        };
-        let (r0, rest) = block.split_at_mut(n);
-        let (r1, rest) = rest.split_at_mut(n);
-        let (r2, rest) = rest.split_at_mut(n);
-        let (r3, rest) = rest.split_at_mut(n);
-        let (r4, r5) = rest.split_at_mut(n);
-        for (j, col) in jac.chunks_exact(6).enumerate().take(n) {
-            r0[j] = w * col[0];
-            r1[j] = w * col[1];
-            r2[j] = w * col[2];
-            r3[j] = w * col[3];
-            r4[j] = w * col[4];
-            r5[j] = w * col[5];
-        }
+    let Some(block) = rows.data_mut().get_mut(first * n..(first + 6) * n) else {
         return;
-    }
-    let active_k = active.iter().enumerate().filter(|(_, a)| **a);
-    for (row, (k, _)) in (first..).zip(active_k) {
-        // column-major 6 × n: entry (k, j) at 6j + k
-        let out = rows.row_mut(row);
-        for (o, col) in out.iter_mut().zip(jac.chunks_exact(6)) {
-            *o = w * col[k];
-        }
+    };
+    let (r0, rest) = block.split_at_mut(n);
+    let (r1, rest) = rest.split_at_mut(n);
+    let (r2, rest) = rest.split_at_mut(n);
+    let (r3, rest) = rest.split_at_mut(n);
+    let (r4, r5) = rest.split_at_mut(n);
+    for (j, col) in jac.as_slice().chunks_exact(6).enumerate().take(n) {
+        r0[j] = w * col[0];
+        r1[j] = w * col[1];
+        r2[j] = w * col[2];
+        r3[j] = w * col[3];
+        r4[j] = w * col[4];
+        r5[j] = w * col[5];
     }
 }
 
@@ -583,32 +588,21 @@ mod tests {
     }
 
     #[test]
-    fn copy_rows_writes_the_active_rows_of_the_jacobian_times_the_weight() {
+    fn copy_pose_rows_writes_the_six_rows_of_the_jacobian_times_the_weight() {
         let n = 7;
         let jac = Matrix6xX::from_fn(n, |k, j| (10 * k + j) as f64);
-        let masks = [
-            [true; 6],
-            [true, true, true, false, false, false],
-            [false, false, false, true, true, true],
-            [true, false, true, false, true, false],
-        ];
-        for active in masks {
-            let mut rows = RowMatrix::with_capacity(9, n);
-            let first = 2;
-            copy_rows(&jac, &active, 0.5, &mut rows, first);
-            let mut row = first;
-            for (k, _) in active.iter().enumerate().filter(|(_, a)| **a) {
-                let want: Vec<f64> = (0..n).map(|j| 0.5 * jac[(k, j)]).collect();
-                assert_eq!(rows.row_mut(row), &want[..], "{active:?}, row {k}");
-                row += 1;
-            }
-            // nothing written outside the task's rows
-            for r in (0..first).chain(row..9) {
-                assert!(
-                    rows.row_mut(r).iter().all(|v| *v == 0.0),
-                    "{active:?}, row {r}"
-                );
-            }
+        let mut rows = RowMatrix::with_capacity(9, n);
+        let first = 2;
+        copy_pose_rows(&jac, 0.5, &mut rows, first);
+        for k in 0..6 {
+            let want: Vec<f64> = (0..n).map(|j| 0.5 * jac[(k, j)]).collect();
+            assert_eq!(rows.row_mut(first + k), &want[..], "row {k}");
         }
+        // nothing written outside the task's rows
+        for r in (0..first).chain(first + 6..9) {
+            assert!(rows.row_mut(r).iter().all(|v| *v == 0.0), "row {r}");
+        }
+        // a block beyond the capacity is not written (and does not panic)
+        copy_pose_rows(&jac, 0.5, &mut rows, 4);
     }
 }
