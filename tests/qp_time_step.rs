@@ -120,3 +120,47 @@ fn without_a_time_step_no_velocity_bound_applies() {
         );
     }
 }
+
+/// The stall test weighed a coupling's residual by the method's tolerance (1e-10), so the
+/// second-order residual that every velocity-bounded step leaves on Harmony's nonlinear
+/// SHR coupling (~1e-5 rad at 2 rad/s × 10 ms) drowned the task's progress: a reachable
+/// target was called `unreachable` after the stall limit, the seed returned unmoved.
+/// Progress now weighs the residual by the holding band (≥ 1e-6): the same solve is
+/// `max_iterations` at the default 30 iterations (still progressing) and converges with
+/// more, for priority and every QP formulation.
+#[test]
+fn regression_a_velocity_bounded_solve_of_a_reachable_target_was_called_unreachable() {
+    let model = harmony();
+    let target = jointly::solver::Target::position([0.02, -0.2, 0.58]);
+    let mut kinds = vec![SolverKind::Priority];
+    kinds.extend(QpKind::ALL.into_iter().map(SolverKind::Qp));
+    for kind in kinds {
+        let build = |max_iterations: usize| {
+            let settings = Settings {
+                max_iterations,
+                ..Settings::default().with_dt(Some(0.01))
+            };
+            kind.build(Arc::clone(&model), settings).unwrap()
+        };
+        let mut q = model.home().to_vec();
+        let short = build(30).solve(&mut q, &target).unwrap();
+        assert_eq!(short.status.as_str(), "max_iterations", "{kind:?}");
+        let mut q = model.home().to_vec();
+        let long = build(300).solve(&mut q, &target).unwrap();
+        eprintln!(
+            "{kind:?}: converged in {} iterations with dt = 10 ms",
+            long.iterations
+        );
+        assert!(long.status.is_converged(), "{kind:?}: {}", long.status);
+        assert!(long.position_error < 1e-5);
+        // qp-soft lets the couplings give way (its weights), by ~1e-6 rad here
+        let held = if matches!(kind, SolverKind::Qp(QpKind::QpSoft)) {
+            1e-5
+        } else {
+            1e-8
+        };
+        for (name, c) in long.constraint_errors.iter() {
+            assert!(c.abs() < held, "{kind:?}: {name} {c}");
+        }
+    }
+}

@@ -15,9 +15,13 @@
 //! exactly.
 //!
 //! Progress (for the stall test) is measured separately, by the sum of the
-//! normalised task errors and the normalised residual: a method whose
-//! couplings converge slowly (CPG) progresses through iterates outside the
-//! band and is not mistaken for stalled.
+//! normalised task errors and the residual over the holding band: a method
+//! whose couplings converge slowly (CPG) progresses through iterates outside
+//! the band and is not mistaken for stalled, and the second-order residual a
+//! velocity-bounded step leaves on a nonlinear coupling (~1e-5 rad on
+//! Harmony at 10 ms) no longer drowns the task's progress (over the
+//! method's 1e-10 tolerance it did, and a reachable target was called
+//! unreachable).
 //!
 //! ## Globalisation
 //! A rule that asks for it ([`StepRule::globalised`]: priority) has its
@@ -273,7 +277,7 @@ impl<R: StepRule> IkSolver<R> {
             let r = self.ws.max_residual();
             let band = (BAND * tol).max(BAND_FLOOR);
             self.merit[0] = if r <= band { 0.0 } else { r / tol };
-            self.progress += r / tol;
+            self.progress += r / band;
         }
         let links = self.model.link_task_indices();
         for (k, &ti) in links.iter().enumerate() {
