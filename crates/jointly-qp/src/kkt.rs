@@ -628,27 +628,10 @@ impl Kkt {
         // The free columns of every row, and the right-hand sides minus the fixed
         // variables' share.
         for a in 0..Q {
-            let src = full_row(a);
-            let mut r = f.rhs[a];
-            let mut t = 0;
-            for j in 0..n {
-                if free[j] {
-                    f.rows[a][t] = src[j];
-                    t += 1;
-                } else {
-                    r -= src[j] * d[j];
-                }
-            }
-            f.rhs[a] = r;
+            f.rhs[a] = gather_free(full_row(a), &free[..n], d, &mut f.rows[a], f.rhs[a]);
         }
         let out = fixed_kernel(&f, &mut dp)?;
-        let mut t = 0;
-        for j in 0..n {
-            if free[j] {
-                d[j] = dp[t];
-                t += 1;
-            }
-        }
+        scatter_free(&free[..n], &dp, d);
         all_finite(d)?;
         Ok(out)
     }
@@ -704,18 +687,8 @@ impl Kkt {
             let nf = free[..n].iter().filter(|f| **f).count();
             let buf = &mut self.compact[..Q * nf];
             for a in 0..Q {
-                let src = full_row(a);
-                let mut r = f.rhs[a];
-                let mut t = 0;
-                for j in 0..n {
-                    if free[j] {
-                        buf[a * nf + t] = src[j];
-                        t += 1;
-                    } else {
-                        r -= src[j] * d[j];
-                    }
-                }
-                f.rhs[a] = r;
+                let out = &mut buf[a * nf..(a + 1) * nf];
+                f.rhs[a] = gather_free(full_row(a), &free[..n], d, out, f.rhs[a]);
             }
             let buf = &self.compact[..Q * nf];
             for a in 0..Q {
@@ -723,13 +696,7 @@ impl Kkt {
             }
             let mut dc = &mut self.d_compact[..nf];
             let out = fixed_kernel(&f, &mut dc)?;
-            let mut t = 0;
-            for j in 0..n {
-                if free[j] {
-                    d[j] = dc[t];
-                    t += 1;
-                }
-            }
+            scatter_free(&free[..n], dc, d);
             out
         };
         all_finite(d)?;
@@ -1147,6 +1114,35 @@ fn dense_solve_strided(l: &[f64], stride: usize, dropped: &[bool], b: &mut [f64]
             v -= l[i * stride + k] * b[i];
         }
         b[k] = v / l[k * stride + k];
+    }
+}
+
+/// The free entries of `src` (where `free`), in order, into `out`; returns `rhs` minus
+/// the fixed entries' share `src_j · d_j` (subtracted in the order of j).
+#[inline]
+fn gather_free(src: &[f64], free: &[bool], d: &[f64], out: &mut [f64], rhs: f64) -> f64 {
+    let mut r = rhs;
+    let mut t = 0;
+    for ((&v, &f), &dj) in src.iter().zip(free).zip(d) {
+        if f {
+            out[t] = v;
+            t += 1;
+        } else {
+            r -= v * dj;
+        }
+    }
+    r
+}
+
+/// The inverse of [`gather_free`]'s packing: the free entries of `d` from `packed`.
+#[inline]
+fn scatter_free(free: &[bool], packed: &[f64], d: &mut [f64]) {
+    let mut t = 0;
+    for (dj, &f) in d.iter_mut().zip(free) {
+        if f {
+            *dj = packed[t];
+            t += 1;
+        }
     }
 }
 
