@@ -634,4 +634,7 @@ pub struct BenchArgs {
     /// into this directory.
     #[arg(long, value_name = "DIR", value_parser = parse_out)]
     pub out: Option<String>,
+    /// Exit 0 even when some targets are not solved (default: exit 3).
+    #[arg(long)]
+    pub allow_failures: bool,
 }

@@ -17,6 +17,8 @@
 //! seed (default: the middle of the joint ranges) with the RNG stream
 //! `stream_seed(rng_seed, i)`, exactly as `solve_batch` does, so the answers
 //! do not depend on `--threads`. `time_us` of a target is its own solve time.
+//! Targets not solved are listed (the first ten: goal, status, errors of the
+//! best answer) and the exit code is then 3 (0 with `--allow-failures`).
 
 use std::fmt::Write;
 use std::path::Path;
@@ -26,7 +28,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 use jointly::core::solver::{
-    Budget, GlobalReport, GlobalSettings, Seeds, Settings, SplitMix64, mid_range,
+    Budget, GlobalReport, GlobalSettings, Seeds, Settings, SplitMix64, Target, mid_range,
     random_reachable_targets, sample_within_limits, solve_batch_on_threads,
 };
 use jointly::core::{KinematicState, Model, TaskKind};
@@ -85,6 +87,15 @@ struct BudgetJson {
 struct SolutionJson<'a> {
     q: &'a [f64],
     success: bool,
+    /// `converged`, or why not (`unreachable` when the budget or the
+    /// restart cap ran out).
+    status: &'static str,
+    /// Largest position error over the link tasks at q (m).
+    position_error: f64,
+    /// Largest orientation error at q (rad).
+    orientation_error: f64,
+    /// Largest |constraint residual| at q.
+    constraint_error: f64,
     time_us: f64,
     iterations: usize,
     restarts: usize,
@@ -376,6 +387,10 @@ pub fn run(args: &BenchArgs) -> Result<Outcome, CliError> {
                 .map(|r| SolutionJson {
                     q: &r.q,
                     success: r.success,
+                    status: r.status.as_str(),
+                    position_error: r.position_error,
+                    orientation_error: r.orientation_error,
+                    constraint_error: r.constraint_error,
                     time_us: r.time.as_secs_f64() * 1e6,
                     iterations: r.iterations,
                     restarts: r.restarts,
@@ -384,7 +399,7 @@ pub fn run(args: &BenchArgs) -> Result<Outcome, CliError> {
         };
         let text = jointly::eval::output::to_json(&out, false)?;
         report::print(&format!("{text}\n"))?;
-        return Ok(Outcome::Done);
+        return Ok(Outcome::from_failures(n - ok));
     }
     let iters: Vec<usize> = results.iter().map(|r| r.iterations).collect();
     let restarts: Vec<usize> = results.iter().map(|r| r.restarts).collect();
@@ -408,6 +423,11 @@ pub fn run(args: &BenchArgs) -> Result<Outcome, CliError> {
         "targets: {n} ({source})  {budget_text}  threads: {threads}"
     );
     let _ = writeln!(s, "success: {:.2}% ({ok}/{n})", success_rate * 100.0);
+    s.push_str(&failures(
+        &targets,
+        &results,
+        !model.constraints().is_empty(),
+    ));
     let _ = writeln!(
         s,
         "t_FKJ (one FK + tip Jacobian, median of {fkj_rounds} rounds before, during and after the solves): {t_fkj_ns:.1} ns  (fastest round {t_fkj_fastest_ns:.1} ns)"
@@ -441,5 +461,66 @@ pub fn run(args: &BenchArgs) -> Result<Outcome, CliError> {
         n as f64 / wall.as_secs_f64().max(1e-12)
     );
     report::print(&s)?;
-    Ok(Outcome::Done)
+    Ok(Outcome::from_failures(n - ok))
+}
+
+/// Failed targets listed in the text output; the rest are counted.
+const FAILURES_LISTED: usize = 10;
+
+/// The targets that were not solved, one line each (the first
+/// [`FAILURES_LISTED`]): number (from 0, as in `--json` and `bench.csv`),
+/// the goal, the status, and the errors of the answer. Empty when every
+/// target was solved.
+fn failures(targets: &[Target], results: &[GlobalReport], coupled: bool) -> String {
+    let failed: Vec<usize> = (0..results.len()).filter(|&i| !results[i].success).collect();
+    if failed.is_empty() {
+        return String::new();
+    }
+    let mut s = format!(
+        "not solved: {} of {} targets (numbered from 0 as in --json and --out's bench.csv):\n",
+        failed.len(),
+        results.len()
+    );
+    for &i in failed.iter().take(FAILURES_LISTED) {
+        let r = &results[i];
+        let (mut goal, mut oriented) = (String::new(), false);
+        if let Some(t) = targets.get(i) {
+            let g = t.first();
+            let p = g.position;
+            if g.mask[..3].iter().any(|&m| m) {
+                let _ = write!(goal, " at ({:.4}, {:.4}, {:.4}) m", p.x, p.y, p.z);
+            }
+            oriented = g.orientation.is_some() && g.mask[3..].iter().any(|&m| m);
+            if oriented {
+                goal.push_str(if goal.is_empty() {
+                    " (an orientation)"
+                } else {
+                    " with an orientation"
+                });
+            }
+        }
+        let _ = write!(
+            s,
+            "  target {i}{goal}: {} after {} iterations and {} restarts; best answer: position error {:.3e} m",
+            r.status.as_str(),
+            r.iterations,
+            r.restarts,
+            r.position_error,
+        );
+        if oriented {
+            let _ = write!(s, ", orientation error {:.3e} rad", r.orientation_error);
+        }
+        if coupled {
+            let _ = write!(s, ", coupling residual {:.1e}", r.constraint_error);
+        }
+        s.push('\n');
+    }
+    if failed.len() > FAILURES_LISTED {
+        let _ = writeln!(
+            s,
+            "  … and {} more (every target: --json or --out DIR)",
+            failed.len() - FAILURES_LISTED
+        );
+    }
+    s
 }

@@ -4,7 +4,7 @@
 //! Exit codes: 0 done (every solve converged), 1 error (one line
 //! `jointly: <message>` on stderr naming the file, line or item), 2 usage
 //! error (a bad argument, in clap's style `error: …`), 3 some solve did not
-//! converge (`solve`, `track`, `compare`, `reproduce`; `--allow-failures`
+//! converge (`solve`, `track`, `compare`, `reproduce`, `bench`; `--allow-failures`
 //! gives 0). Never a panic, also when stdout or stderr cannot be written.
 //!
 //! One file per subcommand: `check.rs`, `fk.rs`, `solve.rs`, `track.rs`,
@@ -78,7 +78,8 @@ fn allow_failures(cli: &Cli) -> bool {
         Command::Track(a) => a.allow_failures,
         Command::Compare(a) => a.allow_failures,
         Command::Reproduce(a) => a.allow_failures,
-        Command::Check(_) | Command::Fk(_) | Command::Bench(_) | Command::View(_) => false,
+        Command::Bench(a) => a.allow_failures,
+        Command::Check(_) | Command::Fk(_) | Command::View(_) => false,
     }
 }
 

@@ -69,6 +69,7 @@ fn json_shape_of_random_targets() {
         "2",
         "--timeout-us",
         "10000000",
+        "--allow-failures",
     ]);
     let obj = v.as_object().unwrap();
     let mut keys: Vec<&str> = obj.keys().map(String::as_str).collect();
@@ -122,7 +123,21 @@ fn json_shape_of_random_targets() {
     for s in sols {
         let mut sk: Vec<&str> = s.as_object().unwrap().keys().map(String::as_str).collect();
         sk.sort_unstable();
-        assert_eq!(sk, ["iterations", "q", "restarts", "success", "time_us"]);
+        assert_eq!(
+            sk,
+            [
+                "constraint_error",
+                "iterations",
+                "orientation_error",
+                "position_error",
+                "q",
+                "restarts",
+                "status",
+                "success",
+                "time_us"
+            ]
+        );
+        assert_eq!(s["success"] == true, s["status"] == "converged", "{s}");
         assert_eq!(floats(&s["q"]).len(), 7);
         assert!(s["time_us"].as_f64().unwrap() > 0.0);
         assert!(s["iterations"].is_u64() && s["restarts"].is_u64());
@@ -138,6 +153,7 @@ fn json_shape_of_random_targets() {
         "1",
         "--timeout-us",
         "10000000",
+        "--allow-failures",
     ]);
     for (a, b) in sols.iter().zip(one["solutions"].as_array().unwrap()) {
         assert_eq!(floats(&a["q"]), floats(&b["q"]));

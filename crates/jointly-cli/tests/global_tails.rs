@@ -169,6 +169,7 @@ fn bench_and_check(
         "--threads",
         "2",
         "--json",
+        "--allow-failures",
     ]);
     let r = run(&args);
     assert_eq!(r.code, Some(0), "{label}: {}", r.stderr);
@@ -331,7 +332,7 @@ fn budget_iterations_caps_every_target_and_conflicts_with_timeout() {
         "300",
         "--json",
     ]);
-    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    assert_eq!(r.code, Some(3), "{}", r.stderr);
     let v = r.json();
     assert_eq!(v["failed"], 2);
     for s in v["solutions"].as_array().unwrap() {
@@ -349,4 +350,93 @@ fn budget_iterations_caps_every_target_and_conflicts_with_timeout() {
     assert_eq!(r.code, Some(2), "{}", r.stderr);
     let r = run(&["bench", "iiwa14", "--budget-iterations", "0"]);
     assert_eq!(r.code, Some(2), "{}", r.stderr);
+}
+
+/// `jointly bench` with targets it could not solve printed a success rate
+/// and exited 0; which targets failed was only in `--json` or `--out`. Now
+/// the text names each one (number, goal, status, errors of the best
+/// answer) and the exit is 3, 0 with `--allow-failures`.
+#[test]
+fn regression_bench_with_unsolved_targets_exited_0_without_naming_them() {
+    let dir = scratch("bench-unsolved");
+    let file = dir.join("mixed.csv");
+    // target 1 is 5 m away (out of reach), targets 0 and 2 are reachable
+    std::fs::write(&file, "x,y,z\n0.4,0.1,0.6\n5,0,0\n0.3,-0.2,0.5\n").unwrap();
+    let f = text(&file);
+    let base = [
+        "bench",
+        "iiwa14",
+        "--task",
+        "position",
+        "--targets",
+        &f,
+        "--budget-iterations",
+        "300",
+        "--threads",
+        "1",
+    ];
+    let r = run(&base);
+    assert_eq!(r.code, Some(3), "{}\n{}", r.stdout, r.stderr);
+    assert!(r.stdout.contains("success: 66.67% (2/3)"), "{}", r.stdout);
+    assert!(
+        r.stdout.contains("not solved: 1 of 3 targets"),
+        "{}",
+        r.stdout
+    );
+    let line = r
+        .stdout
+        .lines()
+        .find(|l| l.trim_start().starts_with("target "))
+        .unwrap_or_else(|| panic!("no target line in {}", r.stdout));
+    assert!(
+        line.contains("target 1 at (5.0000, 0.0000, 0.0000) m: unreachable after 300 iterations"),
+        "{line}"
+    );
+    // the best answer's error is reported: the iiwa14 reaches ~1.3 m
+    let err: f64 = line
+        .split("position error ")
+        .nth(1)
+        .and_then(|t| t.split(' ').next())
+        .and_then(|t| t.parse().ok())
+        .unwrap_or_else(|| panic!("no position error in {line}"));
+    assert!((3.0..5.0).contains(&err), "{line}");
+    assert_eq!(
+        r.stdout.lines().filter(|l| l.trim_start().starts_with("target ")).count(),
+        1,
+        "{}",
+        r.stdout
+    );
+    let mut allowed = base.to_vec();
+    allowed.push("--allow-failures");
+    let r = run(&allowed);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    assert!(r.stdout.contains("target 1 at"), "{}", r.stdout);
+    allowed.push("--json");
+    let r = run(&allowed);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let v = r.json();
+    let sols = v["solutions"].as_array().unwrap();
+    assert_eq!(sols[1]["status"], "unreachable");
+    assert!(sols[1]["position_error"].as_f64().unwrap() > 3.0);
+    assert_eq!(sols[0]["status"], "converged");
+    assert!(sols[0]["position_error"].as_f64().unwrap() <= 1e-5);
+    // more than ten: ten listed, the rest counted
+    let far: String = (0..12).map(|i| format!("{},0,3\n", 4 + i)).collect();
+    let file = dir.join("far.csv");
+    std::fs::write(&file, far).unwrap();
+    let f = text(&file);
+    let r = run(&[
+        "bench",
+        "iiwa14",
+        "--task",
+        "position",
+        "--targets",
+        &f,
+        "--budget-iterations",
+        "20",
+    ]);
+    assert_eq!(r.code, Some(3), "{}", r.stderr);
+    let listed = r.stdout.lines().filter(|l| l.trim_start().starts_with("target ")).count();
+    assert_eq!(listed, 10, "{}", r.stdout);
+    assert!(r.stdout.contains("… and 2 more"), "{}", r.stdout);
 }

@@ -155,7 +155,10 @@ fn huge_counts_are_usage_errors_not_panics() {
         assert!(!r.stderr.contains("panicked"), "{}", r.stderr);
     }
     // The bounds themselves are accepted.
-    expect(&["bench", "harmony", "--n", "1", "--json"], 0);
+    expect(
+        &["bench", "harmony", "--n", "1", "--json", "--allow-failures"],
+        0,
+    );
     std::fs::remove_dir_all(&out).ok();
 }
 
@@ -169,7 +172,16 @@ fn threads_above_the_maximum_are_a_usage_error() {
         r.stderr
     );
     let v = expect(
-        &["bench", "harmony", "--n", "3", "--threads", "256", "--json"],
+        &[
+            "bench",
+            "harmony",
+            "--n",
+            "3",
+            "--threads",
+            "256",
+            "--json",
+            "--allow-failures",
+        ],
         0,
     )
     .json();
