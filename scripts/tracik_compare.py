@@ -143,8 +143,9 @@ def compare(name, rel, tip, n, jointly, seed):
                 f.write(",".join(repr(float(v)) for v in [*p, w, x, y, z]) + "\n")
         run = subprocess.run(
             [jointly, "bench", path, "--tip", tip, "--task", "pose", "--targets", csv,
-             "--threads", "1", "--json"],
+             "--threads", "1", "--json", "--allow-failures"],
             capture_output=True, text=True, check=False)
+        # 3: some target not solved (counted below); anything else is an error
         if run.returncode != 0:
             sys.exit(f"{name}: jointly bench failed: {run.stderr}")
         v = json.loads(run.stdout)
