@@ -145,7 +145,7 @@ def compare(name, rel, tip, n, jointly, seed):
             [jointly, "bench", path, "--tip", tip, "--task", "pose", "--targets", csv,
              "--threads", "1", "--json", "--allow-failures"],
             capture_output=True, text=True, check=False)
-        # 3: some target not solved (counted below); anything else is an error
+        # unsolved targets are counted below (--allow-failures), not an exit 3
         if run.returncode != 0:
             sys.exit(f"{name}: jointly bench failed: {run.stderr}")
         v = json.loads(run.stdout)
