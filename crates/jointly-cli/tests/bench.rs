@@ -196,19 +196,33 @@ fn targets_file_with_3_and_7_columns() {
         p1.x, p1.y, p1.z, p2.x, p2.y, p2.z, quat[0], quat[1], quat[2], quat[3]
     );
     let mixed = tmp("targets.csv", &text);
+    // each task refuses the rows that do not fit it, naming file and line
     let o = jointly(&["bench", "panda", "--targets", &mixed]);
     assert_eq!(o.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("--task position"));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains(&format!("{mixed}:2: this row has no orientation")),
+        "{err}"
+    );
+    assert!(err.contains("--task position"), "{err}");
+    let o = jointly(&["bench", "panda", "--task", "position", "--targets", &mixed]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains(&format!("{mixed}:4: this row has an orientation")),
+        "{err}"
+    );
+    let position = tmp("position.csv", &format!("{},{},{}\n", p1.x, p1.y, p1.z));
     let v = ok_json(&[
         "bench",
         "panda",
         "--task",
         "position",
         "--targets",
-        &mixed,
+        &position,
         "--json",
     ]);
-    assert_eq!(v["n"], 2);
+    assert_eq!(v["n"], 1);
     let sols = v["solutions"].as_array().unwrap();
     assert_eq!(sols[0]["success"], true);
     let a = model.chain().fk(&floats(&sols[0]["q"])).unwrap();

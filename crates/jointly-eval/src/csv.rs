@@ -195,6 +195,17 @@ pub enum CsvError {
         /// The step.
         step: f64,
     },
+    /// A target row that does not fit the model's task: an orientation for
+    /// a position task, or none for a pose task.
+    #[error("{file}:{line}: {message}")]
+    Task {
+        /// File name.
+        file: String,
+        /// Line number.
+        line: usize,
+        /// What does not fit and what to do.
+        message: &'static str,
+    },
     /// A quaternion of zero norm.
     #[error("{file}:{line}: columns {first}-{last} (`qw,qx,qy,qz`): quaternion has zero norm")]
     ZeroQuaternion {
@@ -344,8 +355,10 @@ pub fn parse_trajectory(file: &str, text: &str) -> Result<Trajectory, CsvError> 
 }
 
 /// Reads a targets CSV file (see the [module docs](self)): one target per
-/// row, `x,y,z` or `x,y,z,qw,qx,qy,qz`. With `position_only` the
-/// orientation of pose rows is dropped.
+/// row, `x,y,z` or `x,y,z,qw,qx,qy,qz`. `position_only` says the model's
+/// task is a position task: every row must then be `x,y,z`; otherwise every
+/// row must have its orientation ([`CsvError::Task`] names the first row
+/// that does not; an orientation is never dropped silently).
 ///
 /// # Errors
 /// [`CsvError::Io`] or [`CsvError::TooLarge`] if the file cannot be read,
@@ -374,17 +387,32 @@ pub fn read_targets(path: &Path, position_only: bool) -> Result<Vec<Target>, Csv
 pub fn parse_targets(file: &str, text: &str, position_only: bool) -> Result<Vec<Target>, CsvError> {
     let table = Table::read(file, text, &[&TARGET_POSITION, &TARGET_POSE], true)?;
     let mut out = Vec::with_capacity(table.rows.len());
+    // Every number is checked first, then the rows' fit to the task.
+    let mut misfit = None;
     for row in &table.rows {
         let pose = row.values.len() == TARGET_POSE.len();
         let p = table.position(row, 0)?;
-        out.push(if pose && !position_only {
+        if pose == position_only && misfit.is_none() {
+            misfit = Some((row.line, pose));
+        }
+        out.push(if pose {
             // `Target::pose` normalises the same way (scaled first).
             Target::pose(p, table.quaternion(row, 3)?)
         } else {
-            if pose {
-                table.quaternion(row, 3)?;
-            }
             Target::position(p)
+        });
+    }
+    if let Some((line, pose)) = misfit {
+        return Err(CsvError::Task {
+            file: file.to_string(),
+            line,
+            message: if pose {
+                "this row has an orientation (qw,qx,qy,qz) but the model's task is a position \
+                 task: drop the quaternion, or make the task a pose task (`--task pose`)"
+            } else {
+                "this row has no orientation but the model's task is a pose task: add \
+                 qw,qx,qy,qz, or make the task a position task (`--task position`)"
+            },
         });
     }
     Ok(out)
@@ -838,7 +866,7 @@ mod tests {
     }
 
     fn targets_err(text: &str) -> String {
-        parse_targets("g.csv", text, false).unwrap_err().to_string()
+        parse_targets("g.csv", text, true).unwrap_err().to_string()
     }
 
     #[test]
@@ -941,15 +969,12 @@ mod tests {
             targets_err("0.3,0,0.5,0,0,0,0\n"),
             "g.csv:1: columns 4-7 (`qw,qx,qy,qz`): quaternion has zero norm"
         );
-        // Position-only keeps the position (and still checks the quaternion).
-        let p = parse_targets("g.csv", "0.3,0,0.5,1,0,0,0\n", true).unwrap();
-        assert_eq!(p[0], Target::position([0.3, 0.0, 0.5]));
         assert!(parse_targets("g.csv", "0.3,0,0.5,0,0,0,0\n", true).is_err());
     }
 
     #[test]
     fn the_dialect_header_optional_bom_comments_blank_lines_quotes() {
-        let plain = parse_targets("g.csv", "0.1,0.2,0.3\n0.4,0.5,0.6\n", false).unwrap();
+        let plain = parse_targets("g.csv", "0.1,0.2,0.3\n0.4,0.5,0.6\n", true).unwrap();
         for text in [
             "x,y,z\n0.1,0.2,0.3\n0.4,0.5,0.6\n",
             "\u{feff}X, Y, Z\r\n0.1, 0.2, 0.3\r\n0.4,0.5,0.6",
@@ -957,7 +982,7 @@ mod tests {
             "\"x\",\"y\",\"z\"\n\"0.1\",0.2,0.3\n0.4,0.5,\"0.6\"\n",
         ] {
             assert_eq!(
-                parse_targets("g.csv", text, false).unwrap(),
+                parse_targets("g.csv", text, true).unwrap(),
                 plain,
                 "{text:?}"
             );
@@ -988,9 +1013,9 @@ mod tests {
             targets_err(&long)
         );
         assert!(targets_err(&long).len() < 120, "{}", targets_err(&long));
-        // Without a header, position and pose rows mix; with one they do not.
-        let mixed = parse_targets("g.csv", "0.1,0.2,0.3\n0.1,0.2,0.3,1,0,0,0\n", false).unwrap();
-        assert!(mixed[0].first().orientation.is_none() && mixed[1].first().orientation.is_some());
+        // Without a header, position and pose rows parse, and then the task
+        // refuses the rows that do not fit it (regression test below); with
+        // a header they do not parse.
         assert_eq!(
             targets_err("x,y,z\n0.1,0.2,0.3\n0.1,0.2,0.3,1,0,0,0\n"),
             "g.csv:3: expected 3 fields, found 7"
@@ -999,6 +1024,33 @@ mod tests {
             targets_err("0.1,0.2,0.3\n0.1,0.2,0.3,1\n"),
             "g.csv:2: 4 fields, expected 3 (x,y,z) or 7 (x,y,z,qw,qx,qy,qz)"
         );
+    }
+
+    /// `jointly bench --targets` on a position task dropped the quaternion
+    /// of pose rows and reported success for answers 99.7° off the asked
+    /// orientation; on a pose task a position row failed later without
+    /// the file or the line. Each is now an error naming the row.
+    #[test]
+    fn regression_a_pose_row_for_a_position_task_lost_its_orientation_silently() {
+        let mixed = "0.1,0.2,0.3\n0.1,0.2,0.3,1,0,0,0\n";
+        let e = parse_targets("g.csv", mixed, true).unwrap_err().to_string();
+        assert!(
+            e.starts_with("g.csv:2: this row has an orientation (qw,qx,qy,qz) but the model's task is a position task"),
+            "{e}"
+        );
+        let e = parse_targets("g.csv", mixed, false)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with(
+                "g.csv:1: this row has no orientation but the model's task is a pose task"
+            ),
+            "{e}"
+        );
+        let pose = parse_targets("g.csv", "0.1,0.2,0.3,1,0,0,0\n", false).unwrap();
+        assert!(pose[0].first().orientation.is_some());
+        let p = parse_targets("g.csv", "# c\n0.1,0.2,0.3\n", true).unwrap();
+        assert_eq!(p[0], Target::position([0.1, 0.2, 0.3]));
     }
 
     #[test]
