@@ -1,7 +1,8 @@
 //! Global IK (`GlobalSolver`, `solve_batch`): every reported success is
 //! checked by FK against its target, limits hold, the constraints of the
 //! coupled models hold at the answer, batch equals sequential bit for bit,
-//! and unreachable targets end `Unreachable` within the time budget.
+//! and unreachable targets end `Deadline` within the time budget
+//! (`Unreachable` only on the restart cap).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::sync::Arc;

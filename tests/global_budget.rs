@@ -9,7 +9,7 @@ use jointly::solver::{GlobalSettings, GlobalSolver, Settings, Status, Target};
 use jointly::{LoadOptions, TaskKind};
 
 #[test]
-fn unreachable_ends_within_the_budget() {
+fn an_unreachable_target_ends_with_the_deadline_within_the_budget() {
     // iiwa14 for a position target and for a pose target (each target on the
     // model with its task kind)
     for (task, target) in [
@@ -41,7 +41,8 @@ fn unreachable_ends_within_the_budget() {
                 break;
             }
             let r = solver.solve(&seed, &target, k).unwrap();
-            assert_eq!(r.status, Status::Unreachable);
+            // the clock ended it: `Deadline` (a budget says nothing about reach)
+            assert_eq!(r.status, Status::Deadline);
             assert!(!r.success);
             assert!(r.restarts > 0);
             for (v, l) in r.q.iter().zip(model.chain().limits()) {

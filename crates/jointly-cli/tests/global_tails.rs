@@ -389,7 +389,9 @@ fn regression_bench_with_unsolved_targets_exited_0_without_naming_them() {
         .find(|l| l.trim_start().starts_with("target "))
         .unwrap_or_else(|| panic!("no target line in {}", r.stdout));
     assert!(
-        line.contains("target 1 at (5.0000, 0.0000, 0.0000) m: unreachable after 300 iterations"),
+        line.contains(
+            "target 1 at (5.0000, 0.0000, 0.0000) m: max_iterations after 300 iterations"
+        ),
         "{line}"
     );
     // the best answer's error is reported: the iiwa14 reaches ~1.3 m
@@ -401,7 +403,10 @@ fn regression_bench_with_unsolved_targets_exited_0_without_naming_them() {
         .unwrap_or_else(|| panic!("no position error in {line}"));
     assert!((3.0..5.0).contains(&err), "{line}");
     assert_eq!(
-        r.stdout.lines().filter(|l| l.trim_start().starts_with("target ")).count(),
+        r.stdout
+            .lines()
+            .filter(|l| l.trim_start().starts_with("target "))
+            .count(),
         1,
         "{}",
         r.stdout
@@ -416,7 +421,8 @@ fn regression_bench_with_unsolved_targets_exited_0_without_naming_them() {
     assert_eq!(r.code, Some(0), "{}", r.stderr);
     let v = r.json();
     let sols = v["solutions"].as_array().unwrap();
-    assert_eq!(sols[1]["status"], "unreachable");
+    // the iteration budget ended it: `max_iterations`, not `unreachable`
+    assert_eq!(sols[1]["status"], "max_iterations");
     assert!(sols[1]["position_error"].as_f64().unwrap() > 3.0);
     assert_eq!(sols[0]["status"], "converged");
     assert!(sols[0]["position_error"].as_f64().unwrap() <= 1e-5);
@@ -436,7 +442,11 @@ fn regression_bench_with_unsolved_targets_exited_0_without_naming_them() {
         "20",
     ]);
     assert_eq!(r.code, Some(3), "{}", r.stderr);
-    let listed = r.stdout.lines().filter(|l| l.trim_start().starts_with("target ")).count();
+    let listed = r
+        .stdout
+        .lines()
+        .filter(|l| l.trim_start().starts_with("target "))
+        .count();
     assert_eq!(listed, 10, "{}", r.stdout);
     assert!(r.stdout.contains("… and 2 more"), "{}", r.stdout);
 }

@@ -148,8 +148,10 @@ impl GlobalSettings {
 #[derive(Debug, Clone, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct GlobalReport {
-    /// `Converged`, or `Unreachable` when the budget or the restart cap ran
-    /// out (q is then the best iterate found).
+    /// `Converged`; otherwise `Deadline` (the time budget ran out),
+    /// `MaxIterations` (the iteration budget did) or `Unreachable` (the
+    /// restart cap did: every attempt failed). q is then the best iterate
+    /// found.
     pub status: Status,
     /// True when converged: every link task within tolerance, |c| below the
     /// tolerance, and q within the limits.
@@ -364,11 +366,15 @@ impl GlobalSolver {
                 }
             }
         }
+        let mut out_of_budget = false;
         let success = loop {
             let outcome = self.attempt(target, &mut clock, &mut iterations, &mut best)?;
             match outcome {
                 Outcome::Converged => break true,
-                Outcome::OutOfBudget => break false,
+                Outcome::OutOfBudget => {
+                    out_of_budget = true;
+                    break false;
+                }
                 Outcome::Restart if restarts >= self.global.max_restarts => break false,
                 Outcome::Restart => {}
             }
@@ -413,10 +419,13 @@ impl GlobalSolver {
             report.q = vec![0.0; n];
         }
         report.q.copy_from_slice(&self.q);
-        report.status = if success {
-            Status::Converged
-        } else {
-            Status::Unreachable
+        // A budget that ran out says nothing about reach: only the restart
+        // cap (every attempt failed) gives `Unreachable`.
+        report.status = match (success, out_of_budget, self.global.budget) {
+            (true, _, _) => Status::Converged,
+            (false, true, Budget::Time(_)) => Status::Deadline,
+            (false, true, Budget::Iterations(_)) => Status::MaxIterations,
+            (false, false, _) => Status::Unreachable,
         };
         report.success = success;
         report.iterations = iterations;
