@@ -1,8 +1,10 @@
 //! Velocity bounds only when there is time (issue #11, item 4), for every QP formulation:
 //! `track` (and so `compare` and `reproduce`, which run through `runner::track`) builds
 //! the solver with the trajectory's own time step, and the QP then keeps every joint
-//! within velocity × dt per iteration; without a time step (a one-shot `solve` without
-//! `--dt`) no velocity bound applies.
+//! within velocity × dt of the previous point over the whole solve of a point, however
+//! many iterations it takes (until 2026-12-16 the bound was per iteration, and a fast
+//! circle came back converged at several times the velocity limits); without a time step
+//! (a one-shot `solve` without `--dt`) no velocity bound applies.
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
 use std::sync::{Arc, Mutex};
@@ -38,14 +40,14 @@ fn fast_circle(model: &Model, speedup: f64) -> Trajectory {
 }
 
 /// The largest ratio, over points and variables, of a variable's move between two
-/// consecutive points to what its velocity limit allows in that point's iterations
-/// (`velocity × dt × iterations`): at most 1 when the bound holds.
-fn worst_speed_ratio(model: &Model, q: &[Vec<f64>], iterations: &[usize], dt: f64) -> f64 {
+/// consecutive points to what its velocity limit allows in one time step
+/// (`velocity × dt`): at most 1 when the bound holds.
+fn worst_speed_ratio(model: &Model, q: &[Vec<f64>], dt: f64) -> f64 {
     let limits = model.chain().limits();
     let mut worst: f64 = 0.0;
     for k in 1..q.len() {
         for (i, l) in limits.iter().enumerate() {
-            let allowed = l.velocity * dt * iterations[k] as f64;
+            let allowed = l.velocity * dt;
             worst = worst.max((q[k][i] - q[k - 1][i]).abs() / allowed);
         }
     }
@@ -69,7 +71,7 @@ fn track_builds_every_qp_formulation_with_the_trajectorys_time_step() {
         });
         let run = track(&model, &spec, Settings::default(), &traj, &mut || {}).unwrap();
         assert_eq!(*seen.lock().unwrap(), vec![Some(dt)], "{kind}");
-        let bounded = worst_speed_ratio(&model, &run.data.q, &run.data.iterations, dt);
+        let bounded = worst_speed_ratio(&model, &run.data.q, dt);
         assert!(
             bounded <= 1.0 + 1e-9,
             "{kind}: a joint moved {bounded}× its velocity bound"
@@ -81,10 +83,12 @@ fn track_builds_every_qp_formulation_with_the_trajectorys_time_step() {
             .unwrap();
         let name = SolverName::new(kind.as_str(), kind.label());
         let unbounded = track_with(&model, free.as_mut(), name, &traj, &mut || {}).unwrap();
-        let ratio = worst_speed_ratio(&model, &unbounded.data.q, &unbounded.data.iterations, dt);
+        let ratio = worst_speed_ratio(&model, &unbounded.data.q, dt);
         eprintln!(
-            "{kind}: worst move / (velocity × dt × iterations) {bounded:.3} with the trajectory's dt = {dt} s, {ratio:.3} without"
+            "{kind}: worst move / (velocity × dt) {bounded:.3} with the trajectory's dt = {dt} s, {ratio:.3} without"
         );
+        // the points the joints cannot reach in time are said not converged
+        assert!(run.failed_points() > 0, "{kind}");
         assert!(
             ratio > 1.0 + 1e-6,
             "{kind}: without dt the fastest move is only {ratio}× the bound"
@@ -95,7 +99,8 @@ fn track_builds_every_qp_formulation_with_the_trajectorys_time_step() {
 #[test]
 fn without_a_time_step_no_velocity_bound_applies() {
     let model = harmony();
-    // A far target: one iteration without dt moves several joints more than 2 rad/s × 1 ms.
+    // A far target: without dt it converges; with dt = 1 ms the solve is one time step,
+    // every joint within 2 rad/s × 1 ms of the seed, and the target is not reached.
     let target = jointly::solver::Target::position([0.35, -0.3, 1.0]);
     for kind in QpKind::ALL {
         let build = |dt: Option<f64>| {
@@ -112,54 +117,67 @@ fn without_a_time_step_no_velocity_bound_applies() {
             free.iterations, bounded.iterations, bounded.status
         );
         assert!(free.status.is_converged(), "{kind}: {}", free.status);
+        assert!(!bounded.status.is_converged(), "{kind}: {}", bounded.status);
+        let moved = |q: &[f64]| {
+            q.iter()
+                .zip(model.home())
+                .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()))
+        };
+        assert!(moved(&q_free) > 0.01, "{kind}");
         assert!(
-            bounded.iterations > free.iterations,
-            "{kind}: {} iterations with dt = 1 ms, {} without",
-            bounded.iterations,
-            free.iterations
+            moved(&q_bounded) <= 0.002 + 1e-12,
+            "{kind}: {}",
+            moved(&q_bounded)
         );
     }
 }
 
 /// The stall test weighed a coupling's residual by the method's tolerance (1e-10), so the
-/// second-order residual that every velocity-bounded step leaves on Harmony's nonlinear
-/// SHR coupling (~1e-5 rad at 2 rad/s × 10 ms) drowned the task's progress: a reachable
-/// target was called `unreachable` after the stall limit, the seed returned unmoved.
-/// Progress now weighs the residual by the holding band (≥ 1e-6): the same solve is
-/// `max_iterations` at the default 30 iterations (still progressing) and converges with
-/// more, for priority and every QP formulation.
+/// second-order residual that velocity-bounded steps leave on Harmony's nonlinear SHR
+/// coupling drowned the task's progress: the solve was called `unreachable` after the
+/// stall limit and the seed came back unmoved. Progress now weighs the residual by the
+/// holding band (≥ 1e-6). Since the velocity box is per solve (one time step of 10 ms),
+/// this far target is out of reach of one step: the answer must be the best posture
+/// within the box (moved, nearer the target, couplings held), not the seed. (A loop of
+/// 400 such one-step solves, the way a controller runs, stops 0.46-0.53 m short: the
+/// small-step path ends in a local optimum that the unbounded solve's long first steps
+/// jump past, converging in 8 iterations.)
 #[test]
-fn regression_a_velocity_bounded_solve_of_a_reachable_target_was_called_unreachable() {
+fn regression_a_velocity_bounded_solve_returned_the_seed_unmoved() {
     let model = harmony();
     let target = jointly::solver::Target::position([0.02, -0.2, 0.58]);
+    let home_error = {
+        let f = model.chain().fk(model.home()).unwrap();
+        (f.translation - nalgebra::Vector3::new(0.02, -0.2, 0.58)).norm()
+    };
     let mut kinds = vec![SolverKind::Priority];
     kinds.extend(QpKind::ALL.into_iter().map(SolverKind::Qp));
     for kind in kinds {
-        let build = |max_iterations: usize| {
-            let settings = Settings {
-                max_iterations,
-                ..Settings::default().with_dt(Some(0.01))
-            };
-            kind.build(Arc::clone(&model), settings).unwrap()
-        };
+        let mut solver = kind
+            .build(Arc::clone(&model), Settings::default().with_dt(Some(0.01)))
+            .unwrap();
         let mut q = model.home().to_vec();
-        let short = build(30).solve(&mut q, &target).unwrap();
-        assert_eq!(short.status.as_str(), "max_iterations", "{kind:?}");
-        let mut q = model.home().to_vec();
-        let long = build(300).solve(&mut q, &target).unwrap();
-        eprintln!(
-            "{kind:?}: converged in {} iterations with dt = 10 ms",
-            long.iterations
+        let one = solver.solve(&mut q, &target).unwrap();
+        assert!(!one.status.is_converged(), "{kind:?}");
+        assert!(
+            one.position_error < home_error - 1e-3,
+            "{kind:?}: {}",
+            one.position_error
         );
-        assert!(long.status.is_converged(), "{kind:?}: {}", long.status);
-        assert!(long.position_error < 1e-5);
-        // qp-soft lets the couplings give way (its weights), by ~1e-6 rad here
+        let moved = q
+            .iter()
+            .zip(model.home())
+            .zip(model.chain().limits())
+            .map(|((a, b), l)| (a - b).abs() / (l.velocity * 0.01))
+            .fold(0.0_f64, f64::max);
+        assert!(moved > 0.5 && moved <= 1.0 + 1e-9, "{kind:?}: {moved}");
+        // qp-soft lets the couplings give way (its weights)
         let held = if matches!(kind, SolverKind::Qp(QpKind::QpSoft)) {
-            1e-5
+            1e-3
         } else {
-            1e-8
+            1e-6
         };
-        for (name, c) in long.constraint_errors.iter() {
+        for (name, c) in one.constraint_errors.iter() {
             assert!(c.abs() < held, "{kind:?}: {name} {c}");
         }
     }

@@ -80,19 +80,24 @@ fn every_model_tracks_a_circle_with_its_constraints_held() {
             let spec = solver.spec(&SolverConfig::default());
             let run = track(&model, &spec, Settings::default(), &traj, &mut || {}).expect(name);
             let m = run.metrics();
+            // robotiq's inner-finger limits contradict its mimic multiplier
+            // (the flagged warning; its home is outside them): coupling and
+            // limits cannot both hold, so no point may say converged, and the
+            // limits hold (until 2026-12-16 the home came back unchanged,
+            // outside its limits, as converged)
+            if name == "robotiq-2f85" {
+                assert_eq!(run.failed_points(), traj.len(), "{name} {solver}");
+                for q in &run.data.q {
+                    for (v, l) in q.iter().zip(model.chain().limits()) {
+                        assert!(l.contains(*v), "{name} {solver}: {v} outside its limits");
+                    }
+                }
+                continue;
+            }
             for (c, v) in &m.constraint_errors_deg {
                 assert!(*v < 1e-6, "{name} {solver}: constraint {c} error {v}");
             }
-            // the gripper cannot follow a 3-D circle (1 DoF): only the
-            // couplings are required there
-            if name != "robotiq-2f85" {
-                assert!(m.e3d_mm < 0.02, "{name} {solver}: E3D {} mm", m.e3d_mm);
-            }
-            // robotiq's inner-finger limits contradict its mimic multiplier
-            // (the flagged warning): coupling and limits cannot both hold.
-            if name == "robotiq-2f85" {
-                continue;
-            }
+            assert!(m.e3d_mm < 0.02, "{name} {solver}: E3D {} mm", m.e3d_mm);
             for row in &run.data.q {
                 for (v, lim) in row.iter().zip(model.chain().limits()) {
                     assert!(

@@ -444,7 +444,8 @@ pub struct SolveArgs {
     /// home). Values outside the limits are clamped, with a warning.
     #[arg(long, value_name = "a,b,…", allow_hyphen_values = true, value_parser = parse_posture_list)]
     pub seed_q: Option<Values>,
-    /// Time step (s): bounds each joint's step by its velocity limit × dt.
+    /// Time step (s): the solve is one time step, each joint moves at most
+    /// its velocity limit × dt from the seed.
     /// Without it no velocity bound applies.
     #[arg(long, value_name = "S", value_parser = parse_dt)]
     pub dt: Option<f64>,

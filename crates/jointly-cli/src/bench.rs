@@ -11,7 +11,8 @@
 //! target) and `histogram.png`/`.svg` (time per target in t_FKJ, with the
 //! percentiles and the budget).
 //!
-//! Targets come from FILE (CSV rows `x,y,z,qw,qx,qy,qz` or `x,y,z`) or are N
+//! Targets come from FILE (CSV rows `x,y,z,qw,qx,qy,qz` for a pose task, `x,y,z`
+//! for a position task; a row that does not fit is an error naming it) or are N
 //! random reachable ones (q uniform within the limits, projected onto the
 //! constraints, FK). Every target is solved by `GlobalSolver` from the same
 //! seed (default: the middle of the joint ranges) with the RNG stream
@@ -472,7 +473,9 @@ const FAILURES_LISTED: usize = 10;
 /// the goal, the status, and the errors of the answer. Empty when every
 /// target was solved.
 fn failures(targets: &[Target], results: &[GlobalReport], coupled: bool) -> String {
-    let failed: Vec<usize> = (0..results.len()).filter(|&i| !results[i].success).collect();
+    let failed: Vec<usize> = (0..results.len())
+        .filter(|&i| !results[i].success)
+        .collect();
     if failed.is_empty() {
         return String::new();
     }

@@ -51,7 +51,7 @@ pub fn run(args: &CompareArgs) -> Result<Outcome, CliError> {
                     r.solver.label(),
                     r.experiment.as_str(),
                     plane.as_str(),
-                    summary::convergence(&run.data)
+                    summary::convergence(&model, &run.data)
                 ));
             }
         }

@@ -9,8 +9,10 @@ use jointly::core::{Model, TaskKind};
 use jointly::eval::metrics::RunData;
 
 /// `all M points converged` or `N of M points did not converge
-/// (status N, …), first at t = T s (point K, position error E mm)`.
-pub fn convergence(data: &RunData) -> String {
+/// (status N, …), first at t = T s (point K, position error E mm)`, and,
+/// when a joint used its whole velocity limit × the time step to reach that
+/// point, which one ([`velocity_bound`]).
+pub fn convergence(model: &Model, data: &RunData) -> String {
     let m = data.statuses.len();
     let failed = data.failed_points();
     if failed == 0 {
@@ -41,8 +43,53 @@ pub fn convergence(data: &RunData) -> String {
             }
         }
         s.push(')');
+        if let Some(v) = velocity_bound(model, data, k) {
+            s.push_str("; ");
+            s.push_str(&v);
+        }
     }
     s
+}
+
+/// Relative margin within which a joint's motion counts as its whole
+/// velocity limit × the time step.
+const AT_VELOCITY_LIMIT: f64 = 1e-6;
+
+/// The joint that moved its whole velocity limit × the trajectory's mean
+/// time step (the bound `track` and `compare` give the solvers) from point
+/// k − 1 to point k, named with the bound: the reason a point is missed
+/// when the trajectory is faster than the joints. `None` for k = 0 or when
+/// no joint is at its bound.
+pub fn velocity_bound(model: &Model, data: &RunData, k: usize) -> Option<String> {
+    let (first, last) = (data.t.first()?, data.t.last()?);
+    let dt = (last - first) / (data.t.len().checked_sub(1)? as f64);
+    let (before, at) = (data.q.get(k.checked_sub(1)?)?, data.q.get(k)?);
+    let chain = model.chain();
+    let names: Vec<&str> = chain.variable_names().collect();
+    let mut worst: Option<(usize, f64)> = None;
+    for (i, l) in chain.limits().iter().enumerate() {
+        let bound = l.velocity * dt;
+        let moved = (at.get(i)? - before.get(i)?).abs();
+        if bound.is_finite() && bound > 0.0 && moved >= bound * (1.0 - AT_VELOCITY_LIMIT) {
+            let ratio = moved / bound;
+            if worst.is_none_or(|(_, r)| ratio > r) {
+                worst = Some((i, ratio));
+            }
+        }
+    }
+    let (i, _) = worst?;
+    let unit = if chain.variable_joint(i).kind.is_angular() {
+        "rad/s"
+    } else {
+        "m/s"
+    };
+    Some(format!(
+        "joint '{}' moved its whole velocity limit × the time step to get there ({} {unit} × {} ms): \
+         the joints cannot follow this fast, try a longer --duration",
+        names.get(i).copied().unwrap_or("?"),
+        crate::report::num(chain.limits()[i].velocity),
+        crate::report::num(dt * 1e3)
+    ))
 }
 
 /// Independent joints a built-in shape needs: two to trace a planar curve
@@ -99,8 +146,9 @@ pub fn shape_note(model: &Model, shape: &str, size: f64, runs: &[(&str, usize)])
     Some(format!(
         "note: the {shape} of {size} m (one lap from the home tip position of {}) has points \
          that no solver brought to convergence: it probably leaves the workspace the robot \
-         reaches from home, or a joint limit stops it; try a smaller --size, or set \
-         `[experiment] size` in the model file",
+         reaches from home, or a joint limit stops it, or it is faster than the joints' \
+         velocity limits (said above when so); try a smaller --size or a longer --duration, \
+         or set `[experiment] size` in the model file",
         model.name()
     ))
 }
@@ -127,16 +175,55 @@ mod tests {
             ],
             ..Default::default()
         };
+        let model = jointly::load("panda", &jointly::LoadOptions::default())
+            .unwrap()
+            .model;
         assert_eq!(
-            convergence(&data),
+            convergence(&model, &data),
             "2 of 3 points did not converge (max_iterations 1, unreachable 1), first at t = 0.500 s (point 1, position error 2.000 mm)"
         );
         let ok = RunData {
             statuses: vec!["converged".into(); 4],
             ..Default::default()
         };
-        assert_eq!(convergence(&ok), "all 4 points converged");
+        assert_eq!(convergence(&model, &ok), "all 4 points converged");
         assert_eq!(joints_needed(TaskKind::Pose), 5);
         assert_eq!(joints_needed(TaskKind::Position), 2);
+    }
+
+    #[test]
+    fn names_the_joint_that_used_its_whole_velocity_limit() {
+        let model = jointly::load("panda", &jointly::LoadOptions::default())
+            .unwrap()
+            .model;
+        let n = model.dof();
+        let v: Vec<f64> = model.chain().limits().iter().map(|l| l.velocity).collect();
+        // 3 points over 1 s: dt = 0.5 s; joint 3 moves its v_max·dt into point 1
+        let mut q1 = vec![0.0; n];
+        q1[3] = v[3] * 0.5;
+        q1[0] = 0.5 * v[0] * 0.5;
+        let data = RunData {
+            t: vec![0.0, 0.5, 1.0],
+            q: vec![vec![0.0; n], q1.clone(), q1],
+            statuses: vec!["converged".into(), "unreachable".into(), "converged".into()],
+            ..Default::default()
+        };
+        let name = model.chain().variable_names().nth(3).unwrap().to_string();
+        let text = velocity_bound(&model, &data, 1).unwrap();
+        assert!(
+            text.starts_with(&format!("joint '{name}' moved its whole velocity limit")),
+            "{text}"
+        );
+        assert!(text.contains("× 500 ms"), "{text}");
+        assert!(
+            convergence(&model, &data).contains(&name),
+            "{}",
+            convergence(&model, &data)
+        );
+        // the joint at half its bound is not named; no point before point 0
+        let mut half = data.clone();
+        half.q[1][3] *= 0.5;
+        assert_eq!(velocity_bound(&model, &half, 1), None);
+        assert_eq!(velocity_bound(&model, &data, 0), None);
     }
 }

@@ -152,7 +152,7 @@ pub fn run(args: &TrackArgs) -> Result<Outcome, CliError> {
             }
             s.push('\n');
         }
-        let _ = writeln!(s, "          {}", summary::convergence(&run.data));
+        let _ = writeln!(s, "          {}", summary::convergence(&model, &run.data));
     }
     let per_run: Vec<(&str, usize)> = runs
         .iter()

@@ -574,22 +574,31 @@ fn one_dialect_and_one_default_solver() {
         std::fs::read_to_string(out.join(seed).join("target.csv")).unwrap()
     };
     assert_ne!(targets("1"), targets("2"));
-    // --dt: a far target in one solve needs many steps when each joint may
-    // move only v_max·dt = 2 rad/s · 1 ms per iteration.
+    // --dt: the solve is one time step, each joint moves at most
+    // v_max·dt = 2 rad/s · 1 ms from the seed: a far target is not reached
+    // (exit 3), and the answer is within that box.
     let free = expect(&["solve", "harmony", "--target=0.35,-0.3,1.0", "--json"], 0).json();
-    let bounded = run(&[
+    let r = run(&[
         "solve",
         "harmony",
         "--target=0.35,-0.3,1.0",
         "--dt",
         "0.001",
         "--json",
-    ])
-    .json();
-    assert!(
-        bounded["iterations"].as_u64() > free["iterations"].as_u64(),
+    ]);
+    assert_eq!(r.code, Some(3), "{}", r.stderr);
+    let bounded = r.json();
+    assert_ne!(
+        bounded["status"], "converged",
         "free {free} bounded {bounded}"
     );
+    let home = expect(&["check", "harmony", "--json"], 0).json();
+    let moved = floats(&bounded["q"])
+        .iter()
+        .zip(floats(&home["home"]))
+        .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+    assert!(moved <= 0.002 + 1e-12, "moved {moved} rad: {bounded}");
+    assert!(moved >= 0.002 * 0.99, "the box is used: {moved} rad");
     std::fs::remove_dir_all(&out).ok();
 }
 

@@ -192,16 +192,18 @@ fn panda_pose() {
     compare("panda pose", &model, 1.0, true);
 }
 
-/// With a time step both solvers plan within the same velocity box (UR5: 3.15 rad/s ×
-/// 10 ms per iteration), and the QP still takes at most priority's iterations + 2. Before
+/// With a time step both solvers plan within the same velocity box around the seed (UR5:
+/// 3.15 rad/s × 80 ms = 0.25 rad for the whole solve, against goals up to 0.3 rad per
+/// joint away: the box binds on the way), and the QP still takes at most priority's
+/// iterations + 2. (Until 2026-12-16 the box was per iteration, 10 ms, ±1 rad.) Before
 /// the NL2SOL switch asked Gauss-Newton to predict poorly first, the QP went second order
 /// on far reachable targets (both models near exact, a tiny difference) and its direction
 /// scaled into the box made a quarter of the progress: 100 iterations against 26.
 #[test]
 fn ur5_position_with_a_velocity_bound() {
     let model = ur5(TaskKind::Position, false);
-    let settings = Settings::default().with_dt(Some(0.01));
-    compare_with("ur5 position, dt 10 ms", &model, 1.0, true, settings);
+    let settings = Settings::default().with_dt(Some(0.08));
+    compare_with("ur5 position, dt 80 ms", &model, 0.3, true, settings);
 }
 
 /// The QP's Levenberg-Marquardt control judged its steps from the first, where the loop

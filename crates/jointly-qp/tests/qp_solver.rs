@@ -44,9 +44,10 @@ fn arm(coupled: bool, lock: Option<f64>) -> Arc<Model> {
     Arc::new(builder.build().expect("model"))
 }
 
-/// The QP solver with a time step of 0.05 s (velocity limits 2 rad/s × dt).
+/// The QP solver, one-shot (no time step: the velocity box of a time step
+/// is tested in `tests/qp_time_step.rs` of the workspace).
 fn qp(model: &Arc<Model>) -> QpIk {
-    let settings = Settings::default().with_dt(Some(0.05));
+    let settings = Settings::default();
     jointly_qp::qp_solver(Arc::clone(model), QpSettings::default(), settings).expect("solver")
 }
 

@@ -150,6 +150,10 @@ pub struct IkSolver<R> {
     /// and that iterate.
     anchor: Vec<f64>,
     anchor_q: Vec<f64>,
+    /// The posture the solve (or `step`) started from: with a time step the
+    /// velocity box is around it, so the answer moves each joint by at most
+    /// v_max·dt however many iterations it took.
+    origin: Vec<f64>,
     /// The lowest priority level that holds link tasks (0: none).
     lowest_task_level: usize,
 }
@@ -196,6 +200,7 @@ impl<R: StepRule> IkSolver<R> {
             v_max: limits.iter().map(|l| l.velocity).collect(),
             anchor: vec![f64::INFINITY; levels],
             anchor_q: vec![0.0; n],
+            origin: vec![0.0; n],
             lowest_task_level: model
                 .link_task_indices()
                 .iter()
@@ -328,8 +333,9 @@ impl<R: StepRule> IkSolver<R> {
     }
 
     /// The box of the next step: joint limits (when respected), velocity
-    /// limits × dt (when dt is given), and ±`max_step` for rules that plan
-    /// within the box. For the others the loop scales the whole step down
+    /// limits × dt around the posture the solve started from (when dt is
+    /// given: the whole solve is one time step), and ±`max_step` for rules
+    /// that plan within the box. For the others the loop scales the whole step down
     /// to `max_step`, which keeps a step that is within the box within it.
     fn set_bounds(&mut self, q: &[f64]) {
         let s = &self.settings;
@@ -341,15 +347,15 @@ impl<R: StepRule> IkSolver<R> {
         let rows = q
             .iter()
             .zip(self.q_min.iter().zip(&self.q_max))
-            .zip(self.v_max.iter())
+            .zip(self.v_max.iter().zip(&self.origin))
             .zip(self.ws.lower.iter_mut().zip(self.ws.upper.iter_mut()));
-        for (((qi, (q_min, q_max)), v_max), (lower, upper)) in rows {
+        for (((qi, (q_min, q_max)), (v_max, origin)), (lower, upper)) in rows {
             let mut lo = -cap;
             let mut hi = cap;
             if let Some(dt) = s.dt {
                 let v = v_max * dt;
-                lo = lo.max(-v);
-                hi = hi.min(v);
+                lo = lo.max(origin - v - qi);
+                hi = hi.min(origin + v - qi);
             }
             if s.respect_limits {
                 lo = lo.max(q_min - qi);
@@ -366,6 +372,18 @@ impl<R: StepRule> IkSolver<R> {
             }
             *lower = lo;
             *upper = hi;
+        }
+    }
+
+    /// With `respect_limits`, a seed outside the joint limits is clamped
+    /// into them before the first evaluation, so that no answer (not even
+    /// a seed that already meets the target) is outside them. Before, a
+    /// home outside its limits came back `Converged` unchanged.
+    fn clamp_seed(&self, q: &mut [f64]) {
+        if self.settings.respect_limits {
+            for ((qi, lo), hi) in q.iter_mut().zip(&self.q_min).zip(&self.q_max) {
+                *qi = qi.max(*lo).min(*hi);
+            }
         }
     }
 
@@ -455,10 +473,12 @@ impl<R: StepRule> Solver for IkSolver<R> {
 
     fn step(&mut self, q: &mut [f64], target: &Target) -> Result<StepInfo, SolveError> {
         self.ws.check(&self.model, q, target)?;
+        self.clamp_seed(q);
         let jacobian = self.rule.needs_constraint_jacobian();
         self.ws
             .evaluate_with(&self.model, q, target, true, jacobian)?;
         self.rule.reset();
+        self.origin.copy_from_slice(q);
         let step_norm = self.advance(q).unwrap_or(0.0);
         Ok(StepInfo {
             position_error: self.ws.position_error,
@@ -484,7 +504,9 @@ impl<R: StepRule> Solver for IkSolver<R> {
         let mut iterations = 0;
         self.best.fill(f64::INFINITY);
         self.best_progress = f64::INFINITY;
+        self.clamp_seed(q);
         self.best_q.copy_from_slice(q);
+        self.origin.copy_from_slice(q);
         self.rule.reset();
         let globalised = self.rule.globalised();
         let mut rejected = false;

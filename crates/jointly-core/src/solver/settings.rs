@@ -36,9 +36,11 @@ pub struct Settings {
     /// limits in the step (priority with saturation in the null space, the
     /// QPs) plan within them; the others are clamped after the step.
     pub respect_limits: bool,
-    /// Time step (s) of a trajectory. When given, each step also keeps
-    /// |dθ_i| ≤ v_max,i·dt (the joint velocity limits); `None` (default,
-    /// a one-shot solve) applies no velocity bound.
+    /// Time step (s) of a trajectory. When given, the solve is one time
+    /// step: its answer keeps |q_i − seed_i| ≤ v_max,i·dt (the joint
+    /// velocity limits) however many iterations it takes, and a target
+    /// the joints cannot reach in that time is not converged. `None`
+    /// (default, a one-shot solve) applies no velocity bound.
     pub dt: Option<f64>,
     /// Optional wall-clock budget for one `solve`, in microseconds.
     pub deadline_us: Option<u64>,
