@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::sync::Arc;
 
-use jointly::core::solver::{Goal, Target};
+use jointly::core::solver::{ConstraintErrors, Goal, Target};
 use jointly::core::task::TaskKind;
 use jointly::core::warning::{Range, Value};
 use jointly::core::{KinematicState, Model, Warning};
@@ -110,6 +110,30 @@ pub fn clamp_seed(model: &Model, q: &mut [f64]) -> Vec<Warning> {
     out
 }
 
+/// Residual above which a converged answer's couplings count as not held
+/// (the global solver's holding floor).
+const HELD: f64 = 1e-6;
+
+/// The warning for an answer converged on its task with a coupling not
+/// held (`jik`, `pg` do not enforce the couplings, `qp-soft` weighs them
+/// against the task): the largest residual and its constraint. `None` for
+/// `cpg`, whose convergence includes its own joint tolerance, and when
+/// every residual is within [`HELD`].
+fn couplings_not_held(solver: &str, residuals: &ConstraintErrors) -> Option<String> {
+    if solver == "cpg" {
+        return None;
+    }
+    let (name, v) = residuals
+        .iter()
+        .filter(|(_, v)| v.abs() > HELD)
+        .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))?;
+    Some(format!(
+        "warning: converged on the task, but the couplings are not held: residual {v:.3e} \
+         (rad, or m) on '{name}'; {solver} does not enforce them (priority, qp and hqp hold \
+         them to 1e-10, cpg to its joint tolerance)"
+    ))
+}
+
 /// Runs `jointly solve`.
 pub fn run(args: &SolveArgs) -> Result<Outcome, CliError> {
     let loaded = args.model.load()?;
@@ -135,6 +159,11 @@ pub fn run(args: &SolveArgs) -> Result<Outcome, CliError> {
     let values = state.joint_values();
     let tasks = task_errors(&model, &state, &target);
     let outcome = Outcome::from_failures(usize::from(!report.status.is_converged()));
+    if report.status.is_converged()
+        && let Some(w) = couplings_not_held(args.solver.as_str(), &report.constraint_errors)
+    {
+        report::eprint_line(&w);
+    }
     if args.json {
         let out = SolveJson {
             status: report.status.as_str(),

@@ -802,3 +802,33 @@ fn plots_show_every_solver_with_errors_on_log_scales() {
     );
     std::fs::remove_dir_all(&out).ok();
 }
+
+/// `solve --solver jik` (or `pg`) said `converged` with Harmony's mirror
+/// coupling broken by 3.6° and nothing else: the residual was in the list
+/// but the answer looked fine. A converged answer with a coupling not held
+/// (above 1e-6) now warns on stderr, naming the constraint and the solver;
+/// the solvers that hold the couplings do not warn.
+#[test]
+fn regression_a_converged_jik_answer_with_the_couplings_broken_said_nothing() {
+    let target = "--target=0.48,-0.25,1.05";
+    for solver in ["jik", "pg"] {
+        let r = expect(&["solve", "harmony", target, "--solver", solver], 0);
+        assert!(
+            r.stderr
+                .contains("warning: converged on the task, but the couplings are not held")
+                && r.stderr
+                    .contains(&format!("{solver} does not enforce them")),
+            "{solver}: {}",
+            r.stderr
+        );
+        assert!(r.stderr.contains("on 'right_scapular_"), "{}", r.stderr);
+    }
+    for solver in ["priority", "qp", "hqp", "cpg"] {
+        let r = expect(&["solve", "harmony", target, "--solver", solver], 0);
+        assert!(
+            !r.stderr.contains("couplings are not held"),
+            "{solver}: {}",
+            r.stderr
+        );
+    }
+}
