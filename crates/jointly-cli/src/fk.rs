@@ -41,6 +41,44 @@ struct LinkPose {
     quaternion: [f64; 4],
 }
 
+/// Residual above which `fk` says that q breaks a coupling.
+const BROKEN: f64 = 1e-6;
+
+/// What `fk` says on stderr about a q it computes as given: each value
+/// outside its joint's limits and each coupling q breaks (above
+/// [`BROKEN`]), named.
+fn posture_warnings(
+    model: &jointly::core::Model,
+    state: &jointly::core::KinematicState,
+    q: &[f64],
+) -> Vec<String> {
+    let chain = model.chain();
+    let mut out = Vec::new();
+    for (i, (v, l)) in q.iter().zip(chain.limits()).enumerate() {
+        if !l.contains(*v) {
+            let j = chain.variable_joint(i);
+            out.push(format!(
+                "warning: joint '{}' is at {}, outside its limits {} (forward kinematics computed as given)",
+                j.name,
+                report::value(&j.kind, *v),
+                report::limits(&j.kind, l)
+            ));
+        }
+    }
+    let mut residuals = vec![0.0; model.constraints().len()];
+    model
+        .constraints()
+        .residuals_into(chain, state, &mut residuals);
+    for (name, r) in model.constraints().names().iter().zip(&residuals) {
+        if r.abs() > BROKEN {
+            out.push(format!(
+                "warning: q breaks the coupling '{name}': residual {r:.3e} (rad, or m)"
+            ));
+        }
+    }
+    out
+}
+
 /// Runs `jointly fk`.
 pub fn run(args: &FkArgs) -> Result<Outcome, CliError> {
     let loaded = args.model.load()?;
@@ -81,6 +119,9 @@ pub fn run(args: &FkArgs) -> Result<Outcome, CliError> {
     let joints: Vec<&str> = chain.joints().iter().map(|j| j.name.as_str()).collect();
     let values = state.joint_values();
     report::warn_all(loaded.model.warnings());
+    for line in posture_warnings(&loaded.model, &state, &q) {
+        report::eprint_line(&line);
+    }
     if args.json {
         let v = FkJson {
             joints,

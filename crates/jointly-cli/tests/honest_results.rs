@@ -832,3 +832,39 @@ fn regression_a_converged_jik_answer_with_the_couplings_broken_said_nothing() {
         );
     }
 }
+
+/// `fk` at a q outside the joint limits, or one that breaks a coupling,
+/// said nothing (the FK itself was right). It now warns on stderr, naming
+/// each joint outside its limits and each coupling broken, and still
+/// computes the FK as given (exit 0); a q inside the limits on the
+/// couplings (the home) gives no warning.
+#[test]
+fn regression_fk_at_a_posture_outside_the_limits_said_nothing() {
+    let panda = support::repo_file("tests/data/panda.urdf");
+    let r = expect(
+        &["fk", &panda, "--tip", "panda_hand", "--q=5,0,0,0,0,0,0"],
+        0,
+    );
+    assert!(
+        r.stderr
+            .contains("warning: joint 'panda_joint1' is at 5 rad")
+            && r.stderr
+                .contains("warning: joint 'panda_joint4' is at 0 rad")
+            && r.stderr.contains("forward kinematics computed as given"),
+        "{}",
+        r.stderr
+    );
+    assert!(!r.stderr.contains("panda_joint2"), "{}", r.stderr);
+    let r = expect(&["fk", "harmony", "--q=0.1,0.1,0,0.3,0,0.5,-1.4,0"], 0);
+    assert!(
+        r.stderr.contains(
+            "warning: q breaks the coupling 'right_scapular_protraction_virtual': residual 1.000e-1"
+        ) && r
+            .stderr
+            .contains("q breaks the coupling 'right_scapular_elevation'"),
+        "{}",
+        r.stderr
+    );
+    let r = expect(&["fk", "harmony"], 0);
+    assert!(!r.stderr.contains("warning"), "{}", r.stderr);
+}
