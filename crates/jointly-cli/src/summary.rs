@@ -9,7 +9,8 @@ use jointly::core::{Model, TaskKind};
 use jointly::eval::metrics::RunData;
 
 /// `all M points converged` or `N of M points did not converge
-/// (status N, …), first at t = T s (point K, position error E mm)`, and,
+/// (status N, …), first at t = T s (sample K of M, position error E mm)`
+/// (K counted from 1: the K-th data row of a trajectory CSV), and,
 /// when a joint used its whole velocity limit × the time step to reach that
 /// point, which one ([`velocity_bound`]).
 pub fn convergence(model: &Model, data: &RunData) -> String {
@@ -30,7 +31,7 @@ pub fn convergence(model: &Model, data: &RunData) -> String {
     );
     if let Some(k) = data.first_failure() {
         let t = data.t.get(k).copied().unwrap_or(0.0);
-        let _ = write!(s, ", first at t = {t:.3} s (point {k}");
+        let _ = write!(s, ", first at t = {t:.3} s (sample {} of {m}", k + 1);
         let several = data.tasks.len() > 1;
         for task in &data.tasks {
             if let (Some(a), Some(b)) = (task.targets.get(k), task.reached.get(k)) {
@@ -153,6 +154,33 @@ pub fn shape_note(model: &Model, shape: &str, size: f64, runs: &[(&str, usize)])
     ))
 }
 
+/// [`shape_note`] for a built-in shape placed with `--center`: the shape
+/// is not at the home tip position, so the note says where it is and that
+/// it may lie outside the workspace, instead of suggesting a smaller size.
+pub fn centred_shape_note(
+    model: &Model,
+    shape: &str,
+    size: f64,
+    center: [f64; 3],
+    runs: &[(&str, usize)],
+) -> Option<String> {
+    let note = shape_note(model, shape, size, runs)?;
+    if !note.contains("one lap from the home tip position") {
+        return Some(note);
+    }
+    Some(format!(
+        "note: the {shape} of {size} m centred at --center={},{},{} has points that no solver \
+         brought to convergence: the centre or part of the {shape} is probably outside the \
+         workspace of {} (its home tip position is where the built-in shapes start without \
+         --center), or a joint limit stops it, or it is faster than the joints' velocity \
+         limits (said above when so)",
+        center[0],
+        center[1],
+        center[2],
+        model.name()
+    ))
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests {
@@ -180,7 +208,7 @@ mod tests {
             .model;
         assert_eq!(
             convergence(&model, &data),
-            "2 of 3 points did not converge (max_iterations 1, unreachable 1), first at t = 0.500 s (point 1, position error 2.000 mm)"
+            "2 of 3 points did not converge (max_iterations 1, unreachable 1), first at t = 0.500 s (sample 2 of 3, position error 2.000 mm)"
         );
         let ok = RunData {
             statuses: vec!["converged".into(); 4],
@@ -189,6 +217,31 @@ mod tests {
         assert_eq!(convergence(&model, &ok), "all 4 points converged");
         assert_eq!(joints_needed(TaskKind::Pose), 5);
         assert_eq!(joints_needed(TaskKind::Position), 2);
+    }
+
+    /// `track --center=3,0,0` blamed "one lap from the home tip position"
+    /// and suggested a smaller --size, neither of which applies.
+    #[test]
+    fn regression_the_note_of_a_centred_shape_blamed_the_home_tip_position() {
+        let model = jointly::load("panda", &jointly::LoadOptions::default())
+            .unwrap()
+            .model;
+        let runs = [("priority", 10)];
+        let plain = shape_note(&model, "circle", 0.15, &runs).unwrap();
+        assert!(
+            plain.contains("one lap from the home tip position"),
+            "{plain}"
+        );
+        let c = centred_shape_note(&model, "circle", 0.15, [3.0, 0.0, 0.0], &runs).unwrap();
+        assert!(c.contains("centred at --center=3,0,0"), "{c}");
+        assert!(
+            !c.contains("one lap from") && !c.contains("smaller --size"),
+            "{c}"
+        );
+        assert_eq!(
+            centred_shape_note(&model, "circle", 0.15, [3.0, 0.0, 0.0], &[("priority", 0)]),
+            None
+        );
     }
 
     #[test]
