@@ -437,7 +437,7 @@ pub struct SolveArgs {
     /// --target left_hand=…`).
     #[arg(long, value_name = "[link=]x,y,z[,qw,qx,qy,qz]", required = true, allow_hyphen_values = true, value_parser = parse_task_target)]
     pub target: Vec<ForTask<Target>>,
-    /// Solver: jik, pg, cpg, priority or qp.
+    /// Solver: jik, pg, cpg, priority, qp, qp-soft or hqp.
     #[arg(long, default_value = "priority", value_parser = parse_solver)]
     pub solver: SolverKind,
     /// Seed posture, one value per variable (rad or m; default: the model's

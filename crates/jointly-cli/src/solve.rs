@@ -191,13 +191,18 @@ pub fn run(args: &SolveArgs) -> Result<Outcome, CliError> {
         report.iterations,
         report.time.as_secs_f64() * 1e6
     );
-    let _ = writeln!(
-        s,
-        "position error: {:.3e} m  orientation error: {:.3e} rad ({:.3e}°)",
-        report.position_error,
-        report.orientation_error,
-        report.orientation_error.to_degrees()
-    );
+    // an orientation error only where a goal asks for an orientation
+    let oriented = tasks.iter().any(|t| t.orientation_error.is_some());
+    let _ = write!(s, "position error: {:.3e} m", report.position_error);
+    if oriented {
+        let _ = write!(
+            s,
+            "  orientation error: {:.3e} rad ({:.3e}°)",
+            report.orientation_error,
+            report.orientation_error.to_degrees()
+        );
+    }
+    s.push('\n');
     if tasks.len() > 1 {
         for t in &tasks {
             let _ = write!(s, "  task {} ({}):", t.task, t.link);
