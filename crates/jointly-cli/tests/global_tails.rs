@@ -314,14 +314,19 @@ fn bench_out_writes_the_csv_and_the_histogram() {
     assert!(dir.join("out/histogram.svg").exists());
 }
 
-#[test]
-fn budget_iterations_caps_every_target_and_conflicts_with_timeout() {
-    // a target out of reach: the budget is spent, never exceeded
-    let dir = scratch("bench-budget");
-    let file = dir.join("far.csv");
-    std::fs::write(&file, "5,0,0\n0,0,3\n").unwrap();
+/// `jointly bench iiwa14 --task position` on the targets `csv` (written to
+/// `dir/name`) with an iteration budget, and `extra` arguments.
+fn bench_position_targets(
+    dir: &Path,
+    name: &str,
+    csv: &str,
+    budget: &str,
+    extra: &[&str],
+) -> support::Run {
+    let file = dir.join(name);
+    std::fs::write(&file, csv).unwrap();
     let f = text(&file);
-    let r = run(&[
+    let mut args = vec![
         "bench",
         "iiwa14",
         "--task",
@@ -329,9 +334,17 @@ fn budget_iterations_caps_every_target_and_conflicts_with_timeout() {
         "--targets",
         &f,
         "--budget-iterations",
-        "300",
-        "--json",
-    ]);
+        budget,
+    ];
+    args.extend_from_slice(extra);
+    run(&args)
+}
+
+#[test]
+fn budget_iterations_caps_every_target_and_conflicts_with_timeout() {
+    // a target out of reach: the budget is spent, never exceeded
+    let dir = scratch("bench-budget");
+    let r = bench_position_targets(&dir, "far.csv", "5,0,0\n0,0,3\n", "300", &["--json"]);
     assert_eq!(r.code, Some(3), "{}", r.stderr);
     let v = r.json();
     assert_eq!(v["failed"], 2);
@@ -359,23 +372,10 @@ fn budget_iterations_caps_every_target_and_conflicts_with_timeout() {
 #[test]
 fn regression_bench_with_unsolved_targets_exited_0_without_naming_them() {
     let dir = scratch("bench-unsolved");
-    let file = dir.join("mixed.csv");
     // target 1 is 5 m away (out of reach), targets 0 and 2 are reachable
-    std::fs::write(&file, "x,y,z\n0.4,0.1,0.6\n5,0,0\n0.3,-0.2,0.5\n").unwrap();
-    let f = text(&file);
-    let base = [
-        "bench",
-        "iiwa14",
-        "--task",
-        "position",
-        "--targets",
-        &f,
-        "--budget-iterations",
-        "300",
-        "--threads",
-        "1",
-    ];
-    let r = run(&base);
+    let csv = "x,y,z\n0.4,0.1,0.6\n5,0,0\n0.3,-0.2,0.5\n";
+    let bench = |extra: &[&str]| bench_position_targets(&dir, "mixed.csv", csv, "300", extra);
+    let r = bench(&["--threads", "1"]);
     assert_eq!(r.code, Some(3), "{}\n{}", r.stdout, r.stderr);
     assert!(r.stdout.contains("success: 66.67% (2/3)"), "{}", r.stdout);
     assert!(
@@ -411,13 +411,10 @@ fn regression_bench_with_unsolved_targets_exited_0_without_naming_them() {
         "{}",
         r.stdout
     );
-    let mut allowed = base.to_vec();
-    allowed.push("--allow-failures");
-    let r = run(&allowed);
+    let r = bench(&["--threads", "1", "--allow-failures"]);
     assert_eq!(r.code, Some(0), "{}", r.stderr);
     assert!(r.stdout.contains("target 1 at"), "{}", r.stdout);
-    allowed.push("--json");
-    let r = run(&allowed);
+    let r = bench(&["--threads", "1", "--allow-failures", "--json"]);
     assert_eq!(r.code, Some(0), "{}", r.stderr);
     let v = r.json();
     let sols = v["solutions"].as_array().unwrap();
@@ -428,19 +425,7 @@ fn regression_bench_with_unsolved_targets_exited_0_without_naming_them() {
     assert!(sols[0]["position_error"].as_f64().unwrap() <= 1e-5);
     // more than ten: ten listed, the rest counted
     let far: String = (0..12).map(|i| format!("{},0,3\n", 4 + i)).collect();
-    let file = dir.join("far.csv");
-    std::fs::write(&file, far).unwrap();
-    let f = text(&file);
-    let r = run(&[
-        "bench",
-        "iiwa14",
-        "--task",
-        "position",
-        "--targets",
-        &f,
-        "--budget-iterations",
-        "20",
-    ]);
+    let r = bench_position_targets(&dir, "far.csv", &far, "20", &[]);
     assert_eq!(r.code, Some(3), "{}", r.stderr);
     let listed = r
         .stdout
