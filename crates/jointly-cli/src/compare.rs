@@ -79,8 +79,10 @@ pub fn run(args: &CompareArgs) -> Result<Outcome, CliError> {
             table.push_str(&format!("\n{note}\n"));
         }
     }
+    let written = report::before_writing(Path::new(&args.out));
     write_compare(Path::new(&args.out), &model, &results, &table)?;
     crate::view::write_viewers(&args.model, Path::new(&args.out))?;
+    report::warn_stale(Path::new(&args.out), written);
     report::print(&format!(
         "{table}\nresults, CSVs, plots and 3-D viewers (index.html) in {}\n",
         args.out

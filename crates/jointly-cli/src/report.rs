@@ -302,3 +302,38 @@ pub fn per_task<T: Clone>(
     }
     Ok(out.into_iter().flatten().collect())
 }
+
+/// Most stale files named in [`warn_stale`].
+const STALE_LISTED: usize = 8;
+
+/// The time to give [`warn_stale`]: `dir`'s file-system clock now
+/// (`None` when `dir` does not exist yet: nothing in it can be stale).
+pub fn before_writing(dir: &std::path::Path) -> Option<std::time::SystemTime> {
+    jointly::eval::files::file_clock(dir)
+}
+
+/// Warns (stderr) about the files directly in `dir` that this run did not
+/// write (modified before `since`, from [`before_writing`]): an earlier
+/// run's results, which no longer match this one's.
+pub fn warn_stale(dir: &std::path::Path, since: Option<std::time::SystemTime>) {
+    let Some(since) = since else {
+        return;
+    };
+    let old = jointly::eval::files::stale(dir, since);
+    if old.is_empty() {
+        return;
+    }
+    let mut names = old
+        .iter()
+        .take(STALE_LISTED)
+        .map(String::as_str)
+        .collect::<Vec<_>>()
+        .join(", ");
+    if old.len() > STALE_LISTED {
+        names.push_str(&format!(" and {} more", old.len() - STALE_LISTED));
+    }
+    eprint_line(&format!(
+        "warning: {} also has files this run did not write (from an earlier run, they do not match these results): {names}",
+        dir.display()
+    ));
+}

@@ -65,8 +65,10 @@ pub fn run(args: &ReproduceArgs) -> Result<Outcome, CliError> {
     }
     if let Some(out) = &args.out {
         let table = table_markdown(&rows);
+        let written = report::before_writing(Path::new(out));
         write_compare(Path::new(out), &model, &results, &table)?;
         crate::view::write_viewers(&crate::view::named("harmony"), Path::new(out))?;
+        report::warn_stale(Path::new(out), written);
         if !args.json {
             report::print(&format!(
                 "CSVs, plots (Fig. 4: constraint-<k>-<name>.svg/png) and 3-D viewers (index.html) in {out}\n"

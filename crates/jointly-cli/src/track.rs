@@ -102,7 +102,9 @@ pub fn run(args: &TrackArgs) -> Result<Outcome, CliError> {
         )?);
     }
     bar.finish();
+    let written = report::before_writing(Path::new(&args.out));
     write_tasks(Path::new(&args.out), &model, &trajectories, &runs)?;
+    report::warn_stale(Path::new(&args.out), written);
     let failed: usize = runs.iter().map(|r| r.failed_points()).sum();
     let outcome = Outcome::from_failures(failed);
     let rows: Vec<RunRow> = runs

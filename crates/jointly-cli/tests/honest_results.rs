@@ -868,3 +868,53 @@ fn regression_fk_at_a_posture_outside_the_limits_said_nothing() {
     let r = expect(&["fk", "harmony"], 0);
     assert!(!r.stderr.contains("warning"), "{}", r.stderr);
 }
+
+/// `track --solver qp,jik --out D` then `track --out D` (priority) left the
+/// first run's `qp.csv` and `jik.csv` beside the new results without a
+/// word. The files of the directory this run did not write are now named
+/// in a warning; a rerun that writes the same files warns of nothing.
+#[test]
+fn regression_stale_files_in_out_were_left_without_a_word() {
+    let dir = scratch("stale-out");
+    let out = text(&dir.join("out"));
+    let track = |solver: &str| {
+        expect(
+            &[
+                "track",
+                "panda",
+                "--trajectory",
+                "circle",
+                "--points",
+                "5",
+                "--solver",
+                solver,
+                "--out",
+                &out,
+            ],
+            0,
+        )
+    };
+    let first = track("qp,jik");
+    assert!(!first.stderr.contains("did not write"), "{}", first.stderr);
+    let second = track("priority");
+    assert!(
+        second
+            .stderr
+            .contains("also has files this run did not write")
+            && second.stderr.contains(": jik.csv, qp.csv"),
+        "{}",
+        second.stderr
+    );
+    let again = track("qp,jik");
+    assert!(
+        again.stderr.contains(": priority.csv") && !again.stderr.contains("jik.csv"),
+        "{}",
+        again.stderr
+    );
+    let names: Vec<String> = std::fs::read_dir(dir.join("out"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(names.iter().all(|n| !n.starts_with('.')), "{names:?}");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -39,6 +39,66 @@ fn err(path: &Path, message: impl std::fmt::Display) -> FileError {
     }
 }
 
+/// The time of `dir`'s file system now, as it stamps files (its clock
+/// ticks coarser than [`std::time::SystemTime::now`], so a file written
+/// right after `now()` can carry an earlier time): the modification time
+/// of a marker file created and removed in `dir`. `None` when `dir` cannot
+/// be written.
+pub fn file_clock(dir: &Path) -> Option<std::time::SystemTime> {
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let marker = dir.join(format!(
+        ".jointly-clock-{}-{}",
+        std::process::id(),
+        COUNTER.fetch_add(1, Ordering::Relaxed)
+    ));
+    let t = fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&marker)
+        .and_then(|f| f.metadata())
+        .and_then(|m| m.modified())
+        .ok();
+    let _ = fs::remove_file(&marker);
+    t
+}
+
+/// The regular files directly in `dir` last modified before `since`
+/// (sorted names): after a run that wrote its results into `dir` from
+/// `since` on (taken with [`file_clock`]), the files an earlier run left
+/// there (another solver's CSV, a plot of an earlier trajectory), which no
+/// longer match the results. Empty when `dir` cannot be read.
+///
+/// # Examples
+/// ```
+/// use jointly_eval::files::{OutDir, file_clock, stale};
+/// let dir = std::env::temp_dir().join(format!("jointly-stale-doc-{}", std::process::id()));
+/// let out = OutDir::create(&dir)?;
+/// out.write("old.csv", b"1")?;
+/// std::thread::sleep(std::time::Duration::from_millis(50));
+/// let since = file_clock(&dir).unwrap();
+/// out.write("new.csv", b"2")?;
+/// assert_eq!(stale(&dir, since), vec!["old.csv".to_string()]);
+/// # std::fs::remove_dir_all(&dir).ok();
+/// # Ok::<(), jointly_eval::files::FileError>(())
+/// ```
+pub fn stale(dir: &Path, since: std::time::SystemTime) -> Vec<String> {
+    let Ok(entries) = fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    let mut out: Vec<String> = entries
+        .filter_map(Result::ok)
+        .filter(|e| {
+            e.file_type().is_ok_and(|t| t.is_file())
+                && e.metadata()
+                    .and_then(|m| m.modified())
+                    .is_ok_and(|t| t < since)
+        })
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    out.sort();
+    out
+}
+
 /// A safe file-name component from any text: ASCII letters, digits, `-`,
 /// `_` and `.` are kept, every other run of characters becomes one `_`;
 /// leading dots and underscores are dropped (no hidden files, no `..`), the
