@@ -98,7 +98,10 @@ fn check_urdf_shows_mimic_and_warnings() {
     );
     let o = jointly(&["check", &fixture("kinds.urdf"), "--tip", "tip"]);
     let s = stdout(&o);
-    assert!(s.contains("warning: joint 'nolimit' has no <limit>"), "{s}");
+    assert!(
+        s.contains("warning: joint 'nolimit' has no position limits (no <limit>"),
+        "{s}"
+    );
     assert!(s.contains("continuous") && s.contains("unlimited"), "{s}");
 }
 

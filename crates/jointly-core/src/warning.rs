@@ -57,7 +57,9 @@ impl fmt::Display for Range {
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub enum Warning {
-    /// A revolute or prismatic joint with no `<limit>`: treated as unlimited.
+    /// A revolute or prismatic joint without position limits (no `<limit>`,
+    /// one without `lower` and `upper`, or lower = upper = 0): treated as
+    /// unlimited.
     NoLimits {
         /// The joint.
         joint: String,
@@ -160,7 +162,10 @@ impl fmt::Display for Warning {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Self::NoLimits { joint } => {
-                write!(f, "joint '{joint}' has no <limit>: treated as unlimited")
+                write!(
+                    f,
+                    "joint '{joint}' has no position limits (no <limit>, or one without lower and upper, or lower = upper = 0): treated as unlimited"
+                )
             }
             Self::MimicLimitsContradict {
                 joint,
