@@ -85,11 +85,15 @@ pub fn velocity_bound(model: &Model, data: &RunData, k: usize) -> Option<String>
         "m/s"
     };
     Some(format!(
-        "joint '{}' moved its whole velocity limit × the time step to get there ({} {unit} × {} ms): \
-         the joints cannot follow this fast, try a longer --duration",
+        "joint '{}' moved its whole velocity limit × the time step towards it ({} {unit} × {} ms): \
+         if the point is within reach, the trajectory is faster than the joints can follow (a \
+         longer --duration, or more time between a CSV's samples)",
         names.get(i).copied().unwrap_or("?"),
         crate::report::num(chain.limits()[i].velocity),
-        crate::report::num(dt * 1e3)
+        {
+            let ms = format!("{:.3}", dt * 1e3);
+            ms.trim_end_matches('0').trim_end_matches('.').to_string()
+        }
     ))
 }
 

@@ -162,7 +162,17 @@ fn json_shape_of_random_targets() {
 
 #[test]
 fn text_summary() {
-    let o = jointly(&["bench", "panda", "--n", "10", "--task", "position"]);
+    // an iteration budget: a loaded machine cannot cut a solve (exit 3)
+    let o = jointly(&[
+        "bench",
+        "panda",
+        "--n",
+        "10",
+        "--task",
+        "position",
+        "--budget-iterations",
+        "5000",
+    ]);
     assert_eq!(o.status.code(), Some(0));
     let s = String::from_utf8_lossy(&o.stdout);
     for needle in [
@@ -221,6 +231,8 @@ fn targets_file_with_3_and_7_columns() {
         "--targets",
         &position,
         "--json",
+        "--budget-iterations",
+        "5000",
     ]);
     assert_eq!(v["n"], 1);
     let sols = v["solutions"].as_array().unwrap();
@@ -234,7 +246,15 @@ fn targets_file_with_3_and_7_columns() {
             p2.x, p2.y, p2.z, quat[0], quat[1], quat[2], quat[3]
         ),
     );
-    let v = ok_json(&["bench", "panda", "--targets", &pose, "--json"]);
+    let v = ok_json(&[
+        "bench",
+        "panda",
+        "--targets",
+        &pose,
+        "--json",
+        "--budget-iterations",
+        "5000",
+    ]);
     let sols = v["solutions"].as_array().unwrap();
     assert_eq!(sols[0]["success"], true);
     let b = model.chain().fk(&floats(&sols[0]["q"])).unwrap();

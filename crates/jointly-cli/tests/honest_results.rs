@@ -114,7 +114,10 @@ fn home_outside_limits_is_named_by_check_and_repeated_by_every_solving_command()
         "{}",
         r.stdout
     );
-    let r = expect(&["bench", &toml, "--n", "2"], 0);
+    let r = expect(
+        &["bench", &toml, "--n", "2", "--budget-iterations", "5000"],
+        0,
+    );
     assert!(
         r.stderr.contains("warning: home of joint 'j2'"),
         "{}",
@@ -500,7 +503,16 @@ fn position_target_on_a_pose_model_names_both_ways_out() {
     for cmd in [
         vec!["check", "panda", "--task", "position"],
         vec!["fk", "panda", "--task", "pose"],
-        vec!["bench", "panda", "--task", "position", "--n", "2"],
+        vec![
+            "bench",
+            "panda",
+            "--task",
+            "position",
+            "--n",
+            "2",
+            "--budget-iterations",
+            "5000",
+        ],
     ] {
         expect(&cmd, 0);
     }
@@ -894,8 +906,12 @@ fn regression_stale_files_in_out_were_left_without_a_word() {
             0,
         )
     };
+    // the file system stamps files by a coarse clock (a tick of a few ms):
+    // runs within one tick cannot tell each other's files apart
+    let tick = || std::thread::sleep(std::time::Duration::from_millis(50));
     let first = track("qp,jik");
     assert!(!first.stderr.contains("did not write"), "{}", first.stderr);
+    tick();
     let second = track("priority");
     assert!(
         second
@@ -905,6 +921,7 @@ fn regression_stale_files_in_out_were_left_without_a_word() {
         "{}",
         second.stderr
     );
+    tick();
     let again = track("qp,jik");
     assert!(
         again.stderr.contains(": priority.csv") && !again.stderr.contains("jik.csv"),
@@ -916,5 +933,63 @@ fn regression_stale_files_in_out_were_left_without_a_word() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     assert!(names.iter().all(|n| !n.starts_with('.')), "{names:?}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// With velocity bounds per time step, a trajectory that does not start at
+/// the home tip failed its first points (`track panda --trajectory circle
+/// --center=0.45,0,0.5`: 3 points, E3D 108 mm, exit 3): the first sample
+/// was held to v_max·dt from home. The robot is taken to be at the first
+/// sample when the trajectory starts; only the steps between samples are
+/// bounded. A trajectory that is really too fast still fails, naming the
+/// joint at its velocity limit.
+#[test]
+fn regression_a_trajectory_starting_away_from_home_failed_its_first_points() {
+    let dir = scratch("start-away");
+    let out = text(&dir.join("away"));
+    let r = expect(
+        &[
+            "track",
+            "panda",
+            "--trajectory",
+            "circle",
+            "--center=0.45,0,0.5",
+            "--out",
+            &out,
+        ],
+        0,
+    );
+    assert!(
+        r.stdout.contains("all 201 points converged"),
+        "{}",
+        r.stdout
+    );
+    // 3 cm every 10 ms (3 m/s), away from home: the first sample is reached,
+    // the second is too fast
+    let csv = dir.join("fast.csv");
+    std::fs::write(
+        &csv,
+        "t,x,y,z\n0,0.4,0.1,0.5\n0.01,0.4,0.13,0.5\n0.02,0.4,0.16,0.5\n0.03,0.4,0.19,0.5\n",
+    )
+    .unwrap();
+    let out = text(&dir.join("fast"));
+    let r = run(&[
+        "track",
+        "panda",
+        "--task",
+        "position",
+        "--trajectory",
+        &text(&csv),
+        "--out",
+        &out,
+    ]);
+    assert_eq!(r.code, Some(3), "{}", r.stderr);
+    assert!(
+        r.stdout.contains("first at t = 0.010 s (sample 2 of 4")
+            && r.stdout
+                .contains("moved its whole velocity limit × the time step towards it"),
+        "{}",
+        r.stdout
+    );
     std::fs::remove_dir_all(&dir).ok();
 }

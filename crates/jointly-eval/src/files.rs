@@ -66,7 +66,9 @@ pub fn file_clock(dir: &Path) -> Option<std::time::SystemTime> {
 /// (sorted names): after a run that wrote its results into `dir` from
 /// `since` on (taken with [`file_clock`]), the files an earlier run left
 /// there (another solver's CSV, a plot of an earlier trajectory), which no
-/// longer match the results. Empty when `dir` cannot be read.
+/// longer match the results. Empty when `dir` cannot be read. Files
+/// written within the same tick of the file system's clock as `since` (a
+/// few ms) count as new.
 ///
 /// # Examples
 /// ```

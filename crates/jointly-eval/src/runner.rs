@@ -166,6 +166,12 @@ pub fn track(
 /// [`track`] with one trajectory per link task of the model, in the
 /// model's task order ([`Model::link_tasks`]), all on one time line.
 ///
+/// With the trajectory's time step every point after the first is one
+/// time step from the previous answer (each joint within v_max·dt of it);
+/// the robot is taken to be at the first sample when the trajectory
+/// starts, so a first point the bounded solve does not reach from home is
+/// solved again from home without the time step.
+///
 /// # Errors
 /// As [`track_tasks_with`], or a solver that cannot be built.
 pub fn track_tasks(
@@ -176,16 +182,26 @@ pub fn track_tasks(
     progress: &mut dyn FnMut(),
 ) -> Result<Run, ExperimentError> {
     check_trajectories(model, trajectories)?;
-    let settings = settings.with_dt(trajectories.first().and_then(time_step));
-    let mut solver = (spec.build)(Arc::clone(model), settings).map_err(Error::from)?;
-    track_tasks_with(
+    let dt = trajectories.first().and_then(time_step);
+    let mut solver = (spec.build)(Arc::clone(model), settings.with_dt(dt)).map_err(Error::from)?;
+    // The robot is taken to be at the trajectory's first sample when it
+    // starts: a first point the bounded solve does not reach from home is
+    // solved again without the time step (built only then).
+    let mut start = || (spec.build)(Arc::clone(model), settings.with_dt(None));
+    let start: Option<&mut StartSolver<'_>> = if dt.is_some() { Some(&mut start) } else { None };
+    track_from(
         model,
         solver.as_mut(),
+        start,
         spec.name.clone(),
         trajectories,
         progress,
     )
 }
+
+/// Builds the solver of a trajectory's first point when the bounded one
+/// does not reach it ([`track_tasks`]).
+type StartSolver<'a> = dyn FnMut() -> Result<Box<dyn Solver>, ModelError> + 'a;
 
 /// Checks that `trajectories` fit the model: one per link task, each valid,
 /// all with the time stamps of the first.
@@ -280,6 +296,19 @@ pub fn track_tasks_with(
     trajectories: &[Trajectory],
     progress: &mut dyn FnMut(),
 ) -> Result<Run, ExperimentError> {
+    track_from(model, solver, None, name, trajectories, progress)
+}
+
+/// [`track_tasks_with`], with the first point solved again by `start`'s
+/// solver (from home) when `solver` does not converge on it.
+fn track_from(
+    model: &Model,
+    solver: &mut dyn Solver,
+    mut start: Option<&mut StartSolver<'_>>,
+    name: SolverName,
+    trajectories: &[Trajectory],
+    progress: &mut dyn FnMut(),
+) -> Result<Run, ExperimentError> {
     check_trajectories(model, trajectories)?;
     let chain = model.chain();
     let tasks = model.link_tasks();
@@ -337,6 +366,16 @@ pub fn track_tasks_with(
         solver
             .solve_into(&mut q, &target, &mut report)
             .map_err(Error::from)?;
+        if k == 0
+            && !report.status.is_converged()
+            && let Some(build) = start.take()
+        {
+            q.copy_from_slice(model.home());
+            build()
+                .map_err(Error::from)?
+                .solve_into(&mut q, &target, &mut report)
+                .map_err(Error::from)?;
+        }
         chain.update(&mut state, &q).map_err(Error::from)?;
         data.iterations.push(report.iterations);
         for ((series, tr), &link) in data.tasks.iter_mut().zip(trajectories).zip(&links) {
