@@ -315,3 +315,49 @@ fn two_threads_do_not_share_a_written_cache_line() {
         "a solver cloned the model's Arc while solving"
     );
 }
+
+/// On a loaded machine a solve preempted for longer than its time budget
+/// before its first iteration ended `Deadline` after 0 iterations on easy
+/// targets (`jointly bench panda --n 200` exited 3 in 3 of 10 runs). The
+/// budget no longer cuts the first attempt (at most `attempt_iterations`
+/// iterations): with a budget of 1 µs, every target the first attempt from
+/// the table's nearest posture solves is solved, the same ones whatever the
+/// load, and the others end `Deadline` after that attempt.
+#[test]
+fn regression_a_preempted_solve_ended_deadline_after_0_iterations() {
+    let model = Arc::new(
+        jointly::load("panda", &LoadOptions::default())
+            .expect("shipped")
+            .model,
+    );
+    let targets = jointly::solver::random_reachable_targets(&model, 200, 3).unwrap();
+    let settings = GlobalSettings {
+        budget: jointly::solver::Budget::Time(1),
+        ..GlobalSettings::default()
+    };
+    let mut solver = GlobalSolver::new(Arc::clone(&model), settings, Settings::default()).unwrap();
+    let seed = jointly::solver::mid_range(&model);
+    let mut solved = Vec::new();
+    for (k, t) in targets.iter().enumerate() {
+        let r = solver.solve(&seed, t, k as u64).unwrap();
+        assert!(r.iterations > 0, "target {k}: no iteration");
+        if r.success {
+            solved.push(k);
+        } else {
+            assert_eq!(r.status, Status::Deadline, "target {k}");
+            assert_eq!(
+                r.restarts, 1,
+                "target {k}: the budget stops after the first attempt"
+            );
+        }
+    }
+    assert!(solved.len() >= 120, "{} of 200 solved", solved.len());
+    // the same targets again: the same ones solved (no clock in the first attempt)
+    let again: Vec<usize> = targets
+        .iter()
+        .enumerate()
+        .filter(|(k, t)| solver.solve(&seed, t, *k as u64).unwrap().success)
+        .map(|(k, _)| k)
+        .collect();
+    assert_eq!(again, solved);
+}

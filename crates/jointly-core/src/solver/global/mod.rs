@@ -368,7 +368,8 @@ impl GlobalSolver {
         }
         let mut out_of_budget = false;
         let success = loop {
-            let outcome = self.attempt(target, &mut clock, &mut iterations, &mut best)?;
+            let first = restarts == 0;
+            let outcome = self.attempt(target, &mut clock, first, &mut iterations, &mut best)?;
             match outcome {
                 Outcome::Converged => break true,
                 Outcome::OutOfBudget => {
@@ -440,10 +441,16 @@ impl GlobalSolver {
     /// One Levenberg-Marquardt attempt from `self.q`: evaluate, converged?,
     /// track the best iterate (lexicographic: couplings beyond their
     /// tolerance, then the tasks), stalled?, budget?, step, clamp.
+    ///
+    /// The time budget does not cut the `first` attempt (at most
+    /// `attempt_iterations` iterations, a few µs each): on a loaded machine
+    /// a solve preempted for longer than the budget before its first
+    /// iteration ended `deadline` after 0 iterations on easy targets.
     fn attempt(
         &mut self,
         target: &Target,
         clock: &mut Clock,
+        first: bool,
         iterations: &mut usize,
         best: &mut (f64, f64),
     ) -> Result<Outcome, SolveError> {
@@ -489,7 +496,7 @@ impl GlobalSolver {
                 Clock::Iterations(0) => return Ok(Outcome::OutOfBudget),
                 Clock::Iterations(left) => *left -= 1,
                 Clock::Time(deadline) => {
-                    if Instant::now() >= *deadline {
+                    if !first && Instant::now() >= *deadline {
                         return Ok(Outcome::OutOfBudget);
                     }
                 }
