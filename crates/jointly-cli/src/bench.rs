@@ -504,10 +504,12 @@ fn failures(targets: &[Target], results: &[GlobalReport], coupled: bool) -> Stri
         }
         let _ = write!(
             s,
-            "  target {i}{goal}: {} after {} iterations and {} restarts; best answer: position error {:.3e} m",
+            "  target {i}{goal}: {} after {} iteration{} and {} restart{}; best answer: position error {:.3e} m",
             r.status.as_str(),
             r.iterations,
+            if r.iterations == 1 { "" } else { "s" },
             r.restarts,
+            if r.restarts == 1 { "" } else { "s" },
             r.position_error,
         );
         if oriented {

@@ -206,7 +206,8 @@ impl fmt::Display for Warning {
                 limits,
             } => write!(
                 f,
-                "home of joint '{joint}' is {value}, outside its limits {limits}"
+                "home of joint '{joint}' is {value}, outside its limits {limits} (a solve \
+                 from the home starts from it clamped into them)"
             ),
             Self::ConstraintOutsideLimits {
                 constraint,
