@@ -151,6 +151,7 @@ pub fn run(args: &SolveArgs) -> Result<Outcome, CliError> {
     config.settings = config.settings.with_dt(args.dt);
     let target = target(&model, args)?;
     let mut solver = args.solver.build_with(Arc::clone(&model), &config)?;
+    let seed = q.clone();
     let report = solver.solve(&mut q, &target)?;
     let chain = model.chain();
     let mut state = chain.state();
@@ -236,6 +237,17 @@ pub fn run(args: &SolveArgs) -> Result<Outcome, CliError> {
             "did not converge ({}): q is the best iterate",
             report.status
         );
+        // with --dt the answer is one time step from the (clamped) seed
+        let mut start = seed;
+        let _ = clamp_seed(&model, &mut start); // already warned of, before the solve
+        if let Some(dt) = args.dt
+            && let Some((joint, bound)) = crate::summary::at_velocity_bound(&model, &start, &q, dt)
+        {
+            let _ = writeln!(
+                s,
+                "joint '{joint}' moved its whole velocity limit × --dt ({bound}): the target may be beyond one time step"
+            );
+        }
     }
     report::print(&s)?;
     Ok(outcome)

@@ -65,8 +65,24 @@ pub fn velocity_bound(model: &Model, data: &RunData, k: usize) -> Option<String>
     let (first, last) = (data.t.first()?, data.t.last()?);
     let dt = (last - first) / (data.t.len().checked_sub(1)? as f64);
     let (before, at) = (data.q.get(k.checked_sub(1)?)?, data.q.get(k)?);
+    let (joint, bound) = at_velocity_bound(model, before, at, dt)?;
+    Some(format!(
+        "joint '{joint}' moved its whole velocity limit × the time step towards it ({bound}): \
+         if the point is within reach, the trajectory is faster than the joints can follow (a \
+         longer --duration, or more time between a CSV's samples)"
+    ))
+}
+
+/// The joint that moved the most of its velocity limit × `dt` from `before`
+/// to `at`, when that is all of it: its name and the bound as text
+/// (`2.175 rad/s × 10 ms`). Shared by the tracking summary and `solve --dt`.
+pub fn at_velocity_bound(
+    model: &Model,
+    before: &[f64],
+    at: &[f64],
+    dt: f64,
+) -> Option<(String, String)> {
     let chain = model.chain();
-    let names: Vec<&str> = chain.variable_names().collect();
     let mut worst: Option<(usize, f64)> = None;
     for (i, l) in chain.limits().iter().enumerate() {
         let bound = l.velocity * dt;
@@ -84,16 +100,14 @@ pub fn velocity_bound(model: &Model, data: &RunData, k: usize) -> Option<String>
     } else {
         "m/s"
     };
-    Some(format!(
-        "joint '{}' moved its whole velocity limit × the time step towards it ({} {unit} × {} ms): \
-         if the point is within reach, the trajectory is faster than the joints can follow (a \
-         longer --duration, or more time between a CSV's samples)",
-        names.get(i).copied().unwrap_or("?"),
-        crate::report::num(chain.limits()[i].velocity),
-        {
-            let ms = format!("{:.3}", dt * 1e3);
-            ms.trim_end_matches('0').trim_end_matches('.').to_string()
-        }
+    let ms = format!("{:.3}", dt * 1e3);
+    Some((
+        chain.variable_names().nth(i)?.to_string(),
+        format!(
+            "{} {unit} × {} ms",
+            crate::report::num(chain.limits()[i].velocity),
+            ms.trim_end_matches('0').trim_end_matches('.')
+        ),
     ))
 }
 

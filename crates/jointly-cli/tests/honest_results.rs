@@ -611,6 +611,21 @@ fn one_dialect_and_one_default_solver() {
         .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
     assert!(moved <= 0.002 + 1e-12, "moved {moved} rad: {bounded}");
     assert!(moved >= 0.002 * 0.99, "the box is used: {moved} rad");
+    // the text names the joint at its bound
+    let r = run(&[
+        "solve",
+        "harmony",
+        "--target=0.35,-0.3,1.0",
+        "--dt",
+        "0.001",
+    ]);
+    assert_eq!(r.code, Some(3), "{}", r.stderr);
+    assert!(
+        r.stdout
+            .contains("moved its whole velocity limit × --dt (2 rad/s × 1 ms): the target may be beyond one time step"),
+        "{}",
+        r.stdout
+    );
     std::fs::remove_dir_all(&out).ok();
 }
 
