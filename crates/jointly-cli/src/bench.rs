@@ -88,8 +88,8 @@ struct BudgetJson {
 struct SolutionJson<'a> {
     q: &'a [f64],
     success: bool,
-    /// `converged`, or why not (`unreachable` when the budget or the
-    /// restart cap ran out).
+    /// `converged`, or why not: `deadline` or `max_iterations` (the time
+    /// or iteration budget ran out), `unreachable` (the restart cap did).
     status: &'static str,
     /// Largest position error over the link tasks at q (m).
     position_error: f64,

@@ -74,7 +74,8 @@ pub fn run(args: &CompareArgs) -> Result<Outcome, CliError> {
                 (k.label(), n)
             })
             .collect();
-        if let Some(note) = summary::shape_note(&model, "circle or square", spec.size, &per_solver)
+        if let Some(note) =
+            summary::shape_note(&model, "circle or square", spec.size, None, &per_solver)
         {
             table.push_str(&format!("\n{note}\n"));
         }

@@ -41,12 +41,9 @@ struct LinkPose {
     quaternion: [f64; 4],
 }
 
-/// Residual above which `fk` says that q breaks a coupling.
-const BROKEN: f64 = 1e-6;
-
 /// What `fk` says on stderr about a q it computes as given: each value
 /// outside its joint's limits and each coupling q breaks (above
-/// [`BROKEN`]), named.
+/// [`report::COUPLING_HELD`]), named.
 fn posture_warnings(
     model: &jointly::core::Model,
     state: &jointly::core::KinematicState,
@@ -70,7 +67,7 @@ fn posture_warnings(
         .constraints()
         .residuals_into(chain, state, &mut residuals);
     for (name, r) in model.constraints().names().iter().zip(&residuals) {
-        if r.abs() > BROKEN {
+        if r.abs() > report::COUPLING_HELD {
             out.push(format!(
                 "warning: q breaks the coupling '{name}': residual {r:.3e} (rad, or m)"
             ));

@@ -303,6 +303,10 @@ pub fn per_task<T: Clone>(
     Ok(out.into_iter().flatten().collect())
 }
 
+/// Residual (rad, or m) above which the CLI says a coupling is not held
+/// (`fk` at a given q, a converged `solve`): the solvers' holding band floor.
+pub const COUPLING_HELD: f64 = 1e-6;
+
 /// Most stale files named in [`warn_stale`].
 const STALE_LISTED: usize = 8;
 

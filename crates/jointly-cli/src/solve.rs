@@ -110,22 +110,18 @@ pub fn clamp_seed(model: &Model, q: &mut [f64]) -> Vec<Warning> {
     out
 }
 
-/// Residual above which a converged answer's couplings count as not held
-/// (the global solver's holding floor).
-const HELD: f64 = 1e-6;
-
 /// The warning for an answer converged on its task with a coupling not
 /// held (`jik`, `pg` do not enforce the couplings, `qp-soft` weighs them
 /// against the task): the largest residual and its constraint. `None` for
 /// `cpg`, whose convergence includes its own joint tolerance, and when
-/// every residual is within [`HELD`].
+/// every residual is within [`report::COUPLING_HELD`].
 fn couplings_not_held(solver: &str, residuals: &ConstraintErrors) -> Option<String> {
     if solver == "cpg" {
         return None;
     }
     let (name, v) = residuals
         .iter()
-        .filter(|(_, v)| v.abs() > HELD)
+        .filter(|(_, v)| v.abs() > report::COUPLING_HELD)
         .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))?;
     Some(format!(
         "warning: converged on the task, but the couplings are not held: residual {v:.3e} \

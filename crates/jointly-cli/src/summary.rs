@@ -126,8 +126,16 @@ pub fn joints_needed(task: TaskKind) -> usize {
 /// when some solver converged at every point, the shape fits and the
 /// failures are the other solvers'; otherwise the shape probably leaves the
 /// reachable workspace (or a joint limit stops the arm) and a smaller size
-/// may fit. `None` when every point of every run converged.
-pub fn shape_note(model: &Model, shape: &str, size: f64, runs: &[(&str, usize)]) -> Option<String> {
+/// may fit — or, for a shape placed at `center` (`--center`), its centre
+/// may lie outside the workspace. `None` when every point of every run
+/// converged.
+pub fn shape_note(
+    model: &Model,
+    shape: &str,
+    size: f64,
+    center: Option<[f64; 3]>,
+    runs: &[(&str, usize)],
+) -> Option<String> {
     if runs.iter().all(|(_, failed)| *failed == 0) {
         return None;
     }
@@ -162,41 +170,27 @@ pub fn shape_note(model: &Model, shape: &str, size: f64, runs: &[(&str, usize)])
             failing.join(", ")
         ));
     }
-    Some(format!(
-        "note: the {shape} of {size} m (one lap from the home tip position of {}) has points \
-         that no solver brought to convergence: it probably leaves the workspace the robot \
-         reaches from home, or a joint limit stops it, or it is faster than the joints' \
-         velocity limits (said above when so); try a smaller --size or a longer --duration, \
-         or set `[experiment] size` in the model file",
-        model.name()
-    ))
-}
-
-/// [`shape_note`] for a built-in shape placed with `--center`: the shape
-/// is not at the home tip position, so the note says where it is and that
-/// it may lie outside the workspace, instead of suggesting a smaller size.
-pub fn centred_shape_note(
-    model: &Model,
-    shape: &str,
-    size: f64,
-    center: [f64; 3],
-    runs: &[(&str, usize)],
-) -> Option<String> {
-    let note = shape_note(model, shape, size, runs)?;
-    if !note.contains("one lap from the home tip position") {
-        return Some(note);
-    }
-    Some(format!(
-        "note: the {shape} of {size} m centred at --center={},{},{} has points that no solver \
-         brought to convergence: the centre or part of the {shape} is probably outside the \
-         workspace of {} (its home tip position is where the built-in shapes start without \
-         --center), or a joint limit stops it, or it is faster than the joints' velocity \
-         limits (said above when so)",
-        center[0],
-        center[1],
-        center[2],
-        model.name()
-    ))
+    Some(match center {
+        None => format!(
+            "note: the {shape} of {size} m (one lap from the home tip position of {}) has \
+             points that no solver brought to convergence: it probably leaves the workspace \
+             the robot reaches from home, or a joint limit stops it, or it is faster than the \
+             joints' velocity limits (said above when so); try a smaller --size or a longer \
+             --duration, or set `[experiment] size` in the model file",
+            model.name()
+        ),
+        Some(c) => format!(
+            "note: the {shape} of {size} m centred at --center={},{},{} has points that no \
+             solver brought to convergence: the centre or part of the {shape} is probably \
+             outside the workspace of {} (its home tip position is where the built-in shapes \
+             start without --center), or a joint limit stops it, or it is faster than the \
+             joints' velocity limits (said above when so)",
+            c[0],
+            c[1],
+            c[2],
+            model.name()
+        ),
+    })
 }
 
 #[cfg(test)]
@@ -245,19 +239,25 @@ mod tests {
             .unwrap()
             .model;
         let runs = [("priority", 10)];
-        let plain = shape_note(&model, "circle", 0.15, &runs).unwrap();
+        let plain = shape_note(&model, "circle", 0.15, None, &runs).unwrap();
         assert!(
             plain.contains("one lap from the home tip position"),
             "{plain}"
         );
-        let c = centred_shape_note(&model, "circle", 0.15, [3.0, 0.0, 0.0], &runs).unwrap();
+        let c = shape_note(&model, "circle", 0.15, Some([3.0, 0.0, 0.0]), &runs).unwrap();
         assert!(c.contains("centred at --center=3,0,0"), "{c}");
         assert!(
             !c.contains("one lap from") && !c.contains("smaller --size"),
             "{c}"
         );
         assert_eq!(
-            centred_shape_note(&model, "circle", 0.15, [3.0, 0.0, 0.0], &[("priority", 0)]),
+            shape_note(
+                &model,
+                "circle",
+                0.15,
+                Some([3.0, 0.0, 0.0]),
+                &[("priority", 0)]
+            ),
             None
         );
     }

@@ -160,12 +160,8 @@ pub fn run(args: &TrackArgs) -> Result<Outcome, CliError> {
         .iter()
         .map(|r| (r.solver.as_str(), r.failed_points()))
         .collect();
-    let note = |shape: &str| match args.center {
-        Some(c) => summary::centred_shape_note(&model, shape, size, c, &per_run),
-        None => summary::shape_note(&model, shape, size, &per_run),
-    };
     if let Some(shape) = builtin
-        && let Some(note) = note(shape.as_str())
+        && let Some(note) = summary::shape_note(&model, shape.as_str(), size, args.center, &per_run)
     {
         s.push_str(&note);
         s.push('\n');
