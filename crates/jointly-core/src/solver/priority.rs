@@ -21,7 +21,16 @@
 //! scaling s ∈ [0, 1] that keeps the step in the box is tracked; when no
 //! joint is left to saturate, the best scaled solution is used (s < 1: the
 //! level is only partly achieved this iteration, never at the expense of a
-//! higher one). With `LimitHandling::Clamp` the step is computed ignoring
+//! higher one). When the SNS step of the first task level makes no
+//! progress (from a seed with joints at their limits, no scaling of the
+//! task's direction may fit), that level then descends along its projected
+//! gradient: the exact line-search minimiser of its error along Aᵀe, in the
+//! null space of the couplings, off the joints at their bounds, within the
+//! box. So a single-level solve stops unmoved only where no feasible
+//! direction reduces the error;
+//! before, 23 of 200 reachable Panda targets from seeds at the limits came
+//! back unmoved after one iteration (`tests/seeds_at_limits.rs`).
+//! With `LimitHandling::Clamp` the step is computed ignoring
 //! the box and the loop clamps q afterwards (the pre-SNS behaviour, kept
 //! for comparison).
 //!
@@ -354,6 +363,13 @@ impl StepRule for Priority {
                 d if d > 0.0 => Pinv::Fixed { damping: d },
                 _ => self.settings.pinv,
             };
+            if k == 0 {
+                // The first task level only: a lower level in conflict with
+                // the ones above makes no progress by design, and descending
+                // there moved it by the step cap in their null space, whose
+                // second-order drift kept a reachable level 1 mm off.
+                self.stack.descend_next_level();
+            }
             self.stack
                 .level_capped(rows, e, &ws.lower, &ws.upper, pinv, cap, sns, dtheta);
         }

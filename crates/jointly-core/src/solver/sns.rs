@@ -9,7 +9,8 @@
 //! the null space of the levels before, so they are kept — and the level is
 //! solved again with the other joints. The largest task scaling s ∈ [0, 1]
 //! that keeps the step in the box is remembered; when no joint is left to
-//! saturate, the best scaled step is used.
+//! saturate, the best scaled step is used. A level can ask to go on along
+//! its projected gradient when that falls short ([`Stack::descend_next_level`]).
 
 use super::linalg::{GramPinv, Pinv, RowMatrix, Rows, dot};
 use crate::model::Model;
@@ -58,7 +59,22 @@ pub(crate) struct Stack {
     motion_cap: f64,
     /// The next level is the last of the step.
     last: bool,
+    /// The next level, when its scaled step falls short (s < 1), descends
+    /// further along its projected gradient ([`Stack::descend_next_level`]).
+    descend: bool,
 }
+
+/// An SNS step that leaves more than this fraction of its level's squared
+/// error made no progress ([`Stack::descend_next_level`]).
+const NO_PROGRESS: f64 = 0.99;
+
+/// In [`Stack::descend`], a joint whose room along the gradient is below
+/// this fraction of the line-search length is at its bound: fixed, the
+/// gradient projected off it. (A joint with room, however little, only
+/// shortens the step: the step cap is part of the box, and fixing a joint
+/// for it, as [`Stack::objective`] does below half the step, fixed the
+/// very joints that could move.)
+const STUCK: f64 = 1e-9;
 
 /// A row that keeps less than this fraction of its norm after projection is
 /// taken as dependent on the basis.
@@ -187,6 +203,7 @@ impl Stack {
             last_saturated: Vec::with_capacity(n),
             motion_cap: f64::INFINITY,
             last: false,
+            descend: false,
         }
     }
 
@@ -204,6 +221,18 @@ impl Stack {
     /// Caps the ∞-norm of the next level's increment (then resets).
     pub(crate) fn cap_next_level(&mut self, cap: f64) {
         self.motion_cap = cap;
+    }
+
+    /// When the next level's SNS step makes (next to) no progress — it
+    /// removes less than 1% of the level's squared error: a task scaling
+    /// s = 0, or s = 1 with no motion when the saturated joints took the
+    /// whole rank of its rows — the step then descends along the level's
+    /// projected gradient ([`Stack::descend`]; then resets). SNS scales the
+    /// task's own direction, and from a seed with joints at their limits no
+    /// scaling of it may fit: the seed came back unmoved after one
+    /// iteration, `unreachable`, with the target reachable.
+    pub(crate) fn descend_next_level(&mut self) {
+        self.descend = true;
     }
 
     /// The saturated joints of the last level solved (`true`: upper bound).
@@ -392,6 +421,9 @@ impl Stack {
         for &j in &self.saturated {
             self.is_saturated[j] = false;
         }
+        if std::mem::take(&mut self.descend) && sns {
+            self.descend(rows, e, lo, hi, dq);
+        }
         // A motion cap for this level: its increment scaled down (a convex
         // combination of two steps in the box stays in the box, and the
         // increment stays in the null space of the levels above).
@@ -553,6 +585,116 @@ impl Stack {
             }
         }
         s
+    }
+
+    /// From `dq`, a step along the projected gradient of the level's error
+    /// `½‖e − A dq‖²`: g = Aᵀ(e − A dq) in the null space of the levels
+    /// above, with every joint already at its bound along g fixed
+    /// (saturation in the null space, [`STUCK`]), then the exact minimiser along g of the
+    /// level's quadratic model, shortened to stay in the box. It never
+    /// increases the model's error, keeps the levels above, and is zero
+    /// only where no feasible direction decreases it (first-order
+    /// stationarity in the box). The basis rows past `rank` are scratch.
+    fn descend(&mut self, rows: Rows<'_>, e: &[f64], lo: &[f64], hi: &[f64], dq: &mut [f64]) {
+        let n = self.n;
+        let r = rows.rows();
+        let (mut left, mut before) = (0.0, 0.0);
+        for (i, rh) in self.rhs[..r].iter_mut().enumerate() {
+            *rh = e[i] - rows.dot_row(i, dq);
+            let b = e[i] - rows.dot_row(i, &self.base);
+            left += *rh * *rh;
+            before += b * b;
+        }
+        // Only a step that made (next to) no progress: a scaling s = 0, or
+        // s = 1 with no motion (the saturated joints took the whole rank of
+        // the level's rows, and nothing limits a step of zero). A partial
+        // step (0 < s < 1) is SNS's own answer, kept: descending there too
+        // moved an unreachable lowest level by the step cap in the null
+        // space of the levels above every iteration, and their second-order
+        // drift kept a reachable level 1 mm off.
+        if left <= NO_PROGRESS * before {
+            return;
+        }
+        self.v.fill(0.0);
+        for (i, &c) in self.rhs[..r].iter().enumerate() {
+            if c != 0.0 {
+                for (v, x) in self.v.iter_mut().zip(rows.row(i)) {
+                    *v += c * x;
+                }
+            }
+        }
+        deflate(
+            &mut self.v,
+            &self.basis[..self.rank * n],
+            &self.spans[..self.rank],
+        );
+        let mut sat = 0;
+        loop {
+            // The exact line search on the model: min_s ‖res − s A g‖².
+            let (mut num, mut den) = (0.0, 0.0);
+            for (i, &c) in self.rhs[..r].iter().enumerate() {
+                let ag = rows.dot_row(i, &self.v);
+                num += c * ag;
+                den += ag * ag;
+            }
+            if !(num > 0.0 && den > 0.0) {
+                return;
+            }
+            let exact = num / den;
+            let mut s = exact;
+            let mut blocking = None;
+            for (j, ((&v, &d), (&l, &h))) in self
+                .v
+                .iter()
+                .zip(dq.iter())
+                .zip(lo.iter().zip(hi))
+                .enumerate()
+            {
+                let room = if v > 0.0 {
+                    h - d
+                } else if v < 0.0 {
+                    l - d
+                } else {
+                    continue;
+                };
+                let limit = (room / v).max(0.0);
+                if limit < s {
+                    s = limit;
+                    blocking = Some(j);
+                }
+            }
+            let fix = match blocking {
+                Some(j) if s <= STUCK * exact && self.rank + sat < n => j,
+                _ => {
+                    if s.is_finite() {
+                        for (d, v) in dq.iter_mut().zip(&self.v) {
+                            *d += s * v;
+                        }
+                    }
+                    return;
+                }
+            };
+            let len = self.rank + sat;
+            let (done, rest) = self.basis.split_at_mut(len * n);
+            let u = &mut rest[..n];
+            u.fill(0.0);
+            u[fix] = 1.0;
+            deflate(u, done, &self.spans[..len]);
+            let norm = dot(u, u).sqrt();
+            if norm <= RANK_TOL {
+                return;
+            }
+            for x in u.iter_mut() {
+                *x /= norm;
+            }
+            self.spans[len] = span(u);
+            let c = dot(&self.v, u);
+            for (v, x) in self.v.iter_mut().zip(u.iter()) {
+                *v -= c * x;
+            }
+            self.v[fix] = 0.0;
+            sat += 1;
+        }
     }
 
     /// The best scaled step found, or no motion of this level (s < 0).
