@@ -376,10 +376,17 @@ fn track_from(
                 .solve_into(&mut q, &target, &mut report)
                 .map_err(Error::from)?;
         }
-        chain.update(&mut state, &q).map_err(Error::from)?;
+        // The solver's last evaluation was at its answer: its FK serves.
+        let state = match solver.state_at(&q) {
+            Some(at) => at,
+            None => {
+                chain.update(&mut state, &q).map_err(Error::from)?;
+                &state
+            }
+        };
         data.iterations.push(report.iterations);
         for ((series, tr), &link) in data.tasks.iter_mut().zip(trajectories).zip(&links) {
-            let frame = chain.try_link_frame(&state, link).ok_or_else(|| {
+            let frame = chain.try_link_frame(state, link).ok_or_else(|| {
                 ExperimentError::Trajectories {
                     task: series.task.clone(),
                     message: "the task's link is not on the model's chain".into(),

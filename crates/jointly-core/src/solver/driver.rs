@@ -471,6 +471,10 @@ impl<R: StepRule> Solver for IkSolver<R> {
         &self.settings
     }
 
+    fn state_at(&self, q: &[f64]) -> Option<&crate::chain::KinematicState> {
+        self.ws.state_at(q)
+    }
+
     fn step(&mut self, q: &mut [f64], target: &Target) -> Result<StepInfo, SolveError> {
         self.ws.check(&self.model, q, target)?;
         self.clamp_seed(q);

@@ -79,6 +79,16 @@ pub trait Solver: Send {
         report: &mut Report,
     ) -> Result<(), SolveError>;
 
+    /// The kinematic state (FK of every link) of the solver's last
+    /// evaluation when it was at exactly `q` (bit for bit), as after
+    /// [`Solver::solve_into`] at the answer it returned: a caller that
+    /// needs link frames at the answer reads them here instead of
+    /// computing FK again. `None` otherwise (and by default).
+    fn state_at(&self, q: &[f64]) -> Option<&crate::chain::KinematicState> {
+        let _ = q;
+        None
+    }
+
     /// Convenience form of [`Solver::solve_into`] returning a new report.
     ///
     /// # Errors

@@ -118,7 +118,7 @@ impl Newton {
     pub fn second_order(&mut self, model: &Model, ws: &Workspace) {
         let n = self.n;
         let chain = model.chain();
-        let state = &ws.state;
+        let state = ws.state();
         let joints = chain.joints();
         self.w.fill(0.0);
         let error = ws.task_error();

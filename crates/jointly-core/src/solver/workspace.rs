@@ -8,6 +8,15 @@
 //! first, then the rotation-vector rows wx wy wz), a joint-space task one
 //! row per joint. Every row and its error are scaled by √weight, so a least
 //! squares fit of one level weighs its tasks as asked.
+//!
+//! ## Warm start
+//! An evaluation at the q of the previous one (bit for bit: a tracking
+//! point's seed is the previous point's answer, whose last evaluation the
+//! loop made there) reuses its kinematics: FK, the task rows and the
+//! constraint residuals and rows, all functions of q alone. Only the task
+//! errors, which depend on the target, are computed again, so the results
+//! are bit-identical to a full evaluation. The rows are reused only when
+//! the new target asks for the same rows (the same goals and masks).
 
 use std::ops::Range;
 
@@ -45,11 +54,25 @@ struct TaskSlot {
     sqrt_w: f64,
 }
 
+/// What the last evaluation computed at its q (module docs, "Warm start").
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Evaluated {
+    task_rows: bool,
+    constraint_rows: bool,
+}
+
 /// Buffers filled by [`Workspace::evaluate`].
 #[derive(Debug, Clone)]
 pub struct Workspace {
     /// Kinematic state at the last evaluated q.
-    pub state: KinematicState,
+    state: KinematicState,
+    /// The q of the last evaluation and what it computed (`None`: nothing
+    /// to reuse).
+    at_q: Vec<f64>,
+    at: Option<Evaluated>,
+    /// The active rows of each link goal (goal order) at the last
+    /// evaluation with task rows (`None`: no goal for it).
+    layout: Vec<Option<[bool; 6]>>,
     jac: Matrix6xX<f64>,
     grad: Vec<f64>,
     rows: RowMatrix,
@@ -111,6 +134,9 @@ impl Workspace {
         }
         Self {
             state: chain.state(),
+            at_q: vec![0.0; n],
+            at: None,
+            layout: vec![None; model.link_task_indices().len()],
             jac: Matrix6xX::zeros(n),
             grad: vec![0.0; n],
             rows: RowMatrix::with_capacity(capacity, n),
@@ -136,6 +162,69 @@ impl Workspace {
             upper: vec![f64::INFINITY; n],
             n,
         }
+    }
+
+    /// The kinematic state at the last evaluated q.
+    #[inline]
+    pub fn state(&self) -> &KinematicState {
+        &self.state
+    }
+
+    /// The kinematic state when the last evaluation was at exactly `q` (bit
+    /// for bit) and nothing has moved the state since.
+    pub fn state_at(&self, q: &[f64]) -> Option<&KinematicState> {
+        let same = self.at.is_some()
+            && q.len() == self.at_q.len()
+            && q.iter()
+                .zip(&self.at_q)
+                .all(|(a, b)| a.to_bits() == b.to_bits());
+        same.then_some(&self.state)
+    }
+
+    /// FK only, into the state (for a caller that reads link frames at `q`
+    /// without evaluating the tasks). The next evaluation computes
+    /// everything afresh.
+    ///
+    /// # Errors
+    /// q of the wrong length or non-finite.
+    pub fn update_state(&mut self, model: &Model, q: &[f64]) -> Result<(), SolveError> {
+        self.at = None;
+        model.chain().update(&mut self.state, q)
+    }
+
+    /// Whether an evaluation at `q` for `target` can reuse the kinematics of
+    /// the last one (module docs, "Warm start").
+    fn reusable(
+        &self,
+        model: &Model,
+        q: &[f64],
+        target: &Target,
+        jacobians: bool,
+        constraint_jacobian: bool,
+    ) -> bool {
+        let Some(at) = self.at else { return false };
+        if jacobians && (!at.task_rows || (constraint_jacobian && !at.constraint_rows)) {
+            return false;
+        }
+        if !q
+            .iter()
+            .zip(&self.at_q)
+            .all(|(a, b)| a.to_bits() == b.to_bits())
+        {
+            return false;
+        }
+        !jacobians
+            || self.slots.iter().all(|slot| {
+                let kind = model.tasks()[slot.task].kind();
+                if !matches!(
+                    kind,
+                    TaskKind::Position | TaskKind::Orientation | TaskKind::Pose
+                ) {
+                    return true;
+                }
+                let now = target.goal(slot.goal).map(|g| active_rows(kind, g));
+                self.layout.get(slot.goal).is_some_and(|l| *l == now)
+            })
     }
 
     /// Largest |c|.
@@ -247,7 +336,14 @@ impl Workspace {
         constraint_jacobian: bool,
     ) -> Result<(), SolveError> {
         let chain = model.chain();
-        chain.update(&mut self.state, q)?;
+        let reuse = self.reusable(model, q, target, jacobians, constraint_jacobian);
+        if !reuse {
+            self.at = None;
+            chain.update(&mut self.state, q)?;
+        }
+        // The rows computed here: none when they are reused.
+        let jacobians_in = jacobians;
+        let jacobians = jacobians && !reuse;
         let mut row = 0;
         let mut level = 0;
         let mut level_start = 0;
@@ -265,7 +361,11 @@ impl Workspace {
             let w = slot.sqrt_w;
             match task.kind() {
                 TaskKind::Position | TaskKind::Orientation | TaskKind::Pose => {
-                    let Some(goal) = target.goal(slot.goal) else {
+                    let goal = target.goal(slot.goal);
+                    if jacobians && let Some(l) = self.layout.get_mut(slot.goal) {
+                        *l = goal.map(|g| active_rows(task.kind(), g));
+                    }
+                    let Some(goal) = goal else {
                         continue;
                     };
                     let (Some(link), true) = (slot.link, slot.goal < self.link_errors.len()) else {
@@ -371,17 +471,25 @@ impl Workspace {
             *last = level_start..row;
         }
         self.rows.set_rows(row);
-        let constraints = model.constraints();
-        if jacobians && constraint_jacobian {
-            constraints.jacobian_into(
-                chain,
-                &self.state,
-                &mut self.residuals,
-                &mut self.constraint_rows,
-            );
-        } else {
-            constraints.residuals_into(chain, &self.state, &mut self.residuals);
+        if !reuse {
+            let constraints = model.constraints();
+            if jacobians && constraint_jacobian {
+                constraints.jacobian_into(
+                    chain,
+                    &self.state,
+                    &mut self.residuals,
+                    &mut self.constraint_rows,
+                );
+            } else {
+                constraints.residuals_into(chain, &self.state, &mut self.residuals);
+            }
+            self.at_q.copy_from_slice(q);
+            self.at = Some(Evaluated {
+                task_rows: jacobians,
+                constraint_rows: jacobians && constraint_jacobian,
+            });
         }
+        let jacobians = jacobians_in;
         self.check_finite(model, jacobians, jacobians && constraint_jacobian)
     }
 

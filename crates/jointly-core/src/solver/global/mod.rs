@@ -354,8 +354,8 @@ impl GlobalSolver {
             t.nearest(&mut self.first);
             if let Some(near) = t.neighbour(&self.first, 0) {
                 if self.seed_q != self.q {
-                    self.model.chain().update(&mut self.ws.state, &self.q)?;
-                    t.posture_key(&self.model, &self.ws.state, &mut self.seed_key);
+                    self.ws.update_state(&self.model, &self.q)?;
+                    t.posture_key(&self.model, self.ws.state(), &mut self.seed_key);
                     self.seed_q.copy_from_slice(&self.q);
                 }
                 let seed_d = t.distance2(&self.seed_key, &self.first);
