@@ -165,6 +165,29 @@ fn scaling(a: &[f64], b: &[f64], lo: &[f64], hi: &[f64], fixed: &[bool]) -> (f64
     (smax.max(0.0), critical)
 }
 
+/// The largest s ≤ `s0` with `lo ≤ dq + s·v ≤ hi` (from where dq is: a
+/// joint already past its bound along v allows 0), and the joint that
+/// limits it (`None` when nothing does).
+fn ratio_test(v: &[f64], dq: &[f64], lo: &[f64], hi: &[f64], s0: f64) -> (f64, Option<usize>) {
+    let mut s = s0;
+    let mut blocking = None;
+    for (j, ((&v, &d), (&l, &h))) in v.iter().zip(dq).zip(lo.iter().zip(hi)).enumerate() {
+        let room = if v > 0.0 {
+            h - d
+        } else if v < 0.0 {
+            l - d
+        } else {
+            continue;
+        };
+        let limit = (room / v).max(0.0);
+        if limit < s {
+            s = limit;
+            blocking = Some(j);
+        }
+    }
+    (s, blocking)
+}
+
 impl Stack {
     /// Buffers for `model`.
     pub(crate) fn new(model: &Model) -> Self {
@@ -513,55 +536,16 @@ impl Stack {
         let mut sat = 0;
         let mut s;
         loop {
-            s = cap;
-            let mut blocking = None;
-            for (j, ((&v, &d), (&l, &h))) in self
-                .v
-                .iter()
-                .zip(dq.iter())
-                .zip(lo.iter().zip(hi))
-                .enumerate()
-            {
-                let room = if v > 0.0 {
-                    h - d
-                } else if v < 0.0 {
-                    l - d
-                } else {
-                    continue;
-                };
-                let limit = (room / v).max(0.0);
-                if limit < s {
-                    s = limit;
-                    blocking = Some(j);
-                }
-            }
+            let blocking;
+            (s, blocking) = ratio_test(&self.v, dq, lo, hi, cap);
             let Some(j) = blocking else { break };
             if s >= 0.5 * cap || self.rank + sat >= n {
                 break;
             }
-            // u = e_j deflated against the basis and the joints fixed so
-            // far; v loses its component along u (v stays orthogonal to
-            // the basis, and v_j becomes 0).
-            let len = self.rank + sat;
-            let (done, rest) = self.basis.split_at_mut(len * n);
-            let u = &mut rest[..n];
-            u.fill(0.0);
-            u[j] = 1.0;
-            deflate(u, done, &self.spans[..len]);
-            let norm = dot(u, u).sqrt();
-            if norm <= RANK_TOL {
+            let upper = self.v[j] > 0.0;
+            if !self.fix_joint(self.rank + sat, j) {
                 break;
             }
-            for x in u.iter_mut() {
-                *x /= norm;
-            }
-            self.spans[len] = span(u);
-            let upper = self.v[j] > 0.0;
-            let c = dot(&self.v, u);
-            for (v, x) in self.v.iter_mut().zip(u.iter()) {
-                *v -= c * x;
-            }
-            self.v[j] = 0.0;
             self.last_saturated.push((j, upper));
             sat += 1;
         }
@@ -641,28 +625,7 @@ impl Stack {
                 return;
             }
             let exact = num / den;
-            let mut s = exact;
-            let mut blocking = None;
-            for (j, ((&v, &d), (&l, &h))) in self
-                .v
-                .iter()
-                .zip(dq.iter())
-                .zip(lo.iter().zip(hi))
-                .enumerate()
-            {
-                let room = if v > 0.0 {
-                    h - d
-                } else if v < 0.0 {
-                    l - d
-                } else {
-                    continue;
-                };
-                let limit = (room / v).max(0.0);
-                if limit < s {
-                    s = limit;
-                    blocking = Some(j);
-                }
-            }
+            let (s, blocking) = ratio_test(&self.v, dq, lo, hi, exact);
             let fix = match blocking {
                 Some(j) if s <= STUCK * exact && self.rank + sat < n => j,
                 _ => {
@@ -674,27 +637,39 @@ impl Stack {
                     return;
                 }
             };
-            let len = self.rank + sat;
-            let (done, rest) = self.basis.split_at_mut(len * n);
-            let u = &mut rest[..n];
-            u.fill(0.0);
-            u[fix] = 1.0;
-            deflate(u, done, &self.spans[..len]);
-            let norm = dot(u, u).sqrt();
-            if norm <= RANK_TOL {
+            if !self.fix_joint(self.rank + sat, fix) {
                 return;
             }
-            for x in u.iter_mut() {
-                *x /= norm;
-            }
-            self.spans[len] = span(u);
-            let c = dot(&self.v, u);
-            for (v, x) in self.v.iter_mut().zip(u.iter()) {
-                *v -= c * x;
-            }
-            self.v[fix] = 0.0;
             sat += 1;
         }
+    }
+
+    /// Fixes joint `j` for the direction `v` (saturation in the null
+    /// space): basis row `len` becomes e_j deflated against the rows before
+    /// it and normalised, `v` loses its component along it (staying
+    /// orthogonal to the basis) and `v_j` becomes 0. False when e_j is
+    /// already in their span (nothing to fix).
+    fn fix_joint(&mut self, len: usize, j: usize) -> bool {
+        let n = self.n;
+        let (done, rest) = self.basis.split_at_mut(len * n);
+        let u = &mut rest[..n];
+        u.fill(0.0);
+        u[j] = 1.0;
+        deflate(u, done, &self.spans[..len]);
+        let norm = dot(u, u).sqrt();
+        if norm <= RANK_TOL {
+            return false;
+        }
+        for x in u.iter_mut() {
+            *x /= norm;
+        }
+        self.spans[len] = span(u);
+        let c = dot(&self.v, u);
+        for (v, x) in self.v.iter_mut().zip(u.iter()) {
+            *v -= c * x;
+        }
+        self.v[j] = 0.0;
+        true
     }
 
     /// The best scaled step found, or no motion of this level (s < 0).
