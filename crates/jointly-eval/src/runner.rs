@@ -386,12 +386,13 @@ fn track_from(
         };
         data.iterations.push(report.iterations);
         for ((series, tr), &link) in data.tasks.iter_mut().zip(trajectories).zip(&links) {
-            let frame = chain.try_link_frame(state, link).ok_or_else(|| {
-                ExperimentError::Trajectories {
-                    task: series.task.clone(),
-                    message: "the task's link is not on the model's chain".into(),
-                }
-            })?;
+            let frame =
+                chain
+                    .try_link_frame(state, link)
+                    .ok_or_else(|| ExperimentError::Trajectories {
+                        task: series.task.clone(),
+                        message: "the task's link is not on the model's chain".into(),
+                    })?;
             series.targets.push(tr.positions[k]);
             series.reached.push(frame.translation.into());
             if let Some(o) = &tr.orientations {
