@@ -59,8 +59,8 @@ pub(crate) struct Stack {
     motion_cap: f64,
     /// The next level is the last of the step.
     last: bool,
-    /// The next level, when its scaled step falls short (s < 1), descends
-    /// further along its projected gradient ([`Stack::descend_next_level`]).
+    /// The next level, when its SNS step makes no progress, descends along
+    /// its projected gradient ([`Stack::descend_next_level`]).
     descend: bool,
 }
 
@@ -444,7 +444,10 @@ impl Stack {
         for &j in &self.saturated {
             self.is_saturated[j] = false;
         }
-        if std::mem::take(&mut self.descend) && sns {
+        // Without a saturated joint the step is the level's (damped) least
+        // squares, s = 1, and its progress is not in question: the test is
+        // skipped on that, the tracking path.
+        if std::mem::take(&mut self.descend) && sns && !self.saturated.is_empty() {
             self.descend(rows, e, lo, hi, dq);
         }
         // A motion cap for this level: its increment scaled down (a convex

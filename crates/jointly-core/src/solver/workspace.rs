@@ -173,12 +173,17 @@ impl Workspace {
     /// The kinematic state when the last evaluation was at exactly `q` (bit
     /// for bit) and nothing has moved the state since.
     pub fn state_at(&self, q: &[f64]) -> Option<&KinematicState> {
-        let same = self.at.is_some()
+        self.evaluated_at(q).then_some(&self.state)
+    }
+
+    /// Whether the last evaluation was at exactly `q` (bit for bit) and its
+    /// state is still there.
+    fn evaluated_at(&self, q: &[f64]) -> bool {
+        self.at.is_some()
             && q.len() == self.at_q.len()
             && q.iter()
                 .zip(&self.at_q)
-                .all(|(a, b)| a.to_bits() == b.to_bits());
-        same.then_some(&self.state)
+                .all(|(a, b)| a.to_bits() == b.to_bits())
     }
 
     /// FK only, into the state (for a caller that reads link frames at `q`
@@ -206,11 +211,7 @@ impl Workspace {
         if jacobians && (!at.task_rows || (constraint_jacobian && !at.constraint_rows)) {
             return false;
         }
-        if !q
-            .iter()
-            .zip(&self.at_q)
-            .all(|(a, b)| a.to_bits() == b.to_bits())
-        {
+        if !self.evaluated_at(q) {
             return false;
         }
         !jacobians
