@@ -208,7 +208,7 @@ pub struct ExperimentRuns {
 impl ExperimentRuns {
     /// Metrics aggregated over the planes (Table I).
     pub fn metrics(&self) -> RunMetrics {
-        let data: Vec<RunData> = self.runs.iter().map(|(_, _, r)| r.data.clone()).collect();
+        let data: Vec<&RunData> = self.runs.iter().map(|(_, _, r)| &r.data).collect();
         RunMetrics::from_runs(&data)
     }
 }

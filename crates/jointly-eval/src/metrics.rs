@@ -432,15 +432,18 @@ impl RunMetrics {
     /// assert_eq!(m.iterations_median, 3.0); // of the pooled counts, not of the medians
     /// assert_eq!(m.iterations_iqr, 4.0);
     /// ```
-    pub fn from_runs(runs: &[RunData]) -> Self {
-        let it: Vec<f64> = runs
-            .iter()
+    pub fn from_runs<R: std::borrow::Borrow<RunData>>(runs: &[R]) -> Self {
+        // (owned runs or references to them: a caller holding its runs elsewhere
+        // passes `&[&RunData]` instead of cloning their samples)
+        let count = runs.len();
+        let runs = || runs.iter().map(std::borrow::Borrow::borrow);
+        let it: Vec<f64> = runs()
             .flat_map(|r| r.iterations.iter().map(|&i| i as f64))
             .collect();
         let (iterations_median, iterations_iqr) = median_iqr(&it);
         let mut tasks: BTreeMap<String, TaskMetrics> = BTreeMap::new();
         let mut names: Vec<&str> = Vec::new();
-        for r in runs {
+        for r in runs() {
             for s in &r.tasks {
                 if !names.contains(&s.task.as_str()) {
                     names.push(&s.task);
@@ -448,20 +451,14 @@ impl RunMetrics {
             }
         }
         for name in names {
-            let series = runs
-                .iter()
-                .flat_map(|r| r.tasks.iter().filter(move |s| s.task == name));
+            let series = runs().flat_map(|r| r.tasks.iter().filter(move |s| s.task == name));
             tasks.insert(name.to_string(), TaskMetrics::from_series(series));
         }
-        let all = runs.iter().flat_map(|r| r.tasks.iter());
+        let all = runs().flat_map(|r| r.tasks.iter());
         let overall = TaskMetrics::from_series(all);
-        let e3d = if runs.is_empty() {
-            f64::NAN
-        } else {
-            overall.e3d_mm
-        };
+        let e3d = if count == 0 { f64::NAN } else { overall.e3d_mm };
         let mut constraint_errors_deg: BTreeMap<String, f64> = BTreeMap::new();
-        for r in runs {
+        for r in runs() {
             for (k, v) in &r.constraint_residuals {
                 let m = max_abs(v);
                 let e = constraint_errors_deg.entry(k.clone()).or_insert(0.0);
@@ -472,13 +469,13 @@ impl RunMetrics {
                 };
             }
         }
-        let smoothness = if runs.is_empty() {
+        let smoothness = if count == 0 {
             f64::NAN
         } else {
-            runs.iter().map(|r| smoothness(&r.t, &r.q)).sum::<f64>() / runs.len() as f64
+            runs().map(|r| smoothness(&r.t, &r.q)).sum::<f64>() / count as f64
         };
         let mut statuses: BTreeMap<String, usize> = BTreeMap::new();
-        for r in runs {
+        for r in runs() {
             for (k, v) in r.status_counts() {
                 *statuses.entry(k).or_insert(0) += v;
             }
@@ -492,7 +489,7 @@ impl RunMetrics {
             smoothness,
             orientation_error_max_deg: overall.orientation_error_max_deg,
             orientation_error_rms_deg: overall.orientation_error_rms_deg,
-            failed_points: runs.iter().map(RunData::failed_points).sum(),
+            failed_points: runs().map(RunData::failed_points).sum(),
             statuses,
             tasks,
         }
@@ -622,7 +619,9 @@ mod tests {
         r1.q = cubic_rows(&t, 1.0); // S_M = 54
         r2.t = t.clone();
         r2.q = cubic_rows(&t, 0.0); // S_M = 0
-        let m = aggregate(&[r1.clone(), r2]);
+        let m = aggregate(&[r1.clone(), r2.clone()]);
+        // borrowed runs (what `ExperimentRuns::metrics` passes) give the same metrics
+        assert_eq!(RunMetrics::from_runs(&[&r1, &r2]), m);
         assert_eq!(m.points, 5);
         assert_eq!((m.iterations_median, m.iterations_iqr), (3.0, 2.0));
         assert!((m.e3d_mm - 2.0).abs() < 1e-12);
