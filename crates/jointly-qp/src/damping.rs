@@ -165,8 +165,9 @@ pub(crate) struct Damping {
     has_prev: bool,
     on_manifold: bool,
     phi_prev: f64,
-    /// The iterate the last step started from.
-    pub snapshot: Snapshot,
+    /// The iterate the last step started from (boxed, so that a step can move it out
+    /// while it reads it by moving a pointer; `None` only during such a step).
+    pub snapshot: Option<Box<Snapshot>>,
     /// The second-order term at the remembered iterate, when `w_known`.
     pub w_prev: Vec<f64>,
     /// Whether `w_prev` holds the second-order term at the remembered iterate.
@@ -196,7 +197,7 @@ impl Damping {
             has_prev: false,
             on_manifold: false,
             phi_prev: 0.0,
-            snapshot: Snapshot::new(n, m, p, levels),
+            snapshot: Some(Box::new(Snapshot::new(n, m, p, levels))),
             w_prev: vec![0.0; n * n],
             w_known: false,
             second_prev: false,
@@ -262,7 +263,9 @@ impl Damping {
             return false;
         }
         let n = q.len().min(self.step.len());
-        let prev = &self.snapshot;
+        let Some(prev) = self.snapshot.as_deref() else {
+            return false;
+        };
         // The step actually applied (after scaling and clamping), and its ∞-norm (NaN
         // entries ignored, as `f64::max` would).
         let mut applied = 0.0_f64;
@@ -372,7 +375,9 @@ impl Damping {
 
     /// Remembers the iterate the next step starts from.
     pub(crate) fn remember(&mut self, ws: &Workspace, q: &[f64]) {
-        self.snapshot.take(ws, q);
+        if let Some(s) = self.snapshot.as_deref_mut() {
+            s.take(ws, q);
+        }
         self.phi_prev = Self::merit(ws.task_error());
         self.on_manifold = ws.max_residual() <= self.manifold;
         self.has_prev = true;

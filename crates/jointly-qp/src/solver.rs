@@ -26,7 +26,7 @@ use jointly_core::solver::{
 use jointly_core::{Model, ModelError};
 
 use crate::QpError;
-use crate::damping::{Damping, StepInput};
+use crate::damping::{Damping, Snapshot, StepInput};
 use crate::engine::{Engine, PathCounts};
 use crate::lifted::{Layout, LiftedData};
 use crate::step::{QpOptions, QpStats};
@@ -615,9 +615,10 @@ impl QpRule {
     /// The step from the remembered iterate (the snapshot) with the current damping and
     /// trust box, into `d`.
     fn step_from_snapshot(&mut self, d: &mut [f64]) -> Result<(), QpError> {
-        // (the snapshot is moved out while the step reads it: no copy, no allocation)
-        let snapshot = std::mem::take(&mut self.lm.snapshot);
-        let out = match snapshot.input() {
+        // (the snapshot is moved out while the step reads it: a pointer, no copy, no
+        // allocation)
+        let snapshot = self.lm.snapshot.take();
+        let out = match snapshot.as_deref().and_then(Snapshot::input) {
             Some(input) => self.step_at(&input, d),
             None => Err(QpError::Solver("internal buffer sizes".into())),
         };
@@ -746,11 +747,8 @@ impl StepRule for QpRule {
             // the loop goes there straight from this rejected point.
             let mut trial = std::mem::take(&mut self.trial);
             let out = self.step_from_snapshot(&mut trial);
-            for ((d, t), (a, b)) in dtheta
-                .iter_mut()
-                .zip(&trial)
-                .zip(self.lm.snapshot.q.iter().zip(q))
-            {
+            let from: &[f64] = self.lm.snapshot.as_deref().map_or(&[], |s| &s.q);
+            for ((d, t), (a, b)) in dtheta.iter_mut().zip(&trial).zip(from.iter().zip(q)) {
                 *d = a + t - b;
             }
             self.trial = trial;
