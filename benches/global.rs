@@ -29,11 +29,10 @@
 //! budget a slow moment cuts searches short and changes the work done,
 //! with an iteration budget every run does bit-identical work, which the
 //! bench asserts (success, iterations and `q` of every report equal in all
-//! three variants). One `GlobalSolver` with the same settings is held
-//! alive across all of them: the posture table is cached only while a
-//! solver holds it (`PostureTable::shared`), and `solve_batch` would
-//! otherwise rebuild it on every call and time that too. (In the criterion
-//! group the single-target solver above holds it.)
+//! three variants). The posture table is built once per model and cached
+//! while the model lives (`PostureTable::shared`), so no run times its
+//! build; one `GlobalSolver` with the same settings is held alive across
+//! all of them and the halves clone it.
 //!
 //! Run: `cargo bench --bench global`; the scaling lines alone, with the
 //! batch groups: `cargo bench --bench global -- "batch pose"`.

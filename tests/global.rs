@@ -8,8 +8,8 @@
 use std::sync::Arc;
 
 use jointly::solver::{
-    Budget, GlobalReport, GlobalSettings, GlobalSolver, Goal, Seeds, Settings, Status, Target,
-    random_reachable_targets, solve_batch, solve_sequential,
+    Budget, GlobalReport, GlobalSettings, GlobalSolver, Goal, PostureTable, Seeds, Settings,
+    Status, Target, random_reachable_targets, solve_batch, solve_sequential,
 };
 use jointly::{LoadOptions, Model, TaskKind};
 
@@ -360,4 +360,46 @@ fn regression_a_preempted_solve_ended_deadline_after_0_iterations() {
         .map(|(k, _)| k)
         .collect();
     assert_eq!(again, solved);
+}
+
+/// The posture table was cached only while a solver held it, so every
+/// `solve_batch` / `solve_sequential` call (and the Python
+/// `Model.solve_batch`) built its own: 40-80 ms of a 10-target Panda batch
+/// that solves in 0.2 ms. Now one table lives as long as its model.
+#[test]
+fn regression_solve_batch_rebuilt_the_posture_table_on_every_call() {
+    let model = shipped("panda", TaskKind::Pose);
+    let targets = random_reachable_targets(&model, 3, 5).unwrap();
+    let (g, s) = (GlobalSettings::default(), Settings::default());
+    let first = GlobalSolver::new(Arc::clone(&model), g, s).unwrap();
+    let built = Arc::downgrade(first.table().expect("a table"));
+    drop(first);
+    solve_sequential(&model, &targets, Seeds::MidRange, g, s, &|| {}).unwrap();
+    solve_batch(&model, &targets, Seeds::MidRange, g, s, &|| {}).unwrap();
+    // Every solver is gone and the first table is still alive (cached) ...
+    let cached = built
+        .upgrade()
+        .expect("the table was freed with its last solver");
+    // ... and it is the one a new solver gets, not a new build.
+    let solver = GlobalSolver::new(Arc::clone(&model), g, s).unwrap();
+    let table = solver.table().expect("a table");
+    assert!(Arc::ptr_eq(table, &cached));
+    drop(cached);
+    assert_eq!(Arc::strong_count(table), 2, "this solver's and the cache's");
+    // A table with `table_size` 0 is none at all.
+    let none = GlobalSettings {
+        table_size: 0,
+        ..GlobalSettings::default()
+    };
+    assert!(
+        GlobalSolver::new(Arc::clone(&model), none, s)
+            .unwrap()
+            .table()
+            .is_none()
+    );
+    // Dropping the model frees its table.
+    let weak = Arc::downgrade(table);
+    drop((solver, model));
+    PostureTable::release_unused();
+    assert!(weak.upgrade().is_none(), "the table outlived its model");
 }

@@ -312,6 +312,13 @@ impl GlobalSolver {
         &self.global
     }
 
+    /// The posture table the seeds are drawn from (`None` with
+    /// `table_size` 0): one per model, shared by every solver of the same
+    /// `Arc<Model>` ([`PostureTable::shared`]).
+    pub fn table(&self) -> Option<&Arc<PostureTable>> {
+        self.table.as_ref()
+    }
+
     /// Solves `target` from `seed` (clamped into the limits first), drawing
     /// restarts from `SplitMix64::new(rng_seed)`; the outcome goes into
     /// `report` (reused: no allocation once its `q` has the model's length).

@@ -10,8 +10,9 @@
 //! rotation: a query whose quaternion is closer to the w = 0 boundary than
 //! its current k-th neighbour is repeated with the quaternion flipped.
 //!
-//! Built once per model ([`PostureTable::shared`] caches it while any
-//! solver holds it); queries allocate nothing.
+//! Built once per model: [`PostureTable::shared`] caches it for as long as
+//! the model lives, so solvers and batches made one after the other from
+//! the same `Arc<Model>` share one table; queries allocate nothing.
 
 use std::sync::{Arc, Mutex, Weak};
 
@@ -200,25 +201,54 @@ pub(crate) fn quaternion(r: &nalgebra::Matrix3<f64>) -> [f64; 4] {
     }
 }
 
-/// Process-wide cache: one table per (model, size, seed) while a solver
-/// holds it. The `Weak<Model>` keeps the model's allocation, so its address
-/// cannot be reused by another model while the entry exists.
-type CacheEntry = (Weak<Model>, usize, u64, Weak<PostureTable>);
+/// Process-wide cache: one table per (model, size, seed) for as long as the
+/// model lives. The `Weak<Model>` keeps the model's allocation (not the
+/// model), so its address cannot be reused by another model while the entry
+/// exists; an entry whose model is gone is dropped, with its table, at the
+/// next call of [`PostureTable::shared`] or [`PostureTable::release_unused`].
+/// (Held only while a solver held it, the table was rebuilt by every
+/// `solve_batch` call: 40-80 ms for a batch of 10 Panda targets that take
+/// 0.2 ms.)
+type CacheEntry = (Weak<Model>, usize, u64, Arc<PostureTable>);
 static CACHE: Mutex<Vec<CacheEntry>> = Mutex::new(Vec::new());
+
+/// Drops the entries whose model is gone.
+fn prune(cache: &mut Vec<CacheEntry>) {
+    cache.retain(|e| e.0.strong_count() > 0);
+}
 
 impl PostureTable {
     /// The table of `model` with `samples` postures drawn from `seed`:
-    /// the cached one when a live solver already holds it, else a new one
-    /// (cached while shared).
+    /// the cached one when it was built before for this model (the same
+    /// `Arc`), else a new one, cached until the model is dropped.
+    ///
+    /// # Examples
+    /// ```
+    /// use std::sync::Arc;
+    /// use jointly_core::solver::PostureTable;
+    /// # use jointly_core::{Frame, Joint, JointKind, MimicMode, Model, Robot};
+    /// # let robot = Robot::new("planar")
+    /// #     .with_link("base").with_link("l1").with_link("tip")
+    /// #     .with_joint(Joint::new("j1", JointKind::Revolute, "base", "l1"))
+    /// #     .with_joint(Joint::new("t", JointKind::Fixed, "l1", "tip")
+    /// #         .with_origin(Frame::from_xyz_rpy([1.0, 0.0, 0.0], [0.0; 3])));
+    /// # let chain = robot.chain(None, "tip", MimicMode::Constraint)?;
+    /// let model = Arc::new(Model::builder(chain).build()?);
+    /// let first = PostureTable::shared(&model, 256, 1);
+    /// drop(first); // no solver holds it any more
+    /// let again = PostureTable::shared(&model, 256, 1);
+    /// assert_eq!(Arc::strong_count(&again), 2); // this one and the cache's: not rebuilt
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn shared(model: &Arc<Model>, samples: usize, seed: u64) -> Arc<Self> {
         let hit = |cache: &mut Vec<CacheEntry>| {
-            cache.retain(|e| e.0.strong_count() > 0 && e.3.strong_count() > 0);
+            prune(cache);
             cache
                 .iter()
                 .find(|e| {
                     std::ptr::eq(e.0.as_ptr(), Arc::as_ptr(model)) && e.1 == samples && e.2 == seed
                 })
-                .and_then(|e| e.3.upgrade())
+                .map(|e| Arc::clone(&e.3))
         };
         if let Ok(mut cache) = CACHE.lock()
             && let Some(t) = hit(&mut cache)
@@ -232,9 +262,17 @@ impl PostureTable {
             if let Some(t) = hit(&mut cache) {
                 return t;
             }
-            cache.push((Arc::downgrade(model), samples, seed, Arc::downgrade(&table)));
+            cache.push((Arc::downgrade(model), samples, seed, Arc::clone(&table)));
         }
         table
+    }
+
+    /// Frees now the cached tables of models that were dropped (otherwise
+    /// freed at the next [`PostureTable::shared`]).
+    pub fn release_unused() {
+        if let Ok(mut cache) = CACHE.lock() {
+            prune(&mut cache);
+        }
     }
 
     /// Draws up to `samples` postures of `model` (uniform within the
