@@ -6,10 +6,13 @@
 //! own `{out}` directory).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod support;
+
 use std::path::PathBuf;
 use std::process::Command;
 
 use serde::Deserialize;
+use support::Scratch;
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -140,13 +143,12 @@ fn every_bad_input_fails_cleanly_and_names_the_culprit() {
             c.name
         );
     }
-    let out = std::env::temp_dir().join(format!("jointly-bad-inputs-{}", std::process::id()));
+    let out = Scratch::new(&format!("jointly-bad-inputs-{}", std::process::id()));
     let failures: Vec<String> = manifest
         .case
         .iter()
         .filter_map(|c| run(c, &out).err())
         .collect();
-    std::fs::remove_dir_all(&out).ok();
     assert!(
         failures.is_empty(),
         "{} of {} cases failed:\n{}",

@@ -4,13 +4,19 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
+mod support;
 
 use common::{floats, jointly, ok_json};
 use jointly::urdf::load;
+use support::Scratch;
 
-fn tmp(name: &str, text: &str) -> String {
-    let dir = std::env::temp_dir().join(format!("jointly-bench-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+/// A fresh directory of the test `tag`, removed when dropped.
+fn tmp_dir(tag: &str) -> Scratch {
+    Scratch::dir(&format!("jointly-bench-{}-{tag}", std::process::id()))
+}
+
+/// `text` written to `name` in `dir`, as a path.
+fn tmp(dir: &Scratch, name: &str, text: &str) -> String {
     let p = dir.join(name);
     std::fs::write(&p, text).unwrap();
     p.to_string_lossy().into_owned()
@@ -191,6 +197,7 @@ fn text_summary() {
 
 #[test]
 fn targets_file_with_3_and_7_columns() {
+    let dir = tmp_dir("columns");
     let model = load("panda", &Default::default()).unwrap().model;
     let q1 = [0.3, -0.4, 0.2, -2.0, 0.1, 1.5, 0.5];
     let q2 = [-0.5, 0.2, -0.3, -1.5, 0.4, 2.0, -0.7];
@@ -205,7 +212,7 @@ fn targets_file_with_3_and_7_columns() {
         "# x,y,z[,qw,qx,qy,qz]\n{},{},{}\n\n{},{},{},{},{},{},{}\n",
         p1.x, p1.y, p1.z, p2.x, p2.y, p2.z, quat[0], quat[1], quat[2], quat[3]
     );
-    let mixed = tmp("targets.csv", &text);
+    let mixed = tmp(&dir, "targets.csv", &text);
     // each task refuses the rows that do not fit it, naming file and line
     let o = jointly(&["bench", "panda", "--targets", &mixed]);
     assert_eq!(o.status.code(), Some(1));
@@ -222,7 +229,11 @@ fn targets_file_with_3_and_7_columns() {
         err.contains(&format!("{mixed}:4: this row has an orientation")),
         "{err}"
     );
-    let position = tmp("position.csv", &format!("{},{},{}\n", p1.x, p1.y, p1.z));
+    let position = tmp(
+        &dir,
+        "position.csv",
+        &format!("{},{},{}\n", p1.x, p1.y, p1.z),
+    );
     let v = ok_json(&[
         "bench",
         "panda",
@@ -240,6 +251,7 @@ fn targets_file_with_3_and_7_columns() {
     let a = model.chain().fk(&floats(&sols[0]["q"])).unwrap();
     assert!((a.translation - p1).norm() < 1e-5);
     let pose = tmp(
+        &dir,
         "pose.csv",
         &format!(
             "{},{},{},{},{},{},{}\n",
@@ -266,12 +278,13 @@ fn targets_file_with_3_and_7_columns() {
 
 #[test]
 fn bad_targets_file_names_file_and_line() {
+    let dir = tmp_dir("bad");
     for (name, text, needle) in [
         ("cols.csv", "0.3,0.0,0.5\n0.1,0.2\n", ":2:"),
         ("nan.csv", "# header\n0.3,0.0,0.5\n\n0.1,abc,0.3\n", ":4:"),
         ("quat.csv", "0.3,0.0,0.5,0,0,0,0\n", ":1:"),
     ] {
-        let file = tmp(name, text);
+        let file = tmp(&dir, name, text);
         let o = jointly(&["bench", "panda", "--targets", &file]);
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(1), "{name}: {err}");
@@ -282,7 +295,7 @@ fn bad_targets_file_names_file_and_line() {
     let o = jointly(&["bench", "panda", "--targets", "/nonexistent/t.csv"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("/nonexistent/t.csv"));
-    let empty = tmp("empty.csv", "# nothing\n");
+    let empty = tmp(&dir, "empty.csv", "# nothing\n");
     let o = jointly(&["bench", "panda", "--targets", &empty]);
     assert_eq!(o.status.code(), Some(1));
 }

@@ -123,8 +123,6 @@ fn home_outside_limits_is_named_by_check_and_repeated_by_every_solving_command()
         "{}",
         r.stderr
     );
-    std::fs::remove_dir_all(&dir).ok();
-    std::fs::remove_dir_all(&out).ok();
 }
 
 /// Item 1: an out-of-limit `--seed-q` is clamped, and a warning says so.
@@ -332,7 +330,6 @@ fn failures_are_counted_alike_in_csv_metrics_json_and_text() {
         1,
     );
     assert!(r.stderr.starts_with("jointly: "), "{}", r.stderr);
-    std::fs::remove_dir_all(&out).ok();
 }
 
 /// Item 3: `reproduce harmony` converges at every point with every solver
@@ -454,7 +451,6 @@ fn pose_models_track_full_poses_holding_the_home_orientation() {
     )
     .json();
     assert!(v["runs"][0]["orientation_error_max_deg"].as_f64().unwrap() < 1e-3);
-    std::fs::remove_dir_all(&out).ok();
 }
 
 /// Item 4: a position-only target on a pose model is the core's error
@@ -516,7 +512,6 @@ fn position_target_on_a_pose_model_names_both_ways_out() {
     ] {
         expect(&cmd, 0);
     }
-    std::fs::remove_dir_all(&out).ok();
 }
 
 /// Item 5: one dialect: `--solver` (alias `--solvers`, `all`), the default
@@ -626,7 +621,6 @@ fn one_dialect_and_one_default_solver() {
         "{}",
         r.stdout
     );
-    std::fs::remove_dir_all(&out).ok();
 }
 
 /// Item 6: with the mimics eliminated, every movable joint of the chain
@@ -704,7 +698,6 @@ fn eliminated_mimics_stay_in_every_output() {
         let b: f64 = r[2].parse().unwrap();
         assert!((a + b).abs() < 1e-12, "{r:?}");
     }
-    std::fs::remove_dir_all(&out).ok();
 }
 
 /// Item 8: `compare` on every shipped model at its defaults (priority, the
@@ -734,7 +727,6 @@ fn shipped_models_compare_without_failures_at_their_defaults() {
         );
         assert!(!r.stdout.contains("Not converged"), "{m}");
     }
-    std::fs::remove_dir_all(&out).ok();
 }
 
 /// Item 8: a built-in shape that leaves the reachable workspace is named in
@@ -762,7 +754,6 @@ fn a_shape_that_leaves_the_workspace_is_named_in_the_summary() {
         "{}",
         r.stdout
     );
-    std::fs::remove_dir_all(&out).ok();
 }
 
 fn png_size(p: &std::path::Path) -> (u32, u32) {
@@ -827,7 +818,6 @@ fn plots_show_every_solver_with_errors_on_log_scales() {
         kinds.len(),
         "one panel per solver"
     );
-    std::fs::remove_dir_all(&out).ok();
 }
 
 /// `solve --solver jik` (or `pg`) said `converged` with Harmony's mirror
@@ -948,7 +938,6 @@ fn regression_stale_files_in_out_were_left_without_a_word() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     assert!(names.iter().all(|n| !n.starts_with('.')), "{names:?}");
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 /// With velocity bounds per time step, a trajectory that does not start at
@@ -1006,5 +995,4 @@ fn regression_a_trajectory_starting_away_from_home_failed_its_first_points() {
         "{}",
         r.stdout
     );
-    std::fs::remove_dir_all(&dir).ok();
 }

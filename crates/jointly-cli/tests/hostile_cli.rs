@@ -95,7 +95,6 @@ fn joint_named_like_a_path_never_writes_outside_out() {
         "{}",
         csv.lines().next().unwrap()
     );
-    std::fs::remove_dir_all(&root).ok();
 }
 
 /// Item 3: counts that panicked (capacity overflow) or ran out of memory
@@ -159,7 +158,6 @@ fn huge_counts_are_usage_errors_not_panics() {
         &["bench", "harmony", "--n", "1", "--json", "--allow-failures"],
         0,
     );
-    std::fs::remove_dir_all(&out).ok();
 }
 
 /// Item 5: `--threads` has a documented maximum (256).
@@ -236,7 +234,6 @@ fn overflowing_sizes_and_centres_are_rejected_naming_the_item() {
         "{}",
         r.stderr
     );
-    std::fs::remove_dir_all(&out).ok();
 }
 
 /// Item 6: over the whole bad-input corpus, no exit 101 (panic), 134
@@ -305,7 +302,6 @@ fn outputs_hold_no_non_finite_number_over_the_corpus() {
             failures.push(format!("{}: {}", c.name, why.join("; ")));
         }
     }
-    std::fs::remove_dir_all(&root).ok();
     assert!(manifest.case.len() >= 140, "{} cases", manifest.case.len());
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
@@ -392,7 +388,6 @@ fn writes_never_follow_symlinks_and_leave_no_partial_file() {
         "{}",
         r.stderr
     );
-    std::fs::remove_dir_all(&root).ok();
 }
 
 /// Item 10: a full or closed stream is an error (exit 1), never a panic

@@ -2,16 +2,17 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
+mod support;
 
-use std::path::PathBuf;
 use std::time::Instant;
 
 use common::{jointly, ok_json};
+use support::Scratch;
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("jointly-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+/// A path of this test (not created: `--out` creates it), removed when
+/// dropped.
+fn tmp(name: &str) -> Scratch {
+    Scratch::new(&format!("jointly-cli-{}-{name}", std::process::id()))
 }
 
 #[test]

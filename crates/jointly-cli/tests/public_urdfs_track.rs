@@ -105,7 +105,6 @@ fn check_robot(file: &str, tip: &str) -> Vec<String> {
             worst_converged * 1000.0
         ));
     }
-    std::fs::remove_dir_all(&out).ok();
     lines
 }
 

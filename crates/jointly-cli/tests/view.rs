@@ -3,16 +3,16 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests may panic on broken fixtures
 
 mod common;
+mod support;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use common::jointly;
+use support::Scratch;
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("jointly-cli-view-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+/// A fresh directory of this test, removed when dropped.
+fn tmp(name: &str) -> Scratch {
+    Scratch::dir(&format!("jointly-cli-view-{}-{name}", std::process::id()))
 }
 
 fn s(p: &Path) -> &str {

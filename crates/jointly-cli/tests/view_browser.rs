@@ -12,6 +12,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests may panic on broken fixtures
 
 mod common;
+mod support;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -19,15 +20,14 @@ use std::process::Command;
 use common::jointly;
 use jointly::{LoadOptions, Loaded};
 use serde_json::{Value, json};
+use support::Scratch;
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!(
+/// A fresh directory of this test, removed when dropped.
+fn tmp(name: &str) -> Scratch {
+    Scratch::dir(&format!(
         "jointly-view-browser-{}-{name}",
         std::process::id()
-    ));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    ))
 }
 
 fn s(p: &Path) -> &str {

@@ -1067,12 +1067,13 @@ mod tests {
     #[test]
     fn regression_csv_files_over_64_mib_are_refused_before_they_are_read() {
         let p = std::env::temp_dir().join(format!("jointly-huge-{}.csv", std::process::id()));
+        let cleanup = crate::files::tests::RemoveOnDrop(p.clone());
         let f = std::fs::File::create(&p).unwrap();
         f.set_len(MAX_CSV_BYTES + 1).unwrap();
         drop(f);
         let e = read_trajectory(&p).unwrap_err();
         let e2 = read_targets(&p, false).unwrap_err();
-        std::fs::remove_file(&p).ok();
+        drop(cleanup); // removes the file
         for e in [e, e2] {
             assert!(matches!(e, CsvError::TooLarge { .. }), "{e}");
             assert!(

@@ -16,6 +16,16 @@ use jointly_eval::trajectory::{
     path_parameters,
 };
 
+/// Removes a directory (with all it holds) when dropped: at the end of the
+/// test, also when it panics, so repeated runs leave nothing behind.
+struct RemoveOnDrop(std::path::PathBuf);
+
+impl Drop for RemoveOnDrop {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
 /// A planar 3-joint arm in the x-y plane with a mimic on its last joint
 /// (eliminated or kept as a constraint).
 fn arm(mode: MimicMode, task: fn(&str) -> Task) -> Arc<Model> {
@@ -228,6 +238,7 @@ fn run_tables_list_every_joint_and_end_with_the_status() {
         assert_eq!(f[4], status);
     }
     let dir = std::env::temp_dir().join(format!("jointly-eval-run-table-{}", std::process::id()));
+    let _cleanup = RemoveOnDrop(dir.clone());
     write_track(&dir, &model, &traj, std::slice::from_ref(&run)).unwrap();
     let metrics: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("metrics.json")).unwrap()).unwrap();
@@ -241,5 +252,4 @@ fn run_tables_list_every_joint_and_end_with_the_status() {
             .unwrap()
             .starts_with("t,j1,j2,j3,status\n")
     );
-    std::fs::remove_dir_all(&dir).ok();
 }

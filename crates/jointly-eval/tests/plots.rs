@@ -7,6 +7,19 @@ use std::path::PathBuf;
 use jointly_eval::plot::{plot_paths, plot_series};
 use jointly_eval::trajectory::{Plane, Shape, Speed, TrajectorySpec, generate};
 
+/// Removes a directory (with all it holds) when dropped, unless
+/// `JOINTLY_KEEP_PLOTS` is set: also when the test panics, so repeated runs
+/// leave nothing behind.
+struct RemoveOnDrop(PathBuf);
+
+impl Drop for RemoveOnDrop {
+    fn drop(&mut self) {
+        if std::env::var_os("JOINTLY_KEEP_PLOTS").is_none() {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+}
+
 fn temp_dir(tag: &str) -> PathBuf {
     let nanos = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
@@ -30,6 +43,7 @@ fn check(base: &std::path::Path, title: &str) {
 #[test]
 fn series_plot_writes_svg_and_png() {
     let dir = temp_dir("series");
+    let _cleanup = RemoveOnDrop(dir.clone());
     let base = dir.join("nested").join("errors");
     let t: Vec<f64> = (0..=200).map(|k| k as f64 * 0.05).collect();
     let a: Vec<(f64, f64)> = t.iter().map(|&t| (t, 8.0 * (0.6 * t).sin())).collect();
@@ -60,6 +74,7 @@ fn series_plot_writes_svg_and_png() {
 #[test]
 fn paths_plot_writes_svg_and_png() {
     let dir = temp_dir("paths");
+    let _cleanup = RemoveOnDrop(dir.clone());
     for plane in Plane::ALL {
         let spec =
             TrajectorySpec::new(Shape::Circle, plane, [0.3, -0.2, 0.1]).with_speed(Speed::Variable);

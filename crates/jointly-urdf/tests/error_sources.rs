@@ -2,17 +2,19 @@
 //! chain (I/O and TOML errors), and stay one line naming the file.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
 use std::error::Error as _;
 
+use common::Scratch;
 use jointly_urdf::{LoadOptions, load};
 
-fn scratch(tag: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!(
+/// A fresh directory of the test `tag`, removed when dropped.
+fn scratch(tag: &str) -> Scratch {
+    Scratch::dir(&format!(
         "jointly-error-sources-{}-{tag}",
         std::process::id()
-    ));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    ))
 }
 
 #[test]

@@ -2,8 +2,9 @@
 //! default circle diameter / square side of `jointly track` and `compare`.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::path::Path;
+mod common;
 
+use common::Scratch;
 use jointly_urdf::{LoadOptions, load, load_model_str};
 
 const URDF: &str = r#"<robot name="arm"><link name="a"/><link name="b"/><link name="tip"/>
@@ -12,15 +13,11 @@ const URDF: &str = r#"<robot name="arm"><link name="a"/><link name="b"/><link na
   <joint name="t" type="fixed"><parent link="b"/><child link="tip"/><origin xyz="0.3 0 0"/></joint>
 </robot>"#;
 
-fn with_urdf(toml: &str) -> Result<jointly_urdf::Loaded, jointly_urdf::LoadError> {
-    let dir = std::env::temp_dir().join(format!("jointly-experiment-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    std::fs::write(dir.join("arm.urdf"), URDF).unwrap();
-    load_model_str(toml, "m.toml", Path::new(&dir), &LoadOptions::default())
-}
-
 #[test]
 fn size_is_read_checked_and_optional() {
+    let dir = Scratch::dir(&format!("jointly-experiment-{}", std::process::id()));
+    std::fs::write(dir.join("arm.urdf"), URDF).unwrap();
+    let with_urdf = |toml: &str| load_model_str(toml, "m.toml", &dir, &LoadOptions::default());
     let base = "urdf = \"arm.urdf\"\ntip = \"tip\"\n";
     assert_eq!(with_urdf(base).unwrap().experiment.size, None);
     let l = with_urdf(&format!("{base}[experiment]\nsize = 0.05\n")).unwrap();

@@ -6,7 +6,7 @@ mod common;
 
 use std::time::{Duration, Instant};
 
-use common::assert_names;
+use common::{Scratch, assert_names};
 use jointly_core::MimicMode;
 use jointly_urdf::{
     LoadError, LoadErrorKind, LoadOptions, MAX_FILE_BYTES, MAX_XML_DEPTH, load, load_urdf_str,
@@ -85,7 +85,7 @@ fn regression_deeply_nested_urdf_is_an_error_not_a_stack_overflow() {
 #[test]
 fn regression_files_over_64_mib_are_refused_before_they_are_read() {
     // A sparse file one byte over the limit: refused from its size, at once.
-    let path = std::env::temp_dir().join(format!("jointly-huge-{}.urdf", std::process::id()));
+    let path = Scratch::new(&format!("jointly-huge-{}.urdf", std::process::id()));
     let f = std::fs::File::create(&path).unwrap();
     f.set_len(MAX_FILE_BYTES + 1).unwrap();
     drop(f);
@@ -99,7 +99,7 @@ fn regression_files_over_64_mib_are_refused_before_they_are_read() {
         },
     )
     .unwrap_err();
-    std::fs::remove_file(&path).ok();
+    drop(path); // removes the file
     assert!(start.elapsed() < Duration::from_secs(1));
     for e in [e, e2] {
         assert!(matches!(e.kind, LoadErrorKind::TooLarge { .. }), "{e}");

@@ -2,9 +2,12 @@
 //! Harmony), a posture objective in the null space, levels in conflict.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
 use std::path::Path;
 use std::sync::Arc;
 
+use common::Scratch;
 use jointly_core::constraint::Linear;
 use jointly_core::solver::{
     Goal, PriorityIk, PrioritySettings, Settings, Solver, SplitMix64, Status, Target,
@@ -470,8 +473,7 @@ fn a_joint_limits_objective_moves_joints_off_their_limits() {
 fn regression_objective_levels_cost_a_pseudo_inverse_per_iteration() {
     let harmony =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/harmony/harmony-bimanual.urdf");
-    let dir = std::env::temp_dir().join(format!("jointly-objectives-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = Scratch::dir(&format!("jointly-objectives-{}", std::process::id()));
     let hands = "urdf = \"URDF\"\n[[task]]\nlink = \"right_hand\"\nkind = \"pose\"\npriority = 1\n\
                  [[task]]\nlink = \"left_hand\"\nkind = \"position\"\npriority = 2\n"
         .replace("URDF", &harmony.display().to_string());

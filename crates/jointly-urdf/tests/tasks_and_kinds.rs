@@ -2,8 +2,11 @@
 //! by a user crate.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::path::{Path, PathBuf};
+mod common;
 
+use std::path::Path;
+
+use common::Scratch;
 use jointly_core::constraint::{JointEquality, Linear};
 use jointly_core::{Chain, KinematicState, TaskKind};
 use jointly_urdf::{ConstraintKinds, LoadOptions, load_model_str, load_model_str_with};
@@ -31,33 +34,29 @@ const TREE: &str = r#"<?xml version="1.0"?>
 </robot>
 "#;
 
-/// A directory holding `two.urdf`, written once per test process (tests
-/// run in parallel and read it; rewriting it under a reader was flaky).
-fn dir() -> PathBuf {
-    static DIR: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
-    DIR.get_or_init(|| {
-        let d = std::env::temp_dir().join(format!("jointly-tasks-{}", std::process::id()));
-        std::fs::create_dir_all(&d).unwrap();
-        let tmp = d.join("two.urdf.tmp");
-        std::fs::write(&tmp, TREE).unwrap();
-        std::fs::rename(&tmp, d.join("two.urdf")).unwrap();
-        d
-    })
-    .clone()
+/// A directory of the test `tag` holding `two.urdf`, removed when dropped
+/// (one per test: tests run in parallel, and one's cleanup must not take
+/// the file another is reading).
+fn tree(tag: &str) -> Scratch {
+    let d = Scratch::dir(&format!("jointly-tasks-{}-{tag}", std::process::id()));
+    std::fs::write(d.join("two.urdf"), TREE).unwrap();
+    d
 }
 
-fn load(body: &str) -> Result<jointly_urdf::Loaded, jointly_urdf::LoadError> {
+fn load(dir: &Path, body: &str) -> Result<jointly_urdf::Loaded, jointly_urdf::LoadError> {
     let text = format!("urdf = \"two.urdf\"\n{body}");
-    load_model_str(&text, "m.toml", &dir(), &LoadOptions::default())
+    load_model_str(&text, "m.toml", dir, &LoadOptions::default())
 }
 
-fn error(body: &str) -> String {
-    load(body).unwrap_err().to_string()
+fn error(dir: &Path, body: &str) -> String {
+    load(dir, body).unwrap_err().to_string()
 }
 
 #[test]
 fn a_task_stack_cuts_the_tree_of_its_links() {
+    let dir = tree("cut");
     let l = load(
+        &dir,
         "[[task]]\nlink = \"lhand\"\nkind = \"position\"\n\n\
          [[task]]\nlink = \"rhand\"\nkind = \"pose\"\npriority = 1\nweight = 2.0\n\n\
          [[task]]\nkind = \"posture\"\npriority = 2\ngain = 0.5\njoints = [\"waist\"]\nreference = { waist = 0.3 }\n\n\
@@ -91,14 +90,19 @@ fn a_task_stack_cuts_the_tree_of_its_links() {
 
 #[test]
 fn task_errors_name_the_task_and_its_line() {
+    let dir = tree("errors");
     // an unknown link, at its line
-    let e = error("[[task]]\nlink = \"lhnad\"\nkind = \"position\"\n");
+    let e = error(&dir, "[[task]]\nlink = \"lhnad\"\nkind = \"position\"\n");
     assert!(e.contains("m.toml:3:") && e.contains("'lhnad'"), "{e}");
     // a link off the tree (not below the base)
-    let e = error("base = \"torso\"\n[[task]]\nlink = \"side\"\nkind = \"position\"\n");
+    let e = error(
+        &dir,
+        "base = \"torso\"\n[[task]]\nlink = \"side\"\nkind = \"position\"\n",
+    );
     assert!(e.contains("m.toml:4:") && e.contains("'side'"), "{e}");
     // gaps in the priority levels
     let e = error(
+        &dir,
         "[[task]]\nlink = \"lhand\"\nkind = \"position\"\n[[task]]\nlink = \"rhand\"\nkind = \"position\"\npriority = 3\n",
     );
     assert!(
@@ -106,16 +110,20 @@ fn task_errors_name_the_task_and_its_line() {
         "{e}"
     );
     // unknown kind, unknown key, missing link, link on a joint-space task
-    let e = error("[[task]]\nlink = \"lhand\"\nkind = \"teleport\"\n");
+    let e = error(&dir, "[[task]]\nlink = \"lhand\"\nkind = \"teleport\"\n");
     assert!(
         e.contains("m.toml:4:") && e.contains("unknown task 'teleport'"),
         "{e}"
     );
-    let e = error("[[task]]\nlink = \"lhand\"\nkind = \"position\"\ncolour = 1\n");
+    let e = error(
+        &dir,
+        "[[task]]\nlink = \"lhand\"\nkind = \"position\"\ncolour = 1\n",
+    );
     assert!(e.contains("unknown key 'colour'"), "{e}");
-    let e = error("[[task]]\nkind = \"pose\"\n");
+    let e = error(&dir, "[[task]]\nkind = \"pose\"\n");
     assert!(e.contains("missing key 'link'"), "{e}");
     let e = error(
+        &dir,
         "[[task]]\nlink = \"lhand\"\nkind = \"position\"\n[[task]]\nlink = \"torso\"\nkind = \"posture\"\npriority = 2\n",
     );
     assert!(
@@ -123,18 +131,28 @@ fn task_errors_name_the_task_and_its_line() {
         "{e}"
     );
     // tip and [[task]] together
-    let e = error("tip = \"lhand\"\n[[task]]\nlink = \"rhand\"\nkind = \"position\"\n");
+    let e = error(
+        &dir,
+        "tip = \"lhand\"\n[[task]]\nlink = \"rhand\"\nkind = \"position\"\n",
+    );
     assert!(e.contains("m.toml:2:") && e.contains("not both"), "{e}");
     // a priority of 0, a negative weight
-    let e = error("[[task]]\nlink = \"lhand\"\nkind = \"position\"\npriority = 0\n");
+    let e = error(
+        &dir,
+        "[[task]]\nlink = \"lhand\"\nkind = \"position\"\npriority = 0\n",
+    );
     assert!(e.contains("m.toml:5:") && e.contains("priority"), "{e}");
-    let e = error("[[task]]\nlink = \"lhand\"\nkind = \"position\"\nweight = -1\n");
+    let e = error(
+        &dir,
+        "[[task]]\nlink = \"lhand\"\nkind = \"position\"\nweight = -1\n",
+    );
     assert!(e.contains("weight must be"), "{e}");
     // only joint-space tasks
-    let e = error("[[task]]\nkind = \"posture\"\npriority = 1\n");
+    let e = error(&dir, "[[task]]\nkind = \"posture\"\npriority = 1\n");
     assert!(e.contains("at least one position"), "{e}");
     // a posture reference naming an unknown joint
     let e = error(
+        &dir,
         "[[task]]\nlink = \"lhand\"\nkind = \"position\"\n[[task]]\nkind = \"posture\"\npriority = 2\nreference = { wasit = 1.0 }\n",
     );
     assert!(e.contains("unknown joint 'wasit'"), "{e}");
@@ -142,17 +160,26 @@ fn task_errors_name_the_task_and_its_line() {
 
 #[test]
 fn the_shorthand_still_works_and_experiment_defaults_are_read() {
-    let l = load("tip = \"rhand\"\ntask = \"orientation\"\n[experiment]\nsize = 0.05\n").unwrap();
+    let dir = tree("shorthand");
+    let l = load(
+        &dir,
+        "tip = \"rhand\"\ntask = \"orientation\"\n[experiment]\nsize = 0.05\n",
+    )
+    .unwrap();
     assert_eq!(l.model.task_kind(), TaskKind::Orientation);
     assert!(l.model.chain().is_serial());
     assert_eq!(l.experiment.size, Some(0.05));
-    let e = error("tip = \"rhand\"\n[experiment]\nsize = 0.05\npoints = 3\n");
+    let e = error(
+        &dir,
+        "tip = \"rhand\"\n[experiment]\nsize = 0.05\npoints = 3\n",
+    );
     assert!(e.contains("unknown key 'points'"), "{e}");
 }
 
 /// A user constraint: θ_joint = 2·θ_of + shift, loaded as kind `double`.
 #[test]
 fn a_user_kind_is_registered_and_loaded() {
+    let dir = tree("user-kind");
     let mut kinds = ConstraintKinds::builtin();
     kinds
         .register("double", &["of", "shift"], |ctx, entry| {
@@ -165,25 +192,25 @@ fn a_user_kind_is_registered_and_loaded() {
         .unwrap();
     assert_eq!(kinds.names(), ["mirror", "linear", "polynomial", "double"]);
     let text = "urdf = \"two.urdf\"\ntip = \"lhand\"\n[[constraint]]\nkind = \"double\"\njoint = \"le\"\nof = \"ls\"\nshift = 0.1\n";
-    let l = load_model_str_with(text, "m.toml", &dir(), &LoadOptions::default(), &kinds).unwrap();
+    let l = load_model_str_with(text, "m.toml", &dir, &LoadOptions::default(), &kinds).unwrap();
     let m = &l.model;
     assert_eq!(m.constraints().len(), 1);
     assert!((m.home()[2] - (2.0 * m.home()[1] + 0.1)).abs() < 1e-12);
     // its errors name the line and the key; the built-in loader does not know it
     let bad = "urdf = \"two.urdf\"\ntip = \"lhand\"\n[[constraint]]\nkind = \"double\"\njoint = \"le\"\nof = \"ls\"\nshift = nan\n";
-    let e = load_model_str_with(bad, "m.toml", &dir(), &LoadOptions::default(), &kinds)
+    let e = load_model_str_with(bad, "m.toml", &dir, &LoadOptions::default(), &kinds)
         .unwrap_err()
         .to_string();
     assert!(e.contains("m.toml:7:") && e.contains("'shift'"), "{e}");
     let bad = "urdf = \"two.urdf\"\ntip = \"lhand\"\n[[constraint]]\nkind = \"double\"\njoint = \"le\"\nof = \"ls\"\nfactor = 3\n";
-    let e = load_model_str_with(bad, "m.toml", &dir(), &LoadOptions::default(), &kinds)
+    let e = load_model_str_with(bad, "m.toml", &dir, &LoadOptions::default(), &kinds)
         .unwrap_err()
         .to_string();
     assert!(
         e.contains("m.toml:7:") && e.contains("unknown key 'factor'"),
         "{e}"
     );
-    let e = load_model_str(text, "m.toml", &dir(), &LoadOptions::default())
+    let e = load_model_str(text, "m.toml", &dir, &LoadOptions::default())
         .unwrap_err()
         .to_string();
     assert!(e.contains("unknown constraint kind 'double'"), "{e}");
@@ -236,6 +263,7 @@ impl JointEquality for Square {
 
 #[test]
 fn a_user_joint_equality_loads_from_toml() {
+    let dir = tree("user-equality");
     let mut kinds = ConstraintKinds::default();
     kinds
         .register("square", &["of"], |ctx, entry| {
@@ -248,7 +276,7 @@ fn a_user_joint_equality_loads_from_toml() {
         })
         .unwrap();
     let text = "urdf = \"two.urdf\"\ntip = \"rhand\"\n[home]\nrs = 0.5\n[[constraint]]\nkind = \"square\"\njoint = \"re\"\nof = \"rs\"\n";
-    let l = load_model_str_with(text, "m.toml", &dir(), &LoadOptions::default(), &kinds).unwrap();
+    let l = load_model_str_with(text, "m.toml", &dir, &LoadOptions::default(), &kinds).unwrap();
     let m = &l.model;
     let (rs, re) = (
         m.chain().variable_index("rs").unwrap(),
@@ -256,5 +284,5 @@ fn a_user_joint_equality_loads_from_toml() {
     );
     assert!((m.home()[re] - 0.25).abs() < 1e-12);
     assert_eq!(m.home()[rs], 0.5);
-    assert!(Path::new(&dir()).join("two.urdf").exists());
+    assert!(Path::new(&*dir).join("two.urdf").exists());
 }
