@@ -1067,7 +1067,7 @@ mod tests {
     #[test]
     fn regression_csv_files_over_64_mib_are_refused_before_they_are_read() {
         let p = std::env::temp_dir().join(format!("jointly-huge-{}.csv", std::process::id()));
-        let cleanup = crate::files::tests::RemoveOnDrop(p.clone());
+        let cleanup = crate::test_scratch::Scratch::adopt(p.clone());
         let f = std::fs::File::create(&p).unwrap();
         f.set_len(MAX_CSV_BYTES + 1).unwrap();
         drop(f);

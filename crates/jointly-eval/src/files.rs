@@ -288,24 +288,7 @@ impl OutDir {
 #[allow(clippy::unwrap_used, clippy::expect_used)]
 pub(crate) mod tests {
     use super::*;
-
-    /// Removes a path under the temp dir (a directory with all it holds, or
-    /// a file) when dropped: at the end of a test, also when it panics, so
-    /// repeated runs leave nothing behind. The unit tests of the crate use it.
-    pub(crate) struct RemoveOnDrop(pub(crate) PathBuf);
-
-    impl Drop for RemoveOnDrop {
-        fn drop(&mut self) {
-            match fs::symlink_metadata(&self.0) {
-                Ok(m) if m.is_dir() => {
-                    let _ = fs::remove_dir_all(&self.0);
-                }
-                _ => {
-                    let _ = fs::remove_file(&self.0);
-                }
-            }
-        }
-    }
+    use crate::test_scratch::Scratch;
 
     fn scratch(tag: &str) -> PathBuf {
         let d = std::env::temp_dir().join(format!("jointly-files-{tag}-{}", std::process::id()));
@@ -339,7 +322,7 @@ pub(crate) mod tests {
     #[test]
     fn writes_replace_a_symlink_instead_of_following_it() {
         let d = scratch("symlink");
-        let _cleanup = RemoveOnDrop(d.clone());
+        let _cleanup = Scratch::adopt(d.clone());
         let out = OutDir::create(&d).unwrap();
         let victim = d.join("victim.txt");
         fs::write(&victim, "keep").unwrap();
@@ -361,7 +344,7 @@ pub(crate) mod tests {
     #[test]
     fn a_failed_write_leaves_no_file() {
         let d = scratch("fail");
-        let _cleanup = RemoveOnDrop(d.clone());
+        let _cleanup = Scratch::adopt(d.clone());
         let out = OutDir::create(&d).unwrap();
         fs::create_dir(d.join("taken.csv")).unwrap();
         assert!(out.write("taken.csv", b"x").is_err());

@@ -26,4 +26,9 @@ pub mod rng;
 pub mod runner;
 pub mod trajectory;
 
+/// The workspace's scratch-path guard, for the unit tests.
+#[cfg(test)]
+#[path = "../../../tests/support/scratch.rs"]
+pub(crate) mod test_scratch;
+
 pub use runner::{SolverName, SolverSpec};

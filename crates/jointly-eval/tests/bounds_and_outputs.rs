@@ -16,15 +16,9 @@ use jointly_eval::trajectory::{
     path_parameters,
 };
 
-/// Removes a directory (with all it holds) when dropped: at the end of the
-/// test, also when it panics, so repeated runs leave nothing behind.
-struct RemoveOnDrop(std::path::PathBuf);
-
-impl Drop for RemoveOnDrop {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
+#[path = "../../../tests/support/scratch.rs"]
+mod scratch;
+use scratch::Scratch;
 
 /// A planar 3-joint arm in the x-y plane with a mimic on its last joint
 /// (eliminated or kept as a constraint).
@@ -238,7 +232,7 @@ fn run_tables_list_every_joint_and_end_with_the_status() {
         assert_eq!(f[4], status);
     }
     let dir = std::env::temp_dir().join(format!("jointly-eval-run-table-{}", std::process::id()));
-    let _cleanup = RemoveOnDrop(dir.clone());
+    let _cleanup = Scratch::adopt(dir.clone());
     write_track(&dir, &model, &traj, std::slice::from_ref(&run)).unwrap();
     let metrics: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("metrics.json")).unwrap()).unwrap();

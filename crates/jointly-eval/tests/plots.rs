@@ -7,17 +7,16 @@ use std::path::PathBuf;
 use jointly_eval::plot::{plot_paths, plot_series};
 use jointly_eval::trajectory::{Plane, Shape, Speed, TrajectorySpec, generate};
 
-/// Removes a directory (with all it holds) when dropped, unless
-/// `JOINTLY_KEEP_PLOTS` is set: also when the test panics, so repeated runs
-/// leave nothing behind.
-struct RemoveOnDrop(PathBuf);
+#[path = "../../../tests/support/scratch.rs"]
+mod scratch;
+use scratch::Scratch;
 
-impl Drop for RemoveOnDrop {
-    fn drop(&mut self) {
-        if std::env::var_os("JOINTLY_KEEP_PLOTS").is_none() {
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
-    }
+/// Removes `dir` when dropped, unless `JOINTLY_KEEP_PLOTS` is set (to look
+/// at the plots).
+fn cleanup(dir: &std::path::Path) -> Option<Scratch> {
+    std::env::var_os("JOINTLY_KEEP_PLOTS")
+        .is_none()
+        .then(|| Scratch::adopt(dir.to_path_buf()))
 }
 
 fn temp_dir(tag: &str) -> PathBuf {
@@ -43,7 +42,7 @@ fn check(base: &std::path::Path, title: &str) {
 #[test]
 fn series_plot_writes_svg_and_png() {
     let dir = temp_dir("series");
-    let _cleanup = RemoveOnDrop(dir.clone());
+    let _cleanup = cleanup(&dir);
     let base = dir.join("nested").join("errors");
     let t: Vec<f64> = (0..=200).map(|k| k as f64 * 0.05).collect();
     let a: Vec<(f64, f64)> = t.iter().map(|&t| (t, 8.0 * (0.6 * t).sin())).collect();
@@ -74,7 +73,7 @@ fn series_plot_writes_svg_and_png() {
 #[test]
 fn paths_plot_writes_svg_and_png() {
     let dir = temp_dir("paths");
-    let _cleanup = RemoveOnDrop(dir.clone());
+    let _cleanup = cleanup(&dir);
     for plane in Plane::ALL {
         let spec =
             TrajectorySpec::new(Shape::Circle, plane, [0.3, -0.2, 0.1]).with_speed(Speed::Variable);

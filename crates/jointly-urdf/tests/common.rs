@@ -1,9 +1,14 @@
 //! Shared helpers for the jointly-urdf tests.
 #![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use jointly_urdf::{LoadError, LoadOptions, Loaded, load};
+
+#[path = "../../../tests/support/scratch.rs"]
+mod scratch;
+#[allow(unused_imports)] // not every test binary makes scratch paths
+pub use scratch::Scratch;
 
 /// Path of a fixture file.
 pub fn fixture(name: &str) -> String {
@@ -34,62 +39,5 @@ pub fn assert_names(msg: &str, needles: &[&str]) {
     assert!(!msg.contains('\n'), "not one line: {msg}");
     for n in needles {
         assert!(msg.contains(n), "message {msg:?} does not name {n:?}");
-    }
-}
-
-/// A path under the system temp dir that is removed (with all it holds)
-/// when the value is dropped: at the end of the test, also when it panics,
-/// so repeated runs leave nothing behind. Derefs to the path. Names carry
-/// the process id and differ between the tests of one binary (they run in
-/// parallel threads).
-pub struct Scratch(PathBuf);
-
-impl Scratch {
-    /// `name` under the temp dir, with what an earlier run left there
-    /// removed; not created.
-    pub fn new(name: &str) -> Scratch {
-        let s = Scratch(std::env::temp_dir().join(name));
-        s.remove();
-        s
-    }
-
-    /// `name` under the temp dir as a fresh, empty directory.
-    pub fn dir(name: &str) -> Scratch {
-        let s = Scratch::new(name);
-        std::fs::create_dir_all(&s.0).unwrap();
-        s
-    }
-
-    /// Removes the path (a directory with its contents, or a file),
-    /// ignoring errors: it may not exist.
-    fn remove(&self) {
-        match std::fs::symlink_metadata(&self.0) {
-            Ok(m) if m.is_dir() => {
-                let _ = std::fs::remove_dir_all(&self.0);
-            }
-            Ok(_) => {
-                let _ = std::fs::remove_file(&self.0);
-            }
-            Err(_) => {}
-        }
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        self.remove();
-    }
-}
-
-impl std::ops::Deref for Scratch {
-    type Target = Path;
-    fn deref(&self) -> &Path {
-        &self.0
-    }
-}
-
-impl AsRef<Path> for Scratch {
-    fn as_ref(&self) -> &Path {
-        &self.0
     }
 }

@@ -9,32 +9,9 @@ use jointly_urdf::{LoadOptions, Loaded, load};
 use jointly_view::scene::{Shape, link_frames};
 use jointly_view::{Scene, SceneOptions, ViewError, build_page};
 
-/// A fresh directory under the system temp dir, removed (with all it
-/// holds) when dropped: at the end of the test, also when it panics, so
-/// repeated runs leave nothing behind. Derefs to the path.
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn dir(name: &str) -> Scratch {
-        let d = std::env::temp_dir().join(name);
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).unwrap();
-        Scratch(d)
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
-impl std::ops::Deref for Scratch {
-    type Target = Path;
-    fn deref(&self) -> &Path {
-        &self.0
-    }
-}
+#[path = "../../../tests/support/scratch.rs"]
+mod scratch;
+use scratch::Scratch;
 
 /// A fresh directory of this test, removed when dropped.
 fn tmp(name: &str) -> Scratch {

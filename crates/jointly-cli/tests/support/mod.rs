@@ -2,7 +2,10 @@
 //! JSON and its files, make scratch directories that remove themselves.
 #![allow(dead_code, clippy::expect_used, clippy::unwrap_used)] // each test binary uses a subset
 
+#[path = "../../../../tests/support/scratch.rs"]
+mod scratch;
 pub mod urdf_product;
+pub use scratch::Scratch;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -71,63 +74,6 @@ pub fn expect(args: &[&str], code: i32) -> Run {
         r.stderr
     );
     r
-}
-
-/// A path under the system temp dir that is removed (with all it holds)
-/// when the value is dropped: at the end of the test, also when the test
-/// panics, so repeated runs leave nothing behind. Derefs to the path.
-/// Names carry the process id (test binaries may run at once) and differ
-/// between the tests of one binary (they run in parallel threads).
-pub struct Scratch(PathBuf);
-
-impl Scratch {
-    /// `name` under the temp dir, with what an earlier run left there
-    /// removed; not created (a command's `--out` creates it).
-    pub fn new(name: &str) -> Scratch {
-        let s = Scratch(std::env::temp_dir().join(name));
-        s.remove();
-        s
-    }
-
-    /// `name` under the temp dir as a fresh, empty directory.
-    pub fn dir(name: &str) -> Scratch {
-        let s = Scratch::new(name);
-        std::fs::create_dir_all(&s.0).unwrap();
-        s
-    }
-
-    /// Removes the path (a directory with its contents, or a file; never
-    /// what a symlink points to), ignoring errors: it may not exist.
-    fn remove(&self) {
-        match std::fs::symlink_metadata(&self.0) {
-            Ok(m) if m.is_dir() => {
-                let _ = std::fs::remove_dir_all(&self.0);
-            }
-            Ok(_) => {
-                let _ = std::fs::remove_file(&self.0);
-            }
-            Err(_) => {}
-        }
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        self.remove();
-    }
-}
-
-impl std::ops::Deref for Scratch {
-    type Target = Path;
-    fn deref(&self) -> &Path {
-        &self.0
-    }
-}
-
-impl AsRef<Path> for Scratch {
-    fn as_ref(&self) -> &Path {
-        &self.0
-    }
 }
 
 /// A fresh scratch directory for `tag` under the system temp dir, removed
