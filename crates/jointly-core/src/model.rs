@@ -10,7 +10,7 @@
 //! constraint that asks its dependent joint for a value outside the joint's
 //! limits at home, are [`Warning`]s naming the joint.
 
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use crate::chain::Chain;
 use crate::constraint::{ConstraintSet, JointEquality};
@@ -50,6 +50,8 @@ pub struct Model {
     levels: usize,
     home: Vec<f64>,
     warnings: Vec<Warning>,
+    /// [`Model::coupling_pattern`], found on first use.
+    coupling_pattern: OnceLock<Vec<Vec<usize>>>,
 }
 
 impl Model {
@@ -78,6 +80,68 @@ impl Model {
     /// The joint couplings.
     pub fn constraints(&self) -> &ConstraintSet {
         &self.constraints
+    }
+
+    /// The structural non-zeros of the coupling Jacobian, per variable: the couplings
+    /// whose row has a non-zero in that column anywhere the sampling looked (the home
+    /// posture and 16 random postures within the limits, fixed seed). Found on first use
+    /// and kept with the model (17 FK and coupling-Jacobian evaluations), so the solvers
+    /// built on one model share it. A sparse solver must still widen it when a later
+    /// posture shows a non-zero outside it (an input that is exactly zero at every sample).
+    ///
+    /// # Examples
+    /// ```
+    /// use jointly_core::{Frame, Joint, JointKind, MimicMode, Model, Robot, Task};
+    /// let o = Frame::from_xyz_rpy([1.0, 0.0, 0.0], [0.0; 3]);
+    /// let robot = Robot::new("arm")
+    ///     .with_link("base").with_link("l1").with_link("l2").with_link("l3")
+    ///     .with_joint(Joint::new("j1", JointKind::Revolute, "base", "l1"))
+    ///     .with_joint(Joint::new("j2", JointKind::Revolute, "l1", "l2").with_origin(o))
+    ///     .with_joint(Joint::new("j3", JointKind::Revolute, "l2", "l3").with_origin(o)
+    ///         .with_mimic("j2", 0.5, 0.0));
+    /// let chain = robot.chain(None, "l3", MimicMode::Constraint)?;
+    /// let model = Model::builder(chain).task(Task::position("l3")).build()?;
+    /// // one coupling, j3 = 0.5 j2: its row touches j2 and j3, not j1
+    /// assert_eq!(model.coupling_pattern(), &[vec![], vec![0], vec![0]]);
+    /// # Ok::<(), jointly_core::ModelError>(())
+    /// ```
+    pub fn coupling_pattern(&self) -> &[Vec<usize>] {
+        self.coupling_pattern
+            .get_or_init(|| self.sample_coupling_pattern())
+    }
+
+    fn sample_coupling_pattern(&self) -> Vec<Vec<usize>> {
+        use crate::rng::SplitMix64;
+        use crate::solver::{RowMatrix, sample_within_limits};
+        let chain = &self.chain;
+        let (n, p) = (self.dof(), self.constraints.len());
+        let mut pattern = vec![Vec::new(); n];
+        if p == 0 {
+            return pattern;
+        }
+        let mut state = chain.state();
+        let mut residuals = vec![0.0; p];
+        let mut rows = RowMatrix::zeros(p, n);
+        let mut q = self.home.clone();
+        let mut rng = SplitMix64::new(0x5eed_c0de);
+        let mut hit = vec![false; p * n];
+        for draw in 0..17 {
+            if draw > 0 {
+                sample_within_limits(chain.limits(), &mut rng, &mut q);
+            }
+            if chain.update(&mut state, &q).is_err() {
+                continue;
+            }
+            self.constraints
+                .jacobian_into(chain, &state, &mut residuals, &mut rows);
+            for (h, v) in hit.iter_mut().zip(rows.view().as_slice()) {
+                *h |= *v != 0.0;
+            }
+        }
+        for (j, col) in pattern.iter_mut().enumerate() {
+            col.extend((0..p).filter(|&k| hit[k * n + j]));
+        }
+        pattern
     }
     /// Every task, in the order given.
     pub fn tasks(&self) -> &[Task] {
@@ -352,6 +416,7 @@ impl ModelBuilder {
             levels,
             home,
             warnings,
+            coupling_pattern: OnceLock::new(),
         };
         let posture = model
             .posture_warnings(&model.home)

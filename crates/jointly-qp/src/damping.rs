@@ -56,10 +56,32 @@ pub(crate) struct StepInput<'a> {
     pub upper: &'a [f64],
 }
 
-/// A copy of what a step was computed from (allocated once).
+impl<'a> StepInput<'a> {
+    /// The step input of the iterate `ws` was last evaluated at (`None` only if its
+    /// buffers were inconsistent, which construction rules out).
+    pub(crate) fn of(ws: &'a Workspace) -> Option<Self> {
+        let p = ws.residuals.len();
+        let crows = ws.constraint_rows();
+        Some(StepInput {
+            rows: ws.task_rows(),
+            error: ws.task_error(),
+            crows: Rows::new(crows.as_slice().get(..p * ws.dof())?, p, ws.dof())?,
+            residuals: &ws.residuals,
+            levels: ws.level_ranges(),
+            lower: &ws.lower,
+            upper: &ws.upper,
+        })
+    }
+}
+
+/// A copy of what a step was computed from (allocated once). Only the part the next
+/// judgement reads (q, task rows and errors) while that judgement cannot reject (the first
+/// [`UNJUDGED`] steps of a solve): the step is then computed from the workspace itself.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Snapshot {
     n: usize,
+    /// Whether the rest (coupling rows and residuals, levels, box) was copied too.
+    full: bool,
     pub q: Vec<f64>,
     rows: Vec<f64>,
     nrows: usize,
@@ -75,6 +97,7 @@ impl Snapshot {
     fn new(n: usize, m: usize, p: usize, levels: usize) -> Self {
         Self {
             n,
+            full: false,
             q: vec![0.0; n],
             rows: vec![0.0; m * n],
             nrows: 0,
@@ -87,7 +110,7 @@ impl Snapshot {
         }
     }
 
-    fn take(&mut self, ws: &Workspace, q: &[f64]) {
+    fn take(&mut self, ws: &Workspace, q: &[f64], full: bool) {
         let n = self.n;
         let rows = ws.task_rows();
         let r = rows.rows().min(self.error.len());
@@ -95,6 +118,10 @@ impl Snapshot {
         self.rows[..r * n].copy_from_slice(&rows.as_slice()[..r * n]);
         self.nrows = r;
         self.error[..r].copy_from_slice(&ws.task_error()[..r]);
+        self.full = full;
+        if !full {
+            return;
+        }
         let p = self.residuals.len();
         self.crows
             .copy_from_slice(&ws.constraint_rows().as_slice()[..p * n]);
@@ -110,9 +137,12 @@ impl Snapshot {
         self.upper.copy_from_slice(&ws.upper);
     }
 
-    /// The snapshot as a step input (`None` only if its buffers were inconsistent, which
-    /// construction rules out).
+    /// The snapshot as a step input (`None` when it is not full, or if its buffers were
+    /// inconsistent, which construction rules out).
     pub(crate) fn input(&self) -> Option<StepInput<'_>> {
+        if !self.full {
+            return None;
+        }
         let n = self.n;
         let p = self.residuals.len();
         Some(StepInput {
@@ -144,6 +174,9 @@ const ESCAPE: f64 = 0.1;
 /// Steps of a solve that are not judged (module docs): the loop's globalisation judges
 /// priority's iterates from its fifth iteration on, so its first five steps stand.
 const UNJUDGED: usize = 5;
+/// [`UNJUDGED`], for the tests of the rule.
+#[cfg(test)]
+pub(crate) const UNJUDGED_STEPS: usize = UNJUDGED;
 /// Steps of a solve after which the second-order term is computed and its model compared.
 const SECOND_ORDER_AFTER: usize = 5;
 
@@ -374,9 +407,13 @@ impl Damping {
     }
 
     /// Remembers the iterate the next step starts from.
+    ///
+    /// The snapshot is full only when the next judgement may reject the step (the step
+    /// must then be computed again from it); otherwise the step is computed from `ws`.
     pub(crate) fn remember(&mut self, ws: &Workspace, q: &[f64]) {
+        let full = self.steps + 1 > UNJUDGED;
         if let Some(s) = self.snapshot.as_deref_mut() {
-            s.take(ws, q);
+            s.take(ws, q, full);
         }
         self.phi_prev = Self::merit(ws.task_error());
         self.on_manifold = ws.max_residual() <= self.manifold;

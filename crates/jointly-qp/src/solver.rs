@@ -19,10 +19,7 @@
 
 use std::sync::Arc;
 
-use jointly_core::solver::{
-    IkSolver, Infeasibility, Rows, Settings, SplitMix64, Status, StepRule, Workspace,
-    sample_within_limits,
-};
+use jointly_core::solver::{IkSolver, Infeasibility, Rows, Settings, Status, StepRule, Workspace};
 use jointly_core::{Model, ModelError};
 
 use crate::QpError;
@@ -264,42 +261,6 @@ const MIN_RADIUS: f64 = 1e-9;
 /// ```
 pub type QpIk = IkSolver<QpRule>;
 
-/// The structural non-zeros of the coupling Jacobian: the union over the home posture and
-/// 16 random postures within the limits (a non-zero found later widens it, see
-/// `lifted.rs`).
-fn coupling_pattern(model: &Model) -> Vec<Vec<usize>> {
-    let chain = model.chain();
-    let (n, p) = (model.dof(), model.constraints().len());
-    let mut pattern = vec![Vec::new(); n];
-    if p == 0 {
-        return pattern;
-    }
-    let mut state = chain.state();
-    let mut residuals = vec![0.0; p];
-    let mut rows = jointly_core::solver::RowMatrix::zeros(p, n);
-    let mut q = model.home().to_vec();
-    let mut rng = SplitMix64::new(0x5eed_c0de);
-    let mut hit = vec![false; p * n];
-    for draw in 0..17 {
-        if draw > 0 {
-            sample_within_limits(chain.limits(), &mut rng, &mut q);
-        }
-        if chain.update(&mut state, &q).is_err() {
-            continue;
-        }
-        model
-            .constraints()
-            .jacobian_into(chain, &state, &mut residuals, &mut rows);
-        for (h, v) in hit.iter_mut().zip(rows.view().as_slice()) {
-            *h |= *v != 0.0;
-        }
-    }
-    for (j, col) in pattern.iter_mut().enumerate() {
-        col.extend((0..p).filter(|&k| hit[k * n + j]));
-    }
-    pattern
-}
-
 impl QpRule {
     /// The rule of `kind` for `model`.
     ///
@@ -328,13 +289,13 @@ impl QpRule {
             }
         }
         let m: usize = level_caps.iter().sum();
-        let pattern = coupling_pattern(model);
+        let pattern = model.coupling_pattern();
         let layout = |dense_soft: Vec<bool>, sparse_soft: bool| Layout {
             n,
             dense_soft,
             p,
             sparse_soft,
-            pattern: pattern.clone(),
+            pattern: pattern.to_vec(),
         };
         let options = settings.options.clone();
         let engines = match kind {
@@ -612,13 +573,22 @@ impl QpRule {
         }
     }
 
-    /// The step from the remembered iterate (the snapshot) with the current damping and
-    /// trust box, into `d`.
-    fn step_from_snapshot(&mut self, d: &mut [f64]) -> Result<(), QpError> {
+    /// The step from the remembered iterate with the current damping and trust box, into
+    /// `d`: from the snapshot when it is full, else from `ws` (the workspace the iterate
+    /// was just remembered from; `None` where it has moved on since).
+    fn step_from_remembered(
+        &mut self,
+        ws: Option<&Workspace>,
+        d: &mut [f64],
+    ) -> Result<(), QpError> {
         // (the snapshot is moved out while the step reads it: a pointer, no copy, no
         // allocation)
         let snapshot = self.lm.snapshot.take();
-        let out = match snapshot.as_deref().and_then(Snapshot::input) {
+        let input = snapshot
+            .as_deref()
+            .and_then(Snapshot::input)
+            .or_else(|| ws.and_then(StepInput::of));
+        let out = match input {
             Some(input) => self.step_at(&input, d),
             None => Err(QpError::Solver("internal buffer sizes".into())),
         };
@@ -746,7 +716,8 @@ impl StepRule for QpRule {
             // A new step from the remembered iterate, with more damping and a smaller box;
             // the loop goes there straight from this rejected point.
             let mut trial = std::mem::take(&mut self.trial);
-            let out = self.step_from_snapshot(&mut trial);
+            // (a rejection is possible only after a full snapshot: `Damping::remember`)
+            let out = self.step_from_remembered(None, &mut trial);
             let from: &[f64] = self.lm.snapshot.as_deref().map_or(&[], |s| &s.q);
             for ((d, t), (a, b)) in dtheta.iter_mut().zip(&trial).zip(from.iter().zip(q)) {
                 *d = a + t - b;
@@ -767,7 +738,7 @@ impl StepRule for QpRule {
         if self.lm.wants_second_order() {
             self.second_order(model, ws);
         }
-        match self.step_from_snapshot(dtheta) {
+        match self.step_from_remembered(Some(ws), dtheta) {
             Ok(()) => {
                 self.last_error = None;
                 // Gauss-Newton sees a stationary point with the task unmet: it cannot tell
@@ -783,7 +754,9 @@ impl StepRule for QpRule {
                     self.lm.w_prev.copy_from_slice(newton.w());
                     self.lm.w_known = true;
                     let mut trial = std::mem::take(&mut self.trial);
-                    if self.step_from_snapshot(&mut trial).is_ok() && self.lm.second_prev {
+                    if self.step_from_remembered(Some(ws), &mut trial).is_ok()
+                        && self.lm.second_prev
+                    {
                         dtheta.copy_from_slice(&trial);
                     }
                     self.trial = trial;
@@ -802,6 +775,7 @@ impl StepRule for QpRule {
 #[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
     use super::*;
+    use crate::damping::UNJUDGED_STEPS;
     use jointly_core::constraint::Linear;
     use jointly_core::{Frame, Joint, JointKind, MimicMode, Robot};
 
@@ -822,6 +796,45 @@ mod tests {
         let chain = r.chain(None, "l3", MimicMode::Constraint).unwrap();
         let c = Linear::new(&chain, "j3", &[("j2", 0.5)], 0.0).unwrap();
         Model::builder(chain).constraint(c).build().unwrap()
+    }
+
+    /// The first steps of a solve remember only what their judgement reads and compute the
+    /// step from the workspace; from the sixth on the snapshot is full. Both give the same
+    /// step, bit for bit.
+    #[test]
+    fn a_step_from_the_workspace_equals_the_step_from_a_full_snapshot() {
+        use jointly_core::solver::Target;
+        let model = model();
+        for kind in QpKind::ALL {
+            let mut rule = QpRule::new(kind, &model, QpSettings::default()).unwrap();
+            let mut ws = Workspace::new(&model);
+            let q = [0.4, -0.3, -0.1];
+            let target = Target::position([0.5, 0.4, 0.0]);
+            ws.evaluate_with(&model, &q, &target, true, true).unwrap();
+            ws.lower.fill(-0.5);
+            ws.upper.fill(0.5);
+            rule.lm.remember(&ws, &q);
+            assert!(rule.lm.snapshot.as_deref().unwrap().input().is_none());
+            let mut from_ws = [0.0; 3];
+            rule.step_from_remembered(Some(&ws), &mut from_ws).unwrap();
+            for _ in 1..=UNJUDGED_STEPS {
+                rule.lm.remember(&ws, &q);
+            }
+            assert!(rule.lm.snapshot.as_deref().unwrap().input().is_some());
+            let mut from_snapshot = [0.0; 3];
+            rule.step_from_remembered(None, &mut from_snapshot).unwrap();
+            assert!(from_ws.iter().any(|v| *v != 0.0), "{kind:?}: {from_ws:?}");
+            assert_eq!(
+                from_ws.map(f64::to_bits),
+                from_snapshot.map(f64::to_bits),
+                "{kind:?}"
+            );
+            // Without a full snapshot and without the workspace there is nothing to step
+            // from: an error, not a step from stale data.
+            rule.lm.reset();
+            rule.lm.remember(&ws, &q);
+            assert!(rule.step_from_remembered(None, &mut from_snapshot).is_err());
+        }
     }
 
     #[test]

@@ -250,6 +250,11 @@ impl Workspace {
         self.levels.len()
     }
 
+    /// The row range of every level (priority 1 first).
+    pub fn level_ranges(&self) -> &[Range<usize>] {
+        &self.levels
+    }
+
     /// The rows and errors of level `k` (0 = priority 1).
     ///
     /// # Panics
