@@ -8,7 +8,7 @@
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
-use jointly_core::solver::{Goal, Report, Settings, Solver, Target};
+use jointly_core::solver::{Report, Settings, Solver, Target};
 use jointly_core::{Error, Model, ModelError};
 use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion};
 
@@ -351,20 +351,27 @@ fn track_from(
         statuses: Vec::with_capacity(n),
     };
     let mut joints = Vec::with_capacity(n);
-    let mut goals: Vec<Goal> = Vec::with_capacity(trajectories.len());
+    // One target for the run, its goals set point by point (no allocation per point).
+    let mut target: Option<Target> = None;
     for k in 0..n {
-        goals.clear();
-        for tr in trajectories {
+        let mut goals = Vec::new();
+        for (g, tr) in trajectories.iter().enumerate() {
             let Some(t) = tr.target(k) else {
                 break; // check_trajectories checked the lengths
             };
-            goals.push(*t.first());
+            match target.as_mut().and_then(|target| target.goal_mut(g)) {
+                Some(goal) => *goal = *t.first(),
+                None => goals.push(*t.first()),
+            }
         }
-        let Some(target) = Target::from_goals(goals.clone()) else {
+        if target.is_none() {
+            target = Target::from_goals(goals);
+        }
+        let Some(target) = &target else {
             break;
         };
         solver
-            .solve_into(&mut q, &target, &mut report)
+            .solve_into(&mut q, target, &mut report)
             .map_err(Error::from)?;
         if k == 0
             && !report.status.is_converged()
@@ -373,7 +380,7 @@ fn track_from(
             q.copy_from_slice(model.home());
             build()
                 .map_err(Error::from)?
-                .solve_into(&mut q, &target, &mut report)
+                .solve_into(&mut q, target, &mut report)
                 .map_err(Error::from)?;
         }
         // The solver's last evaluation was at its answer: its FK serves.
