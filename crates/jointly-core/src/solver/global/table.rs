@@ -7,8 +7,16 @@
 //! tasks. The length is the RMS distance of the sampled task positions
 //! from their mean (1 m without a position), so a quaternion difference
 //! weighs like a displacement across the workspace. q and −q are the same
-//! rotation: a query whose quaternion is closer to the w = 0 boundary than
-//! its current k-th neighbour is repeated with the quaternion flipped.
+//! rotation: the tree also holds each posture with its quaternions near
+//! the w = 0 boundary negated (every sign combination of its first four
+//! blocks), so one search finds it from either side, and a query whose
+//! current k-th neighbour is farther than the postures left out of a
+//! block's copies could be is repeated with that block negated. Reported
+//! distances are up to sign, each posture at most once.
+//!
+//! The search is depth-first without recursion (an explicit stack with
+//! Arya and Mount's incremental cell distances), the leaves hold 4 points
+//! each (the last one fewer) whose distances are summed side by side.
 //!
 //! Built once per model: [`PostureTable::shared`] caches it for as long as
 //! the model lives, so solvers and batches made one after the other from
@@ -25,8 +33,13 @@ use crate::task::TaskKind;
 
 use super::sampling::{project_within_limits, sample_within_limits};
 
-/// Points per leaf of the tree.
+/// Points per leaf of the tree (at most).
 const LEAF: usize = 4;
+/// Points of a block of the tree's storage: the distances of a block's
+/// points are summed side by side (SIMD).
+const LANES: usize = 4;
+/// [`PostureTable::owner`] of a padding point.
+const PAD: u32 = u32::MAX;
 /// Approximate search: a cell is skipped unless it may hold a point
 /// (1 + ε) times closer than the k-th found, ε = 1 (squared: 4). Measured
 /// on the Panda (1 000 targets, callgrind): ε = 0 costs 40 k instructions
@@ -35,6 +48,27 @@ const SLACK: f64 = 4.0;
 /// Random draws per posture kept before the build gives up on a model
 /// whose couplings are hard to meet within the limits.
 const DRAWS_PER_POSTURE: usize = 20;
+/// A posture whose quaternion block has w below this (times the scale:
+/// a rotation by more than 2·acos(0.2) ≈ 157°) is also in the tree with
+/// that block negated, so that a query near the w = 0 boundary finds it on
+/// either side in one search; a query whose k-th neighbour is farther than
+/// (its w + the band)² searches again with the block negated. Measured
+/// (callgrind, UR5, 2 000 targets; iterations of 10 000 UR5 / Panda /
+/// xArm7 targets): band 0.2 costs 2.5 k instructions per first query,
+/// 8.5 / 7.7 / 6.8 iterations; 0.3 2.5 k, 8.5 / 7.9 / 6.9; 0.5 2.4 k,
+/// 8.6 / 7.9 / 6.9; every posture copied (1.0) 2.4 k, 8.8 / 8.1 / 7.0
+/// (the second search, an extra leaf for the queries far from any
+/// posture, never runs).
+const FLIP_BAND: f64 = 0.2;
+/// Quaternion blocks of a key whose negated copies are stored (the copies
+/// of one posture are all sign combinations of its blocks in the band: at
+/// most 2⁴); further blocks are flipped by a second search only.
+const FLIPPED_BLOCKS: usize = 4;
+/// Frames of the search stack a [`Neighbours`] holds: one per level of
+/// the tree (a median split halves the points: 33 levels for 2³² points).
+const STACK: usize = 40;
+/// [`Frame::node`] of a frame that restores an offset.
+const RESTORE: u32 = u32::MAX;
 
 /// One node of the k-d tree: an inner split or a leaf range.
 #[derive(Debug, Clone, Copy)]
@@ -43,25 +77,42 @@ struct Node {
     dim: u32,
     /// Index of the right child (inner nodes); 0 for a leaf.
     right: u32,
-    /// Leaf: first point; inner: unused.
+    /// Leaf: first block; inner: unused.
     start: u32,
-    /// Leaf: one past the last point.
+    /// Leaf: one past the last block.
     end: u32,
     /// Split value (inner nodes).
     split: f64,
+}
+
+/// A pending step of the depth-first search: a far cell to open (its
+/// lower bound `rd` and its offset `diff` from the key along `dim`), or,
+/// with `node` = [`RESTORE`], the offset `rd` along `dim` to put back once
+/// the far cell opened before is done.
+#[derive(Debug, Clone, Copy, Default)]
+struct Frame {
+    node: u32,
+    dim: u32,
+    rd: f64,
+    diff: f64,
 }
 
 /// The k nearest postures of a query, best first (see
 /// [`PostureTable::nearest`]). Holds its own buffers: reuse it.
 #[derive(Debug, Clone, Default)]
 pub struct Neighbours {
-    /// (squared weighted distance, point index in tree order).
+    /// (squared weighted distance, posture index), no posture twice.
     found: Vec<(f64, u32)>,
     k: usize,
+    /// The k-th distance found (∞ while fewer than k).
+    worst: f64,
+    /// A distance to a tree point below this is the distance up to sign.
+    same_sign: f64,
     key: Vec<f64>,
     flipped: Vec<f64>,
     weight: Vec<f64>,
     off: Vec<f64>,
+    stack: Vec<Frame>,
     /// Leaves a search may scan before it stops opening new cells.
     max_leaves: usize,
     /// Leaves scanned by the current search.
@@ -74,10 +125,13 @@ impl Neighbours {
         Self {
             found: Vec::with_capacity(k.max(1)),
             k: k.max(1),
+            worst: f64::INFINITY,
+            same_sign: 0.0,
             key: vec![0.0; dim],
             flipped: vec![0.0; dim],
             weight: vec![0.0; dim],
             off: vec![0.0; dim],
+            stack: Vec::with_capacity(STACK),
             max_leaves: usize::MAX,
             leaves: 0,
         }
@@ -110,16 +164,26 @@ impl Neighbours {
         self.found.get(i).map_or(f64::INFINITY, |f| f.0)
     }
 
-    fn worst(&self) -> f64 {
-        if self.found.len() < self.k {
-            f64::INFINITY
-        } else {
-            self.found.last().map_or(f64::INFINITY, |f| f.0)
-        }
+    fn clear(&mut self) {
+        self.found.clear();
+        self.worst = f64::INFINITY;
+        self.leaves = 0;
     }
 
+    /// Posture `i` at distance `d`, unless k nearer are known or it is
+    /// there already (through another sign of its quaternions: the same
+    /// distance).
     fn offer(&mut self, d: f64, i: u32) {
-        if d >= self.worst() || self.found.iter().any(|f| f.1 == i) {
+        if d >= self.worst {
+            return;
+        }
+        if self.k == 1 {
+            self.found.clear();
+            self.found.push((d, i));
+            self.worst = d;
+            return;
+        }
+        if self.found.iter().any(|f| f.1 == i) {
             return;
         }
         if self.found.len() == self.k {
@@ -127,6 +191,9 @@ impl Neighbours {
         }
         let at = self.found.partition_point(|f| f.0 <= d);
         self.found.insert(at, (d, i));
+        if self.found.len() == self.k {
+            self.worst = self.found[self.k - 1].0;
+        }
     }
 }
 
@@ -138,13 +205,23 @@ pub struct PostureTable {
     dim: usize,
     /// Length that turns a quaternion difference into metres.
     scale: f64,
-    /// Keys, row after row, in tree order.
+    /// Keys (each quaternion with w ≥ 0), row after row, one per posture.
     keys: Vec<f64>,
-    /// Postures, row after row, in tree order.
+    /// Postures, row after row.
     postures: Vec<f64>,
+    /// The keys in the tree, in blocks of [`LANES`] points (each
+    /// posture's and its copies with quaternion blocks near w = 0 negated):
+    /// a block is `dim` columns of one entry of its points; a leaf is a
+    /// range of blocks, the last one padded with NaN.
+    points: Vec<[f64; LANES]>,
+    /// The posture of each point of the blocks ([`PAD`] for padding).
+    owner: Vec<u32>,
     nodes: Vec<Node>,
     /// Start of each orientation block in a key.
     quaternions: Vec<usize>,
+    /// For each orientation block, the w (times the scale) below which its
+    /// negated copies are in the tree (0: none).
+    bands: Vec<f64>,
 }
 
 /// The key entries of one link task.
@@ -341,14 +418,26 @@ impl PostureTable {
                 }
             }
         }
+        let bands = (0..quaternions.len())
+            .map(|b| {
+                if b < FLIPPED_BLOCKS {
+                    FLIP_BAND * scale
+                } else {
+                    0.0
+                }
+            })
+            .collect();
         let mut table = Self {
             dof,
             dim,
             scale,
             keys,
             postures,
+            points: Vec::new(),
+            owner: Vec::new(),
             nodes: Vec::new(),
             quaternions,
+            bands,
         };
         table.build_tree(kept);
         table
@@ -374,7 +463,8 @@ impl PostureTable {
         self.scale
     }
 
-    /// Posture `i` (tree order), within the limits and on the couplings.
+    /// Posture `i` (in the order drawn), within the limits and on the
+    /// couplings.
     pub fn posture(&self, i: usize) -> &[f64] {
         &self.postures[i * self.dof..(i + 1) * self.dof]
     }
@@ -384,40 +474,82 @@ impl PostureTable {
         found.found.get(i).map(|f| self.posture(f.1 as usize))
     }
 
-    /// The key of posture `i` (tree order).
+    /// The key of posture `i` (each quaternion with w ≥ 0).
     pub fn key(&self, i: usize) -> &[f64] {
         &self.keys[i * self.dim..(i + 1) * self.dim]
     }
 
+    /// Puts the keys of the `n` postures and their copies with quaternion
+    /// blocks in the band negated (every sign combination) into the tree.
     fn build_tree(&mut self, n: usize) {
-        let mut order: Vec<usize> = (0..n).collect();
-        self.nodes.clear();
-        self.split(&mut order, 0);
-        // Reorder the points so that each leaf is contiguous.
-        let (d, m) = (self.dim, self.dof);
-        let mut keys = Vec::with_capacity(n * d);
-        let mut postures = Vec::with_capacity(n * m);
-        for &i in &order {
-            keys.extend_from_slice(&self.keys[i * d..(i + 1) * d]);
-            postures.extend_from_slice(&self.postures[i * m..(i + 1) * m]);
+        let d = self.dim;
+        let mut points: Vec<f64> = Vec::with_capacity(n * d);
+        let mut owner = Vec::with_capacity(n);
+        let mut near = Vec::with_capacity(self.quaternions.len());
+        for p in 0..n {
+            let row = &self.keys[p * d..(p + 1) * d];
+            near.clear();
+            near.extend(
+                self.quaternions
+                    .iter()
+                    .zip(&self.bands)
+                    .filter(|&(&s, &band)| row[s] < band)
+                    .map(|(&s, _)| s),
+            );
+            for signs in 0..1usize << near.len() {
+                let at = points.len();
+                points.extend_from_slice(row);
+                for (b, &s) in near.iter().enumerate() {
+                    if signs >> b & 1 == 1 {
+                        for v in &mut points[at + s..at + s + 4] {
+                            *v = -*v;
+                        }
+                    }
+                }
+                owner.push(p as u32);
+            }
         }
-        self.keys = keys;
-        self.postures = postures;
+        let mut order: Vec<usize> = (0..owner.len()).collect();
+        self.nodes.clear();
+        self.split(&points, &mut order, 0, LEAF);
+        // Each leaf's points in blocks of LANES, contiguous.
+        self.points = Vec::with_capacity(order.len() * d / LANES + 1);
+        self.owner = Vec::with_capacity(order.len() + LANES);
+        for node in &mut self.nodes {
+            if node.right != 0 {
+                continue;
+            }
+            let (start, end) = (node.start as usize, node.end as usize);
+            node.start = (self.owner.len() / LANES) as u32;
+            for block in order[start..end].chunks(LANES) {
+                for j in 0..d {
+                    let mut col = [f64::NAN; LANES];
+                    for (c, &i) in col.iter_mut().zip(block) {
+                        *c = points[i * d + j];
+                    }
+                    self.points.push(col);
+                }
+                for l in 0..LANES {
+                    self.owner.push(block.get(l).map_or(PAD, |&i| owner[i]));
+                }
+            }
+            node.end = (self.owner.len() / LANES) as u32;
+        }
     }
 
-    /// Builds the subtree of `order[..]` (indices into the original
-    /// points), which starts at position `offset` of the final order.
-    fn split(&mut self, order: &mut [usize], offset: usize) -> usize {
+    /// Builds the subtree of `order[..]` (indices into the `points`, rows
+    /// of `dim`) of leaves of at most `leaf` points, which starts at
+    /// position `offset` of the final order.
+    fn split(&mut self, points: &[f64], order: &mut [usize], offset: usize, leaf: usize) -> usize {
         let id = self.nodes.len();
-        let leaf = Node {
+        self.nodes.push(Node {
             dim: 0,
             right: 0,
             start: offset as u32,
             end: (offset + order.len()) as u32,
             split: 0.0,
-        };
-        self.nodes.push(leaf);
-        if order.len() <= LEAF || self.dim == 0 {
+        });
+        if order.len() <= leaf || self.dim == 0 {
             return id;
         }
         let d = self.dim;
@@ -425,7 +557,7 @@ impl PostureTable {
         for dim in 0..d {
             let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
             for &i in order.iter() {
-                let v = self.keys[i * d + dim];
+                let v = points[i * d + dim];
                 lo = lo.min(v);
                 hi = hi.max(v);
             }
@@ -434,15 +566,15 @@ impl PostureTable {
             }
         }
         let dim = best.0;
-        let mid = order.len() / 2;
-        let keys = &self.keys;
+        // Half the leaves on each side, all full but the last one.
+        let mid = order.len().div_ceil(leaf) / 2 * leaf;
         order.select_nth_unstable_by(mid, |&a, &b| {
-            keys[a * d + dim].total_cmp(&keys[b * d + dim])
+            points[a * d + dim].total_cmp(&points[b * d + dim])
         });
-        let split = self.keys[order[mid] * d + dim];
+        let split = points[order[mid] * d + dim];
         let (left, right) = order.split_at_mut(mid);
-        self.split(left, offset);
-        let r = self.split(right, offset + mid);
+        self.split(points, left, offset, leaf);
+        let r = self.split(points, right, offset + mid, leaf);
         self.nodes[id] = Node {
             dim: dim as u32,
             right: r as u32,
@@ -508,24 +640,28 @@ impl PostureTable {
 
     /// Squared weighted distance with each quaternion block compared up to
     /// sign.
+    /// Summed in key order, each term as the tree search sums it: the
+    /// same bits as the search's distance to the nearer copy.
     fn weighted(&self, a: &[f64], b: &[f64], w: &[f64]) -> f64 {
         let mut s = 0.0;
         let mut i = 0;
-        let mut blocks = self.quaternions.iter().peekable();
-        while i < self.dim {
-            if blocks.peek() == Some(&&i) {
-                blocks.next();
-                let (mut plus, mut minus) = (0.0, 0.0);
-                for j in i..i + 4 {
-                    plus += w[j] * (a[j] - b[j]).powi(2);
-                    minus += w[j] * (a[j] + b[j]).powi(2);
-                }
-                s += plus.min(minus);
-                i += 4;
-            } else {
-                s += w[i] * (a[i] - b[i]).powi(2);
-                i += 1;
+        for &q in &self.quaternions {
+            for j in i..q {
+                let t = a[j] - b[j];
+                s += w[j] * (t * t);
             }
+            let (mut plus, mut minus) = (s, s);
+            for j in q..q + 4 {
+                let (t, u) = (a[j] - b[j], a[j] + b[j]);
+                plus += w[j] * (t * t);
+                minus += w[j] * (u * u);
+            }
+            s = plus.min(minus);
+            i = q + 4;
+        }
+        for j in i..self.dim {
+            let t = a[j] - b[j];
+            s += w[j] * (t * t);
         }
         s
     }
@@ -534,18 +670,34 @@ impl PostureTable {
     /// set by [`PostureTable::set_target`], into `found`, within its leaf
     /// budget ([`Neighbours::with_leaf_budget`]). Allocation-free.
     pub fn nearest(&self, found: &mut Neighbours) {
-        found.found.clear();
+        found.clear();
         if self.nodes.is_empty() || found.key.len() != self.dim {
             return;
         }
         let key = std::mem::take(&mut found.key);
-        found.leaves = 0;
-        self.search(&key, found);
-        // The other sign of each quaternion, when its boundary is nearer
-        // than the worst neighbour found.
+        // A block of a tree point whose sign is not the nearer one (q·p < 0
+        // for the quaternions q of the key and p of the point) weighs more
+        // than w·(|q|² + |p|²) = w·(|q|² + scale²): below that, the
+        // distance to the point is the distance up to sign (a margin of 1 %
+        // for rounding; 0 when the entries of a block weigh differently).
+        found.same_sign = f64::INFINITY;
         for &s in &self.quaternions {
-            let boundary = found.weight[s] * key[s] * key[s];
-            if boundary < found.worst() {
+            let w = found.weight[s];
+            if found.weight[s..s + 4].iter().any(|&v| v != w) {
+                found.same_sign = 0.0;
+            } else if w > 0.0 {
+                let q2: f64 = key[s..s + 4].iter().map(|v| v * v).sum();
+                let bound = 0.99 * w * (q2 + self.scale * self.scale);
+                found.same_sign = found.same_sign.min(bound);
+            }
+        }
+        self.search(&key, found);
+        // A posture outside the band of a block, nearer with that block
+        // negated, is at least (w of the key + band)² away: the other
+        // sign's search when the worst neighbour found is farther.
+        for (&s, &band) in self.quaternions.iter().zip(&self.bands) {
+            let (w, reach) = (found.weight[s], key[s] + band);
+            if w > 0.0 && w * reach * reach < found.worst {
                 let mut flipped = std::mem::take(&mut found.flipped);
                 flipped.copy_from_slice(&key);
                 for v in &mut flipped[s..s + 4] {
@@ -558,47 +710,93 @@ impl PostureTable {
         found.key = key;
     }
 
+    /// Depth-first search from the root, iterative: down to the leaf of
+    /// `key`, then the far cells of the path, last first, while their lower
+    /// bound is within the slack of the worst found and the leaf budget
+    /// lasts. `off` holds the per-dimension offsets of the current cell
+    /// from the key (Arya and Mount's incremental distance).
     fn search(&self, key: &[f64], found: &mut Neighbours) {
         let mut off = std::mem::take(&mut found.off);
+        let mut stack = std::mem::take(&mut found.stack);
         off.fill(0.0);
-        self.descend(0, 0.0, key, &mut off, found);
-        found.off = off;
-    }
-
-    /// Depth-first search of node `id` whose cell is at squared distance
-    /// at least `rd` from `key`; `off` holds the per-dimension offsets of
-    /// the cell from the key (Arya and Mount's incremental distance).
-    fn descend(&self, id: usize, rd: f64, key: &[f64], off: &mut [f64], found: &mut Neighbours) {
-        let node = self.nodes[id];
+        stack.clear();
         let d = self.dim;
-        if node.right == 0 {
-            found.leaves += 1;
-            for i in node.start..node.end {
-                let row = &self.keys[i as usize * d..(i as usize + 1) * d];
-                let mut s = 0.0;
-                for ((a, b), w) in row.iter().zip(key).zip(&found.weight) {
-                    s += w * (a - b) * (a - b);
-                }
-                found.offer(s, i);
+        let (mut id, mut rd) = (0, 0.0);
+        'search: loop {
+            let node = self.nodes[id];
+            if node.right != 0 {
+                let dim = node.dim as usize;
+                let diff = key[dim] - node.split;
+                let (near, far) = if diff < 0.0 {
+                    (id + 1, node.right)
+                } else {
+                    (node.right as usize, id as u32 + 1)
+                };
+                let old = off[dim];
+                stack.push(Frame {
+                    node: far,
+                    dim: node.dim,
+                    rd: rd + found.weight[dim] * (diff * diff - old * old),
+                    diff,
+                });
+                id = near;
+                continue;
             }
-            return;
+            for b in node.start as usize..node.end as usize {
+                let mut sums = [0.0; LANES];
+                for ((col, k), w) in self.points[b * d..(b + 1) * d]
+                    .iter()
+                    .zip(key)
+                    .zip(&found.weight)
+                {
+                    for (s, c) in sums.iter_mut().zip(col) {
+                        let t = c - k;
+                        *s += w * (t * t);
+                    }
+                }
+                for (l, &s) in sums.iter().enumerate() {
+                    if s < found.worst {
+                        let p = self.owner[b * LANES + l];
+                        if p == PAD {
+                            continue;
+                        }
+                        // the distance up to sign, when another sign of a
+                        // quaternion may be nearer
+                        let s = if s < found.same_sign {
+                            s
+                        } else {
+                            self.weighted(self.key(p as usize), key, &found.weight)
+                        };
+                        found.offer(s, p);
+                    }
+                }
+            }
+            found.leaves += 1;
+            if found.leaves >= found.max_leaves {
+                break;
+            }
+            loop {
+                let Some(f) = stack.pop() else {
+                    break 'search;
+                };
+                let dim = f.dim as usize;
+                if f.node == RESTORE {
+                    off[dim] = f.rd;
+                } else if f.rd * SLACK < found.worst {
+                    stack.push(Frame {
+                        node: RESTORE,
+                        dim: f.dim,
+                        rd: off[dim],
+                        diff: 0.0,
+                    });
+                    off[dim] = f.diff;
+                    (id, rd) = (f.node as usize, f.rd);
+                    break;
+                }
+            }
         }
-        let dim = node.dim as usize;
-        let diff = key[dim] - node.split;
-        let (near, far) = if diff < 0.0 {
-            (id + 1, node.right as usize)
-        } else {
-            (node.right as usize, id + 1)
-        };
-        self.descend(near, rd, key, off, found);
-        let w = found.weight[dim];
-        let old = off[dim];
-        let far_rd = rd + w * (diff * diff - old * old);
-        if far_rd * SLACK < found.worst() && found.leaves < found.max_leaves {
-            off[dim] = diff;
-            self.descend(far, far_rd, key, off, found);
-            off[dim] = old;
-        }
+        found.off = off;
+        found.stack = stack;
     }
 }
 
