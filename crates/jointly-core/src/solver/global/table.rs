@@ -64,9 +64,10 @@ const FLIP_BAND: f64 = 0.2;
 /// of one posture are all sign combinations of its blocks in the band: at
 /// most 2⁴); further blocks are flipped by a second search only.
 const FLIPPED_BLOCKS: usize = 4;
-/// Frames of the search stack a [`Neighbours`] holds: one per level of
-/// the tree (a median split halves the points: 33 levels for 2³² points).
-const STACK: usize = 40;
+/// Frames of the search stack a [`Neighbours`] holds: at most two per level
+/// of the tree (a far cell pending and an offset to restore; a split halves
+/// the points: 33 levels for 2³² points), so a query never grows it.
+const STACK: usize = 2 * 40;
 /// [`Frame::node`] of a frame that restores an offset.
 const RESTORE: u32 = u32::MAX;
 
