@@ -512,7 +512,7 @@ impl PostureTable {
         }
         let mut order: Vec<usize> = (0..owner.len()).collect();
         self.nodes.clear();
-        self.split(&points, &mut order, 0, LEAF);
+        self.split(&points, &mut order, 0);
         // Each leaf's points in blocks of LANES, contiguous.
         self.points = Vec::with_capacity(order.len() * d / LANES + 1);
         self.owner = Vec::with_capacity(order.len() + LANES);
@@ -539,9 +539,9 @@ impl PostureTable {
     }
 
     /// Builds the subtree of `order[..]` (indices into the `points`, rows
-    /// of `dim`) of leaves of at most `leaf` points, which starts at
+    /// of `dim`) of leaves of at most [`LEAF`] points, which starts at
     /// position `offset` of the final order.
-    fn split(&mut self, points: &[f64], order: &mut [usize], offset: usize, leaf: usize) -> usize {
+    fn split(&mut self, points: &[f64], order: &mut [usize], offset: usize) -> usize {
         let id = self.nodes.len();
         self.nodes.push(Node {
             dim: 0,
@@ -550,7 +550,7 @@ impl PostureTable {
             end: (offset + order.len()) as u32,
             split: 0.0,
         });
-        if order.len() <= leaf || self.dim == 0 {
+        if order.len() <= LEAF || self.dim == 0 {
             return id;
         }
         let d = self.dim;
@@ -568,14 +568,14 @@ impl PostureTable {
         }
         let dim = best.0;
         // Half the leaves on each side, all full but the last one.
-        let mid = order.len().div_ceil(leaf) / 2 * leaf;
+        let mid = order.len().div_ceil(LEAF) / 2 * LEAF;
         order.select_nth_unstable_by(mid, |&a, &b| {
             points[a * d + dim].total_cmp(&points[b * d + dim])
         });
         let split = points[order[mid] * d + dim];
         let (left, right) = order.split_at_mut(mid);
-        self.split(points, left, offset, leaf);
-        let r = self.split(points, right, offset + mid, leaf);
+        self.split(points, left, offset);
+        let r = self.split(points, right, offset + mid);
         self.nodes[id] = Node {
             dim: dim as u32,
             right: r as u32,
@@ -640,8 +640,7 @@ impl PostureTable {
     }
 
     /// Squared weighted distance with each quaternion block compared up to
-    /// sign.
-    /// Summed in key order, each term as the tree search sums it: the
+    /// sign, summed in key order, each term as the tree search sums it: the
     /// same bits as the search's distance to the nearer copy.
     fn weighted(&self, a: &[f64], b: &[f64], w: &[f64]) -> f64 {
         let mut s = 0.0;
