@@ -76,14 +76,21 @@ fn solve_takes_one_named_target_per_link_task_and_reports_each() {
     assert_eq!(v["status"], "converged");
     let q = floats(&v["q"]);
     let m = model();
-    assert!(dist(link_position(&m, &q, 0), right) < 1e-6);
-    assert!(dist(link_position(&m, &q, 1), left) < 1e-6);
+    // Each hand at its own target, within the solver's tolerance (1e-5 m), and each
+    // reported error the distance recomputed here.
+    let tol = jointly::core::solver::Settings::default().task_tolerance;
+    let reached = [
+        dist(link_position(&m, &q, 0), right),
+        dist(link_position(&m, &q, 1), left),
+    ];
     let tasks = v["tasks"].as_array().unwrap();
     assert_eq!(tasks.len(), 2);
     assert_eq!(tasks[0]["link"], "right_hand");
     assert_eq!(tasks[1]["link"], "left_hand");
-    for t in tasks {
-        assert!(t["position_error"].as_f64().unwrap() < 1e-6, "{t}");
+    for (t, d) in tasks.iter().zip(reached) {
+        let reported = t["position_error"].as_f64().unwrap();
+        assert!(d < tol, "{t}: {d}");
+        assert!((reported - d).abs() < 1e-12, "{t}: {d}");
     }
 }
 

@@ -155,3 +155,42 @@ fn all_methods_track_a_frontal_circle() {
         "priority holds the constraints: {priority}"
     );
 }
+
+/// Before the loop restored the couplings, a priority step from a posture on the
+/// couplings left the SHR polynomial's second-order residual (~1e-6 rad for a few
+/// millimetres of hand motion), and a tracking point took a second full iteration to
+/// remove it.
+#[test]
+fn regression_a_tracking_point_spent_a_second_iteration_on_the_shr_residual() {
+    let model = Arc::new(harmony_like());
+    let mut solver = Method::Priority
+        .build(
+            Arc::clone(&model),
+            &MethodSettings::default(),
+            Settings::default(),
+        )
+        .expect("solver");
+    let mut q = model.home().to_vec();
+    model
+        .constraints()
+        .project(model.chain(), &mut q, 1e-14)
+        .expect("project");
+    let start = model.chain().fk(&q).expect("fk").translation;
+    // One step towards a target 4 mm away: the couplings held after it, and only
+    // they were corrected (the independent joints are the step's).
+    let target = Target::position([start.x, start.y + 0.003, start.z - 0.003]);
+    solver.step(&mut q, &target).expect("step");
+    let mut state = model.chain().state();
+    model.chain().update(&mut state, &q).unwrap();
+    let c = model.constraints().max_abs_residual(model.chain(), &state);
+    // (without the restoration: ~1e-6; one Newton step leaves its square)
+    assert!(c < 1e-10, "after the restoration |c| = {c}");
+    // A 200-point circle: every point converges in one iteration, couplings held.
+    let (iters, e, c) = track(Method::Priority);
+    let ones = iters.iter().filter(|&&i| i == 1).count();
+    assert!(
+        ones >= 190,
+        "{ones} of 200 points in one iteration: {iters:?}"
+    );
+    assert!(e < 1e-5 && c < 1e-10, "task {e}, couplings {c}");
+}

@@ -705,6 +705,12 @@ impl StepRule for QpRule {
         true
     }
 
+    /// The hard-coupling formulations (`qp`, `hqp`); `qp-soft` leaves its
+    /// couplings to their weight.
+    fn restores_couplings(&self) -> bool {
+        self.kind != QpKind::QpSoft
+    }
+
     fn compute(
         &mut self,
         model: &Model,

@@ -109,6 +109,9 @@ impl JointEquality for Linear {
         }
         self.residual(chain, state)
     }
+    fn is_affine(&self) -> bool {
+        true
+    }
     fn describe(&self, chain: &Chain) -> String {
         let mut s = format!("{} =", self.name);
         if self.sources.is_empty() {
@@ -169,6 +172,9 @@ impl JointEquality for Mirror {
     }
     fn residual_gradient(&self, chain: &Chain, state: &KinematicState, g: &mut [f64]) -> f64 {
         self.inner.residual_gradient(chain, state, g)
+    }
+    fn is_affine(&self) -> bool {
+        true
     }
     fn describe(&self, chain: &Chain) -> String {
         let of = chain.variable_joint(self.inner.sources[0]).name.as_str();

@@ -76,6 +76,15 @@ pub trait JointEquality: Send + Sync + std::fmt::Debug {
 
     /// A readable form, e.g. `j4 = -1·j2 - 1·j3 + 0`.
     fn describe(&self, chain: &Chain) -> String;
+
+    /// Whether `c` is affine in q (a coupling of joint values with constant
+    /// multipliers). A step that meets the linearised coupling then holds it
+    /// exactly, and the solvers do not restore it after each step (see
+    /// [`crate::solver::StepRule::restores_couplings`]). Default false: a
+    /// constraint that does not say is restored.
+    fn is_affine(&self) -> bool {
+        false
+    }
 }
 
 pub(crate) use crate::format::compact as fmt_num;

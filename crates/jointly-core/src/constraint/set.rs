@@ -169,6 +169,11 @@ impl ConstraintSet {
     pub fn is_empty(&self) -> bool {
         self.items.is_empty()
     }
+    /// True when every constraint is affine in q
+    /// ([`JointEquality::is_affine`]; true for an empty set).
+    pub fn is_affine(&self) -> bool {
+        self.items.iter().all(|c| c.is_affine())
+    }
     /// The constraints.
     pub fn iter(&self) -> impl Iterator<Item = &dyn JointEquality> {
         self.items.iter().map(|c| c.as_ref())

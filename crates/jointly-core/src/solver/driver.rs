@@ -44,6 +44,21 @@
 //! this turns an oscillation at the step cap into convergence to a local
 //! optimum of the task error with the couplings held.
 //!
+//! ## Restoring the couplings
+//! A rule that asks for it ([`StepRule::restores_couplings`]: priority and
+//! the QP formulations with hard couplings) has the couplings restored
+//! after each step: at the stepped posture, one Newton step on c(q) = 0
+//! over the dependent joints (the independent ones kept). A step meets the
+//! linearised couplings, so on a nonlinear coupling (the SHR polynomial of
+//! an elevation) it leaves a second-order residual (~4e-6 rad on Harmony's
+//! tracking points); restored, it is ~1e-12, and a tracking point whose
+//! task is met after one step converges there instead of spending a second
+//! full iteration on the residual. Affine couplings (linear, mirror, URDF
+//! mimic) are held exactly by the step and skipped. The restoration is not
+//! taken when it would move a dependent joint outside its limits or its
+//! velocity box (the next step restores the couplings within its bounds),
+//! and costs one FK and the coupling rows.
+//!
 //! ## How a solve ends
 //! `Converged` when every link task is within tolerance and the couplings
 //! within the method's tolerance; `Unreachable` when the step vanishes or
@@ -59,6 +74,7 @@ use super::report::{Report, Status, StepInfo};
 use super::settings::Settings;
 use super::target::Target;
 use super::workspace::Workspace;
+use crate::constraint::Projector;
 use crate::error::{ModelError, SolveError};
 use crate::model::Model;
 
@@ -84,6 +100,15 @@ pub trait StepRule: Send {
     /// False (default): the loop scales the whole step down to `max_step`
     /// and clamps q into the limits.
     fn plans_within_bounds(&self) -> bool {
+        false
+    }
+
+    /// True when the loop restores nonlinear couplings after each step
+    /// (module docs, "Restoring the couplings"): one Newton step on c(q) = 0
+    /// over the dependent joints at the stepped posture. Default false: the
+    /// paper's methods step as published, and a rule with soft couplings
+    /// leaves them to its own weights.
+    fn restores_couplings(&self) -> bool {
         false
     }
 
@@ -156,6 +181,9 @@ pub struct IkSolver<R> {
     origin: Vec<f64>,
     /// The lowest priority level that holds link tasks (0: none).
     lowest_task_level: usize,
+    /// Buffers of the couplings' restoration (`None`: the model's
+    /// couplings are all affine, or there are none).
+    restorer: Option<Projector>,
 }
 
 /// Relative change below which two merit components count as equal.
@@ -208,6 +236,8 @@ impl<R: StepRule> IkSolver<R> {
                 .max()
                 .unwrap_or(0)
                 .min(levels - 1),
+            restorer: (!model.constraints().is_affine())
+                .then(|| Projector::new(model.chain(), model.constraints())),
             model,
             settings,
             rule,
@@ -396,7 +426,37 @@ impl<R: StepRule> IkSolver<R> {
         // (regression test `two_threads_do_not_share_a_written_cache_line`).
         self.rule
             .compute(&self.model, &self.ws, q, &mut self.dtheta)?;
-        Ok(self.apply_step(q))
+        let norm = self.apply_step(q);
+        if norm > STILL {
+            self.restore(q);
+        }
+        Ok(norm)
+    }
+
+    /// Restores nonlinear couplings after a step (module docs, "Restoring
+    /// the couplings"), within the joint limits and the velocity box.
+    fn restore(&mut self, q: &mut [f64]) {
+        let (Some(restorer), Some(tol)) =
+            (self.restorer.as_mut(), self.rule.constraint_tolerance())
+        else {
+            return;
+        };
+        if !self.rule.restores_couplings() || self.ws.update_state(&self.model, q).is_err() {
+            return;
+        }
+        let s = &self.settings;
+        let (q_min, q_max, v_max, origin) = (&self.q_min, &self.q_max, &self.v_max, &self.origin);
+        restorer.newton_step(
+            self.model.chain(),
+            self.model.constraints(),
+            self.ws.state(),
+            q,
+            tol,
+            |i, v| {
+                (!s.respect_limits || (q_min[i] <= v && v <= q_max[i]))
+                    && s.dt.is_none_or(|dt| (v - origin[i]).abs() <= v_max[i] * dt)
+            },
+        );
     }
 
     /// Applies dθ to q: NaN guard, step cap, velocity bound, joint limits.

@@ -241,6 +241,10 @@ impl StepRule for Priority {
         true
     }
 
+    fn restores_couplings(&self) -> bool {
+        true
+    }
+
     fn reset(&mut self) {
         self.damping.fill(0.0);
         self.second_order = false;
