@@ -318,7 +318,8 @@ impl QpRule {
         if kind == QpKind::QpSoft {
             lm.set_manifold(settings.soft_tolerance);
         }
-        lm.set_may_switch(levels <= 1 && Newton::new(model).is_some());
+        let newton = if levels <= 1 { Newton::new(model) } else { None };
+        lm.set_may_switch(newton.is_some());
         Ok(Self {
             kind,
             engines,
@@ -331,11 +332,7 @@ impl QpRule {
             rhs: vec![0.0; m],
             achieved_c: vec![0.0; p],
             lm,
-            newton: if levels <= 1 {
-                Newton::new(model)
-            } else {
-                None
-            },
+            newton,
             mu_now: settings.damping,
             trial: vec![0.0; n],
             lo: vec![0.0; n],
