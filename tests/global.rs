@@ -403,3 +403,33 @@ fn regression_solve_batch_rebuilt_the_posture_table_on_every_call() {
     PostureTable::release_unused();
     assert!(weak.upgrade().is_none(), "the table outlived its model");
 }
+
+/// Before the global solver restored the couplings after each step (as the
+/// tracking solvers do), a coupled solve spent its last iterations on the SHR
+/// polynomial's second-order residual: Harmony's random reachable targets took
+/// 3.3 iterations on average, now 2.3 (`jointly bench harmony --n 3000`).
+#[test]
+fn regression_coupled_global_solves_spent_iterations_on_the_shr_residual() {
+    let model = shipped("harmony", TaskKind::Position);
+    let targets = random_reachable_targets(&model, 500, 3).unwrap();
+    let global = GlobalSettings {
+        budget: Budget::Iterations(5000),
+        ..GlobalSettings::default()
+    };
+    let rs = solve_sequential(
+        &model,
+        &targets,
+        Seeds::MidRange,
+        global,
+        Settings::default(),
+        &|| {},
+    )
+    .unwrap();
+    for (t, r) in targets.iter().zip(&rs) {
+        check_answer(&model, t, r, 1e-5);
+        assert!(r.success && r.constraint_error < 1e-10, "{r:?}");
+    }
+    let mean = rs.iter().map(|r| r.iterations as f64).sum::<f64>() / rs.len() as f64;
+    println!("harmony: {:.2} iterations a target", mean);
+    assert!(mean < 2.8, "{mean} iterations a target");
+}

@@ -318,7 +318,11 @@ impl QpRule {
         if kind == QpKind::QpSoft {
             lm.set_manifold(settings.soft_tolerance);
         }
-        let newton = if levels <= 1 { Newton::new(model) } else { None };
+        let newton = if levels <= 1 {
+            Newton::new(model)
+        } else {
+            None
+        };
         lm.set_may_switch(newton.is_some());
         Ok(Self {
             kind,

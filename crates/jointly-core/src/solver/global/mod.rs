@@ -1,6 +1,7 @@
 //! Global IK from any seed: Levenberg-Marquardt attempts ([`Levenberg`] on
-//! the shared loop) with the couplings held as in `priority`, joint limits
-//! clamped after every step, and random restarts (uniform within the
+//! the shared loop) with the couplings held as in `priority` (restored after
+//! every step as the shared loop does: its module docs, "Restoring the
+//! couplings"), joint limits clamped after every step, and random restarts (uniform within the
 //! limits, projected onto the constraints within the limits) when an
 //! attempt stalls, until success, the restart cap or the budget.
 //!
@@ -220,6 +221,9 @@ pub struct GlobalSolver {
     /// (a batch from one seed).
     seed_key: Vec<f64>,
     seed_q: Vec<f64>,
+    /// Whether the couplings are restored after each step (some are not
+    /// affine).
+    restores: bool,
 }
 
 /// Seed of the posture table (the same table for every RNG seed).
@@ -284,6 +288,7 @@ impl GlobalSolver {
             seed_q: vec![f64::NAN; n],
             table,
             projector: Projector::new(model.chain(), model.constraints()),
+            restores: !model.constraints().is_affine(),
             ws: Workspace::new(&model),
             q: vec![0.0; n],
             dq: vec![0.0; n],
@@ -522,6 +527,20 @@ impl GlobalSolver {
             steps += 1;
             if apply_step(&mut self.q, &self.dq, &self.q_min, &self.q_max, s) <= STILL {
                 return Ok(Outcome::Restart);
+            }
+            // The couplings restored as by every solver with hard couplings
+            // (`driver` module docs, "Restoring the couplings").
+            if self.restores && self.ws.update_state(model, &self.q).is_ok() {
+                let (q_min, q_max) = (&self.q_min, &self.q_max);
+                let respect = s.respect_limits;
+                self.projector.newton_step(
+                    model.chain(),
+                    model.constraints(),
+                    self.ws.state(),
+                    &mut self.q,
+                    tol_c,
+                    |i, v| !respect || (q_min[i] <= v && v <= q_max[i]),
+                );
             }
         }
     }
