@@ -104,6 +104,9 @@ pub(crate) struct Lifted {
     dense_y: Vec<usize>,
     sparse_y: Vec<usize>,
     x: Vec<f64>,
+    /// Whether the structure above is built (at the first solve: most QP solvers
+    /// never call Clarabel).
+    built: bool,
 }
 
 impl std::fmt::Debug for Lifted {
@@ -131,7 +134,7 @@ pub(crate) enum Row {
 impl Lifted {
     /// The QP for `layout`.
     pub(crate) fn new(layout: Layout, options: QpOptions) -> Self {
-        let mut s = Self {
+        Self {
             layout,
             options,
             solver: None,
@@ -154,9 +157,8 @@ impl Lifted {
             dense_y: Vec::new(),
             sparse_y: Vec::new(),
             x: Vec::new(),
-        };
-        s.structure();
-        s
+            built: false,
+        }
     }
 
     /// Counters.
@@ -171,6 +173,7 @@ impl Lifted {
 
     /// Builds the fixed CSC structure of P and A for the layout.
     fn structure(&mut self) {
+        self.built = true;
         let l = &self.layout;
         let (n, md, p) = (l.n, l.md(), l.p);
         self.dense_y = vec![usize::MAX; md];
@@ -260,7 +263,7 @@ impl Lifted {
                 }
             }
         }
-        if changed {
+        if changed || !self.built {
             self.structure();
         }
         changed
