@@ -54,10 +54,15 @@
 //! tracking points); restored, it is ~1e-12, and a tracking point whose
 //! task is met after one step converges there instead of spending a second
 //! full iteration on the residual. Affine couplings (linear, mirror, URDF
-//! mimic) are held exactly by the step and skipped. The restoration is not
-//! taken when it would move a dependent joint outside its limits or its
-//! velocity box (the next step restores the couplings within its bounds),
-//! and costs one FK and the coupling rows.
+//! mimic) are held exactly by the step and skipped. The restoration costs
+//! one FK and the coupling rows, so it follows only a step that started
+//! within [`RESTORE_WITHIN`] tolerances of every link goal (1 cm, 0.01 rad):
+//! from farther away the next step is needed anyway and restores the
+//! couplings itself (restoring after every step of Harmony's global pose
+//! solves cost 8% more instructions than none, restoring near the goals 4%
+//! less). It is not taken when it would move a dependent joint outside its
+//! limits or its velocity box (the next step restores the couplings within
+//! its bounds). It is part of the step it follows, not an iteration.
 //!
 //! ## How a solve ends
 //! `Converged` when every link task is within tolerance and the couplings
@@ -196,6 +201,10 @@ const BAND_FLOOR: f64 = 1e-6;
 const PROGRESS: f64 = 1e-4;
 /// A step whose ∞-norm is below this (rad or m) does not move.
 const STILL: f64 = 1e-14;
+/// The couplings are restored after a step that starts within this many
+/// tolerances of every link goal (1 cm and 0.01 rad by default; module
+/// docs, "Restoring the couplings").
+pub(crate) const RESTORE_WITHIN: f64 = 1e3;
 /// Globalisation judges the iterates from this iteration of a solve on
 /// (module docs).
 const JUDGE_FROM: usize = 5;
@@ -420,6 +429,7 @@ impl<R: StepRule> IkSolver<R> {
     /// Computes and applies one step at the evaluated workspace.
     fn advance(&mut self, q: &mut [f64]) -> Result<f64, Status> {
         self.set_bounds(q);
+        let near = self.near_goals();
         // Borrow the fields, never clone the Arc here: its reference count
         // is shared by every thread solving with the same model, and an
         // atomic write per iteration made two threads ~60% slower each
@@ -427,10 +437,21 @@ impl<R: StepRule> IkSolver<R> {
         self.rule
             .compute(&self.model, &self.ws, q, &mut self.dtheta)?;
         let norm = self.apply_step(q);
-        if norm > STILL {
+        if norm > STILL && near {
             self.restore(q);
         }
         Ok(norm)
+    }
+
+    /// Whether every link task of the evaluated iterate is within
+    /// [`RESTORE_WITHIN`] × its tolerances (module docs, "Restoring the
+    /// couplings").
+    fn near_goals(&self) -> bool {
+        let s = &self.settings;
+        self.ws.link_errors.iter().all(|e| {
+            e.position < RESTORE_WITHIN * s.task_tolerance
+                && e.orientation < RESTORE_WITHIN * s.orientation_tolerance
+        })
     }
 
     /// Restores nonlinear couplings after a step (module docs, "Restoring

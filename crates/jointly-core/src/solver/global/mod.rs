@@ -37,7 +37,7 @@ pub use levenberg::{Levenberg, LevenbergSettings};
 pub use sampling::{mid_range, random_reachable_targets, sample_within_limits};
 pub use table::{Neighbours, PostureTable};
 
-use super::driver::StepRule;
+use super::driver::{RESTORE_WITHIN, StepRule};
 use super::report::Status;
 use super::settings::Settings;
 use super::target::Target;
@@ -521,6 +521,10 @@ impl GlobalSolver {
                     *u = hi - q;
                 }
             }
+            let near = self.ws.link_errors.iter().all(|e| {
+                e.position < RESTORE_WITHIN * s.task_tolerance
+                    && e.orientation < RESTORE_WITHIN * s.orientation_tolerance
+            });
             // The rule never fails (`Levenberg::compute` returns Ok).
             let _ = self.rule.compute(model, &self.ws, &self.q, &mut self.dq);
             *iterations += 1;
@@ -530,7 +534,7 @@ impl GlobalSolver {
             }
             // The couplings restored as by every solver with hard couplings
             // (`driver` module docs, "Restoring the couplings").
-            if self.restores && self.ws.update_state(model, &self.q).is_ok() {
+            if self.restores && near && self.ws.update_state(model, &self.q).is_ok() {
                 let (q_min, q_max) = (&self.q_min, &self.q_max);
                 let respect = s.respect_limits;
                 self.projector.newton_step(
