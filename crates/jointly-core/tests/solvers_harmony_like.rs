@@ -5,7 +5,7 @@
 use std::sync::Arc;
 
 use jointly_core::constraint::{Elevation, Input, JointEquality, Mirror, Polynomial, Units};
-use jointly_core::solver::{Method, MethodSettings, Settings, Target};
+use jointly_core::solver::{Method, MethodSettings, Settings, Solver, Target};
 use jointly_core::{ConstraintSet, Frame, Joint, JointKind, Limits, MimicMode, Model, Robot};
 
 fn deg(lo: f64, hi: f64) -> Limits {
@@ -100,15 +100,20 @@ fn harmony_like() -> Model {
         .expect("model")
 }
 
-fn track(method: Method) -> (Vec<usize>, f64, f64) {
-    let model = Arc::new(harmony_like());
-    let mut solver = method
+/// `method` with default settings on `model`.
+fn solver(model: &Arc<Model>, method: Method) -> Box<dyn Solver> {
+    method
         .build(
-            Arc::clone(&model),
+            Arc::clone(model),
             &MethodSettings::default(),
             Settings::default(),
         )
-        .expect("solver");
+        .expect("solver")
+}
+
+fn track(method: Method) -> (Vec<usize>, f64, f64) {
+    let model = Arc::new(harmony_like());
+    let mut solver = solver(&model, method);
     let mut q = model.home().to_vec();
     let start = model.chain().fk(&q).expect("fk").translation;
     let n = 200;
@@ -163,13 +168,7 @@ fn all_methods_track_a_frontal_circle() {
 #[test]
 fn regression_a_tracking_point_spent_a_second_iteration_on_the_shr_residual() {
     let model = Arc::new(harmony_like());
-    let mut solver = Method::Priority
-        .build(
-            Arc::clone(&model),
-            &MethodSettings::default(),
-            Settings::default(),
-        )
-        .expect("solver");
+    let mut solver = solver(&model, Method::Priority);
     let mut q = model.home().to_vec();
     model
         .constraints()
