@@ -381,3 +381,97 @@ fn priority_is_optimal_out_of_reach() {
     check_with(human_arm(), SolverKind::Priority, 1e-10, false);
     check_with(talos(), SolverKind::Priority, 1e-10, false);
 }
+
+/// Harmony's SHR coupling is nonlinear, so the reduced reference above does not apply:
+/// the answer is checked against a descent of the test's own from it, on the couplings
+/// (dependent joints projected back, within the limits).
+///
+/// Before the solvers restored the couplings after every step, `priority`, `qp` and `hqp`
+/// returned the seed unchanged on these targets (a 0.5 rad step-cap oscillation that never
+/// held the couplings, so the exactly coupled seed stayed the best iterate): 0.258 m and
+/// 1.161 m where 0.0658 m and 0.962 m are reachable.
+#[test]
+fn regression_harmony_far_targets_returned_the_seed() {
+    let model = Arc::new(
+        jointly::load("harmony", &LoadOptions::default())
+            .unwrap()
+            .model,
+    );
+    let chain = model.chain();
+    let error_at = |q: &[f64], t: &Vector3<f64>| (chain.fk(q).unwrap().translation - t).norm();
+    let deps: Vec<usize> = model.constraints().iter().map(|c| c.dependent()).collect();
+    let targets = [
+        Vector3::new(0.7, -0.25, 1.0),
+        Vector3::new(1.5, -0.2, 0.58),
+        Vector3::new(0.45, -1.0, 1.1),
+    ];
+    for kind in [
+        SolverKind::Priority,
+        SolverKind::Qp(QpKind::Qp),
+        SolverKind::Qp(QpKind::Hqp),
+    ] {
+        for (i, t) in targets.iter().enumerate() {
+            let mut solver = kind.build(Arc::clone(&model), Settings::default()).unwrap();
+            let mut q = model.home().to_vec();
+            let seed_error = error_at(&q, t);
+            let report = solver
+                .solve(&mut q, &Target::position([t.x, t.y, t.z]))
+                .unwrap();
+            let what = format!("target {i} {kind}");
+            eprintln!(
+                "{what}: {} after {} iterations, error {:.6} m (seed {:.6} m), |c| {:.1e}",
+                report.status,
+                report.iterations,
+                report.position_error,
+                seed_error,
+                report.constraint_errors.max_abs()
+            );
+            assert!(matches!(report.status, Status::Unreachable), "{what}");
+            assert!(report.constraint_errors.max_abs() < 1e-10, "{what}");
+            assert!(
+                report.position_error < seed_error - 0.05,
+                "{what}: seed kept"
+            );
+            let e = error_at(&q, t);
+            assert!((e - report.position_error).abs() < 1e-12, "{what}");
+            // A descent of its own from the answer (coordinate steps on the independent
+            // joints, projected onto the couplings, halved when none helps).
+            let mut p = q.clone();
+            let mut best = e;
+            let mut h = 1e-2;
+            while h > 1e-7 {
+                let mut moved = false;
+                for j in (0..model.dof()).filter(|j| !deps.contains(j)) {
+                    for step in [h, -h] {
+                        let mut trial = p.clone();
+                        trial[j] += step;
+                        if model
+                            .constraints()
+                            .project(chain, &mut trial, 1e-13)
+                            .is_err()
+                            || trial
+                                .iter()
+                                .zip(chain.limits())
+                                .any(|(v, l)| !l.contains(*v))
+                        {
+                            continue;
+                        }
+                        let et = error_at(&trial, t);
+                        if et < best {
+                            best = et;
+                            p = trial;
+                            moved = true;
+                        }
+                    }
+                }
+                if !moved {
+                    h *= 0.5;
+                }
+            }
+            eprintln!("  {what}: a descent from the answer reaches {best:.7} m");
+            // Measured: 0.6 µm to 0.35 mm above it (the stall test ends the slow
+            // descent along the SHR valley first; README "Limitations").
+            assert!(e - best < 1e-3, "{what}: {e} but {best} below it");
+        }
+    }
+}

@@ -105,7 +105,8 @@ impl Projector {
     /// every |c| < `tol` already, when the dependent block is singular, or
     /// when a moved joint's new value fails `keep(variable, value)` (a joint
     /// or velocity limit: then the next step restores the couplings within
-    /// its bounds). Returns whether q moved.
+    /// its bounds). Returns the largest |c| the step started from when q
+    /// moved, `None` when it did not.
     pub fn newton_step(
         &mut self,
         chain: &Chain,
@@ -114,13 +115,14 @@ impl Projector {
         q: &mut [f64],
         tol: f64,
         keep: impl Fn(usize, f64) -> bool,
-    ) -> bool {
+    ) -> Option<f64> {
         if self.res.is_empty() {
-            return false;
+            return None;
         }
         set.jacobian_into(chain, state, &mut self.res, &mut self.rows);
-        if self.res.iter().all(|r| r.abs() < tol) || !self.dependent_step() {
-            return false;
+        let worst = self.res.iter().fold(0.0_f64, |m, r| m.max(r.abs()));
+        if worst < tol || !self.dependent_step() {
+            return None;
         }
         if self
             .deps
@@ -128,12 +130,12 @@ impl Projector {
             .zip(&self.rhs)
             .any(|(&d, s)| !(q[d] - s).is_finite() || !keep(d, q[d] - s))
         {
-            return false;
+            return None;
         }
         for (&d, s) in self.deps.iter().zip(&self.rhs) {
             q[d] -= s;
         }
-        true
+        Some(worst)
     }
 
     /// The Newton step over the dependent joints, C_dep Δ = c, into `rhs`
@@ -201,7 +203,8 @@ mod tests {
         let original = q;
         let mut state = chain.state();
         chain.update(&mut state, &q).unwrap();
-        assert!(p.newton_step(&chain, &set, &state, &mut q, 1e-10, |_, _| true));
+        let started = p.newton_step(&chain, &set, &state, &mut q, 1e-10, |_, _| true);
+        assert_eq!(started, Some(before[0].abs().max(before[1].abs())));
         assert_eq!(
             (q[0], q[2]),
             (original[0], original[2]),
@@ -224,7 +227,10 @@ mod tests {
         let on = [j1, 0.5 * j1 + 0.3 * j1 * j1, 0.1, -0.1];
         chain.update(&mut state, &on).unwrap();
         let mut q = on;
-        assert!(!p.newton_step(&chain, &set, &state, &mut q, 1e-10, |_, _| true));
+        assert_eq!(
+            p.newton_step(&chain, &set, &state, &mut q, 1e-10, |_, _| true),
+            None
+        );
         assert_eq!(q, on);
         // Off the couplings, but the dependent j2 (variable 1) may not take its new
         // value (a limit): nothing moves, not even j4.
@@ -235,10 +241,16 @@ mod tests {
             assert!(v.is_finite());
             i != 1
         };
-        assert!(!p.newton_step(&chain, &set, &state, &mut q, 1e-10, keep));
+        assert_eq!(
+            p.newton_step(&chain, &set, &state, &mut q, 1e-10, keep),
+            None
+        );
         assert_eq!(q, off);
         // Allowed, both move back on.
-        assert!(p.newton_step(&chain, &set, &state, &mut q, 1e-10, |_, _| true));
+        assert!(
+            p.newton_step(&chain, &set, &state, &mut q, 1e-10, |_, _| true)
+                .is_some()
+        );
         assert!(residuals(&chain, &set, &q).iter().all(|r| r.abs() < 1e-15));
     }
 }

@@ -54,15 +54,23 @@
 //! tracking points); restored, it is ~1e-12, and a tracking point whose
 //! task is met after one step converges there instead of spending a second
 //! full iteration on the residual. Affine couplings (linear, mirror, URDF
-//! mimic) are held exactly by the step and skipped. The restoration costs
-//! one FK and the coupling rows, so it follows only a step that started
-//! within [`RESTORE_WITHIN`] tolerances of every link goal (1 cm, 0.01 rad):
-//! from farther away the next step is needed anyway and restores the
-//! couplings itself (restoring after every step of Harmony's global pose
-//! solves cost 8% more instructions than none, restoring near the goals 4%
-//! less). It is not taken when it would move a dependent joint outside its
-//! limits or its velocity box (the next step restores the couplings within
-//! its bounds). It is part of the step it follows, not an iteration.
+//! mimic) are held exactly by the step and skipped. After every step, not
+//! only near the goal: the best iterate and the globalisation compare
+//! iterates that hold the couplings, and from far away a step of the
+//! 0.5 rad cap leaves a residual of ~1e-2 rad, so without the restoration no
+//! iterate held them and the exactly coupled seed came back as the best
+//! (Harmony, 0.26 m from the goal: `tests/optimality.rs`,
+//! `regression_harmony_far_targets_returned_the_seed`). A restoration takes
+//! up to three Newton steps, one FK each, and stops without checking once a
+//! step started below √tol (Newton then lands at about tol; the loop's next
+//! evaluation checks). It is not taken when it would move a dependent joint
+//! outside its limits or its velocity box (the next step restores the
+//! couplings within its bounds). It is part of the step it follows, not an
+//! iteration. The global solver, which restarts a stalled attempt instead of
+//! returning a best iterate, restores only after a step that starts within
+//! [`RESTORE_WITHIN`] tolerances of every goal (restoring after every step
+//! of Harmony's global pose solves cost 8% more instructions than none;
+//! near the goals 4% less).
 //!
 //! ## How a solve ends
 //! `Converged` when every link task is within tolerance and the couplings
@@ -201,10 +209,12 @@ const BAND_FLOOR: f64 = 1e-6;
 const PROGRESS: f64 = 1e-4;
 /// A step whose ∞-norm is below this (rad or m) does not move.
 const STILL: f64 = 1e-14;
-/// The couplings are restored after a step that starts within this many
-/// tolerances of every link goal (1 cm and 0.01 rad by default; module
-/// docs, "Restoring the couplings").
+/// The global solver restores the couplings after a step that starts within
+/// this many tolerances of every link goal (1 cm and 0.01 rad by default;
+/// module docs, "Restoring the couplings").
 pub(crate) const RESTORE_WITHIN: f64 = 1e3;
+/// Newton steps of one restoration at most.
+const RESTORE_STEPS: usize = 3;
 /// Globalisation judges the iterates from this iteration of a solve on
 /// (module docs).
 const JUDGE_FROM: usize = 5;
@@ -429,7 +439,6 @@ impl<R: StepRule> IkSolver<R> {
     /// Computes and applies one step at the evaluated workspace.
     fn advance(&mut self, q: &mut [f64]) -> Result<f64, Status> {
         self.set_bounds(q);
-        let near = self.near_goals();
         // Borrow the fields, never clone the Arc here: its reference count
         // is shared by every thread solving with the same model, and an
         // atomic write per iteration made two threads ~60% slower each
@@ -437,21 +446,10 @@ impl<R: StepRule> IkSolver<R> {
         self.rule
             .compute(&self.model, &self.ws, q, &mut self.dtheta)?;
         let norm = self.apply_step(q);
-        if norm > STILL && near {
+        if norm > STILL {
             self.restore(q);
         }
         Ok(norm)
-    }
-
-    /// Whether every link task of the evaluated iterate is within
-    /// [`RESTORE_WITHIN`] × its tolerances (module docs, "Restoring the
-    /// couplings").
-    fn near_goals(&self) -> bool {
-        let s = &self.settings;
-        self.ws.link_errors.iter().all(|e| {
-            e.position < RESTORE_WITHIN * s.task_tolerance
-                && e.orientation < RESTORE_WITHIN * s.orientation_tolerance
-        })
     }
 
     /// Restores nonlinear couplings after a step (module docs, "Restoring
@@ -462,22 +460,33 @@ impl<R: StepRule> IkSolver<R> {
         else {
             return;
         };
-        if !self.rule.restores_couplings() || self.ws.update_state(&self.model, q).is_err() {
+        if !self.rule.restores_couplings() {
             return;
         }
         let s = &self.settings;
         let (q_min, q_max, v_max, origin) = (&self.q_min, &self.q_max, &self.v_max, &self.origin);
-        restorer.newton_step(
-            self.model.chain(),
-            self.model.constraints(),
-            self.ws.state(),
-            q,
-            tol,
-            |i, v| {
-                (!s.respect_limits || (q_min[i] <= v && v <= q_max[i]))
-                    && s.dt.is_none_or(|dt| (v - origin[i]).abs() <= v_max[i] * dt)
-            },
-        );
+        for _ in 0..RESTORE_STEPS {
+            if self.ws.update_state(&self.model, q).is_err() {
+                return;
+            }
+            let started = restorer.newton_step(
+                self.model.chain(),
+                self.model.constraints(),
+                self.ws.state(),
+                q,
+                tol,
+                |i, v| {
+                    (!s.respect_limits || (q_min[i] <= v && v <= q_max[i]))
+                        && s.dt.is_none_or(|dt| (v - origin[i]).abs() <= v_max[i] * dt)
+                },
+            );
+            // Newton from |c| < √tol lands at about tol: no FK to check it (the
+            // loop's next evaluation does).
+            match started {
+                Some(c) if c >= tol.sqrt() => {}
+                _ => return,
+            }
+        }
     }
 
     /// Applies dθ to q: NaN guard, step cap, velocity bound, joint limits.
