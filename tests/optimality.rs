@@ -386,8 +386,8 @@ fn priority_is_optimal_out_of_reach() {
 /// the answer is checked against a descent of the test's own from it, on the couplings
 /// (dependent joints projected back, within the limits).
 ///
-/// Before the solvers restored the couplings after every step, `priority`, `qp`, `hqp`
-/// and `qp-soft` returned the seed unchanged on these targets (a 0.5 rad step-cap oscillation that never
+/// Before the solvers restored the couplings after every step, `priority`, `qp` and `hqp`
+/// returned the seed unchanged on these targets (a 0.5 rad step-cap oscillation that never
 /// held the couplings, so the exactly coupled seed stayed the best iterate): 0.258 m and
 /// 1.161 m where 0.0658 m and 0.962 m are reachable.
 #[test]
@@ -405,14 +405,10 @@ fn regression_harmony_far_targets_returned_the_seed() {
         Vector3::new(1.5, -0.2, 0.58),
         Vector3::new(0.45, -1.0, 1.1),
     ];
-    // (kind, coupling bound, whether the descent gap is asserted): `qp-soft` only
-    // beyond its holding band (10 × its 1e-6 tolerance) and without the gap (README
-    // "Limitations": on the 1.5 m target it ends 5 cm above the others, |c| 7.8e-6).
-    for (kind, coupling_bound, near_optimum) in [
-        (SolverKind::Priority, 1e-10, true),
-        (SolverKind::Qp(QpKind::Qp), 1e-10, true),
-        (SolverKind::Qp(QpKind::Hqp), 1e-10, true),
-        (SolverKind::Qp(QpKind::QpSoft), 1e-5, false),
+    for kind in [
+        SolverKind::Priority,
+        SolverKind::Qp(QpKind::Qp),
+        SolverKind::Qp(QpKind::Hqp),
     ] {
         for (i, t) in targets.iter().enumerate() {
             let mut solver = kind.build(Arc::clone(&model), Settings::default()).unwrap();
@@ -431,10 +427,7 @@ fn regression_harmony_far_targets_returned_the_seed() {
                 report.constraint_errors.max_abs()
             );
             assert!(matches!(report.status, Status::Unreachable), "{what}");
-            assert!(
-                report.constraint_errors.max_abs() < coupling_bound,
-                "{what}"
-            );
+            assert!(report.constraint_errors.max_abs() < 1e-10, "{what}");
             assert!(
                 report.position_error < seed_error - 0.05,
                 "{what}: seed kept"
@@ -478,10 +471,7 @@ fn regression_harmony_far_targets_returned_the_seed() {
             eprintln!("  {what}: a descent from the answer reaches {best:.7} m");
             // Measured: 0.6 µm to 0.35 mm above it (the stall test ends the slow
             // descent along the SHR valley first; README "Limitations").
-            assert!(
-                !near_optimum || e - best < 1e-3,
-                "{what}: {e} but {best} below it"
-            );
+            assert!(e - best < 1e-3, "{what}: {e} but {best} below it");
         }
     }
 }

@@ -474,14 +474,7 @@ fn deadline_returns_the_best_iterate_with_status_deadline() {
             let mut solver = kind.build(Arc::clone(&m), s).unwrap();
             let mut q = seed.clone();
             let r = solver.solve(&mut q, &target).unwrap();
-            // The deadline, or (near it) a vanishing step at a local optimum
-            // (`qp-soft`, whose trust box collapses there since it restores its
-            // couplings beyond its band: 28 iterations, 2.776 m against 3 m).
-            let vanished = r.status == Status::Unreachable && us > 0 && r.iterations > 0;
-            assert!(
-                r.status == Status::Deadline || vanished,
-                "{kind} {us} µs: {r:?}"
-            );
+            assert_eq!(r.status, Status::Deadline, "{kind} {us} µs: {r:?}");
             if us == 0 {
                 assert_eq!(r.iterations, 0, "{kind}");
                 assert_eq!(q, seed, "{kind}: no step before a zero deadline");

@@ -706,17 +706,10 @@ impl StepRule for QpRule {
         true
     }
 
-    /// The hard formulations (`qp`, `hqp`) at their tolerance; `qp-soft`
-    /// beyond the loop's holding band, 10 × its tolerance: the give of its
-    /// weighted couplings (~1e-6 rad) is left to the weight, the residual a
-    /// long step's linearisation leaves (~1e-2 rad at the 0.5 rad cap) is
-    /// not. Without it, far from the goal no `qp-soft` iterate held the
-    /// couplings and the seed came back as the best one.
-    fn restore_above(&self) -> Option<f64> {
-        Some(match self.kind {
-            QpKind::QpSoft => 10.0 * self.settings.soft_tolerance,
-            _ => self.settings.constraint_tolerance,
-        })
+    /// The hard-coupling formulations (`qp`, `hqp`); `qp-soft` leaves its
+    /// couplings to their weight.
+    fn restores_couplings(&self) -> bool {
+        self.kind != QpKind::QpSoft
     }
 
     fn compute(

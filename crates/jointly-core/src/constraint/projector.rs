@@ -101,7 +101,7 @@ impl Projector {
     /// One Newton step over the dependent joints at `state` (the kinematics
     /// at `q`, which the caller computed), the independent joints kept: the
     /// restoration of the couplings after a solver's step (see
-    /// [`crate::solver::StepRule::restore_above`]). Nothing is done when
+    /// [`crate::solver::StepRule::restores_couplings`]). Nothing is done when
     /// every |c| < `tol` already, when the dependent block is singular, or
     /// when a moved joint's new value fails `keep(variable, value)` (a joint
     /// or velocity limit: then the next step restores the couplings within

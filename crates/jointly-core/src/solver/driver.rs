@@ -45,9 +45,8 @@
 //! optimum of the task error with the couplings held.
 //!
 //! ## Restoring the couplings
-//! A rule that asks for it ([`StepRule::restore_above`]: priority and the
-//! QP formulations; `qp-soft` only beyond its holding band, 10 × its
-//! tolerance, so its weighted couplings keep their give) has the couplings restored
+//! A rule that asks for it ([`StepRule::restores_couplings`]: priority and
+//! the QP formulations with hard couplings) has the couplings restored
 //! after each step: at the stepped posture, one Newton step on c(q) = 0
 //! over the dependent joints (the independent ones kept). A step meets the
 //! linearised couplings, so on a nonlinear coupling (the SHR polynomial of
@@ -117,14 +116,13 @@ pub trait StepRule: Send {
         false
     }
 
-    /// `Some(r)` when the loop restores nonlinear couplings after each step
-    /// whose residual reaches r (module docs, "Restoring the couplings"):
-    /// Newton on c(q) = 0 over the dependent joints at the stepped posture,
-    /// until below r. Hard couplings give their tolerance; a rule with
-    /// weighted couplings the residual beyond which it is no longer their
-    /// give. Default `None`: the paper's methods step as published.
-    fn restore_above(&self) -> Option<f64> {
-        None
+    /// True when the loop restores nonlinear couplings after each step
+    /// (module docs, "Restoring the couplings"): one Newton step on c(q) = 0
+    /// over the dependent joints at the stepped posture. Default false: the
+    /// paper's methods step as published, and a rule with soft couplings
+    /// leaves them to its own weights.
+    fn restores_couplings(&self) -> bool {
+        false
     }
 
     /// True when the loop judges this rule's steps (module docs,
@@ -457,10 +455,14 @@ impl<R: StepRule> IkSolver<R> {
     /// Restores nonlinear couplings after a step (module docs, "Restoring
     /// the couplings"), within the joint limits and the velocity box.
     fn restore(&mut self, q: &mut [f64]) {
-        let (Some(restorer), Some(tol)) = (self.restorer.as_mut(), self.rule.restore_above())
+        let (Some(restorer), Some(tol)) =
+            (self.restorer.as_mut(), self.rule.constraint_tolerance())
         else {
             return;
         };
+        if !self.rule.restores_couplings() {
+            return;
+        }
         let s = &self.settings;
         let (q_min, q_max, v_max, origin) = (&self.q_min, &self.q_max, &self.v_max, &self.origin);
         for _ in 0..RESTORE_STEPS {

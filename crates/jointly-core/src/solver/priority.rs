@@ -241,8 +241,8 @@ impl StepRule for Priority {
         true
     }
 
-    fn restore_above(&self) -> Option<f64> {
-        Some(self.settings.constraint_tolerance)
+    fn restores_couplings(&self) -> bool {
+        true
     }
 
     fn reset(&mut self) {
