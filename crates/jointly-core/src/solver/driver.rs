@@ -47,8 +47,8 @@
 //! ## Restoring the couplings
 //! A rule that asks for it ([`StepRule::restores_couplings`]: priority and
 //! the QP formulations with hard couplings) has the couplings restored
-//! after each step: at the stepped posture, one Newton step on c(q) = 0
-//! over the dependent joints (the independent ones kept). A step meets the
+//! after each step: at the stepped posture, Newton on c(q) = 0 over the
+//! dependent joints (the independent ones kept). A step meets the
 //! linearised couplings, so on a nonlinear coupling (the SHR polynomial of
 //! an elevation) it leaves a second-order residual (~4e-6 rad on Harmony's
 //! tracking points); restored, it is ~1e-12, and a tracking point whose
@@ -117,8 +117,9 @@ pub trait StepRule: Send {
     }
 
     /// True when the loop restores nonlinear couplings after each step
-    /// (module docs, "Restoring the couplings"): one Newton step on c(q) = 0
-    /// over the dependent joints at the stepped posture. Default false: the
+    /// (module docs, "Restoring the couplings"): up to three Newton steps on
+    /// c(q) = 0 over the dependent joints at the stepped posture, to the
+    /// rule's [`StepRule::constraint_tolerance`]. Default false: the
     /// paper's methods step as published, and a rule with soft couplings
     /// leaves them to its own weights.
     fn restores_couplings(&self) -> bool {

@@ -1,8 +1,9 @@
 //! Global IK from any seed: Levenberg-Marquardt attempts ([`Levenberg`] on
 //! the shared loop) with the couplings held as in `priority` (restored after
-//! every step as the shared loop does: its module docs, "Restoring the
-//! couplings"), joint limits clamped after every step, and random restarts (uniform within the
-//! limits, projected onto the constraints within the limits) when an
+//! a step that starts near the goal: the shared loop's module docs,
+//! "Restoring the couplings"), joint limits clamped after every step, and
+//! random restarts (uniform within the limits, projected onto the
+//! constraints within the limits) when an
 //! attempt stalls, until success, the restart cap or the budget.
 //!
 //! * [`GlobalSolver`]: one model, one thread; reuse it. After construction
@@ -532,8 +533,8 @@ impl GlobalSolver {
             if apply_step(&mut self.q, &self.dq, &self.q_min, &self.q_max, s) <= STILL {
                 return Ok(Outcome::Restart);
             }
-            // The couplings restored as by every solver with hard couplings
-            // (`driver` module docs, "Restoring the couplings").
+            // The couplings restored after a step from near the goal (`driver`
+            // module docs, "Restoring the couplings").
             if self.restores && near && self.ws.update_state(model, &self.q).is_ok() {
                 let (q_min, q_max) = (&self.q_min, &self.q_max);
                 let respect = s.respect_limits;
