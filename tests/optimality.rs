@@ -389,7 +389,11 @@ fn priority_is_optimal_out_of_reach() {
 /// Before the solvers restored the couplings after every step, `priority`, `qp` and `hqp`
 /// returned the seed unchanged on these targets (a 0.5 rad step-cap oscillation that never
 /// held the couplings, so the exactly coupled seed stayed the best iterate): 0.258 m and
-/// 1.161 m where 0.0658 m and 0.962 m are reachable.
+/// 1.161 m where 0.0658 m and 0.962 m are reachable. `qp-soft`, whose weighted couplings
+/// were never restored, did so until its iterates beyond the holding band were restored
+/// too (decided from the evaluation: nothing more is computed within the band); its
+/// couplings are held within that band (10 × its 1e-6 rad tolerance), its answer is the
+/// hard formulations' or slightly below it (the weight's give).
 #[test]
 fn regression_harmony_far_targets_returned_the_seed() {
     let model = Arc::new(
@@ -405,10 +409,13 @@ fn regression_harmony_far_targets_returned_the_seed() {
         Vector3::new(1.5, -0.2, 0.58),
         Vector3::new(0.45, -1.0, 1.1),
     ];
-    for kind in [
-        SolverKind::Priority,
-        SolverKind::Qp(QpKind::Qp),
-        SolverKind::Qp(QpKind::Hqp),
+    // (kind, bound on |c|): the hard formulations' tolerance, `qp-soft`'s holding band
+    // (measured: 1.4e-9 to 9.4e-7, and its answers at the descent's optimum).
+    for (kind, coupling_bound) in [
+        (SolverKind::Priority, 1e-10),
+        (SolverKind::Qp(QpKind::Qp), 1e-10),
+        (SolverKind::Qp(QpKind::Hqp), 1e-10),
+        (SolverKind::Qp(QpKind::QpSoft), 1e-5),
     ] {
         for (i, t) in targets.iter().enumerate() {
             let mut solver = kind.build(Arc::clone(&model), Settings::default()).unwrap();
@@ -427,7 +434,10 @@ fn regression_harmony_far_targets_returned_the_seed() {
                 report.constraint_errors.max_abs()
             );
             assert!(matches!(report.status, Status::Unreachable), "{what}");
-            assert!(report.constraint_errors.max_abs() < 1e-10, "{what}");
+            assert!(
+                report.constraint_errors.max_abs() < coupling_bound,
+                "{what}"
+            );
             assert!(
                 report.position_error < seed_error - 0.05,
                 "{what}: seed kept"

@@ -19,7 +19,9 @@
 
 use std::sync::Arc;
 
-use jointly_core::solver::{IkSolver, Infeasibility, Rows, Settings, Status, StepRule, Workspace};
+use jointly_core::solver::{
+    IkSolver, Infeasibility, Restoration, Rows, Settings, Status, StepRule, Workspace,
+};
 use jointly_core::{Model, ModelError};
 
 use crate::QpError;
@@ -706,10 +708,17 @@ impl StepRule for QpRule {
         true
     }
 
-    /// The hard-coupling formulations (`qp`, `hqp`); `qp-soft` leaves its
-    /// couplings to their weight.
-    fn restores_couplings(&self) -> bool {
-        self.kind != QpKind::QpSoft
+    /// The hard formulations (`qp`, `hqp`) after each step; `qp-soft` only
+    /// an iterate beyond the holding band (10 × its tolerance): the give of
+    /// its weighted couplings (~1e-6 rad) is left to the weight, the residual
+    /// a long step's linearisation leaves (~1e-2 rad at the 0.5 rad cap) is
+    /// not. Without it, far from the goal no `qp-soft` iterate held the
+    /// couplings and the seed came back as the best one.
+    fn restoration(&self) -> Restoration {
+        match self.kind {
+            QpKind::QpSoft => Restoration::BeyondBand,
+            _ => Restoration::AfterEachStep,
+        }
     }
 
     fn compute(

@@ -80,7 +80,7 @@ pub trait JointEquality: Send + Sync + std::fmt::Debug {
     /// Whether `c` is affine in q (a coupling of joint values with constant
     /// multipliers). A step that meets the linearised coupling then holds it
     /// exactly, and the solvers do not restore it after each step (see
-    /// [`crate::solver::StepRule::restores_couplings`]). Default false: a
+    /// [`crate::solver::StepRule::restoration`]). Default false: a
     /// constraint that does not say is restored.
     fn is_affine(&self) -> bool {
         false

@@ -45,9 +45,9 @@
 //! optimum of the task error with the couplings held.
 //!
 //! ## Restoring the couplings
-//! A rule that asks for it ([`StepRule::restores_couplings`]: priority and
-//! the QP formulations with hard couplings) has the couplings restored
-//! after each step: at the stepped posture, Newton on c(q) = 0 over the
+//! A rule with hard couplings ([`StepRule::restoration`]
+//! [`Restoration::AfterEachStep`]: priority, `qp`, `hqp`) has the couplings
+//! restored after each step: at the stepped posture, Newton on c(q) = 0 over the
 //! dependent joints (the independent ones kept). A step meets the
 //! linearised couplings, so on a nonlinear coupling (the SHR polynomial of
 //! an elevation) it leaves a second-order residual (~4e-6 rad on Harmony's
@@ -66,7 +66,13 @@
 //! evaluation checks). It is not taken when it would move a dependent joint
 //! outside its limits or its velocity box (the next step restores the
 //! couplings within its bounds). It is part of the step it follows, not an
-//! iteration. The global solver, which restarts a stalled attempt instead of
+//! iteration. A rule with weighted couplings ([`Restoration::BeyondBand`]:
+//! `qp-soft`) keeps their give: its couplings are restored only when the
+//! evaluation of a stepped iterate finds them outside the holding band
+//! (10 × the tolerance, where the best-iterate merit counts them as held),
+//! which costs nothing within the band; far from the goal the step cap's
+//! linearisation error is far outside it, and without the restoration
+//! `qp-soft` too returned the seed. The global solver, which restarts a stalled attempt instead of
 //! returning a best iterate, restores only after a step that starts within
 //! [`RESTORE_WITHIN`] tolerances of every goal (restoring after every step
 //! of Harmony's global pose solves cost 8% more instructions than none;
@@ -90,6 +96,26 @@ use super::workspace::Workspace;
 use crate::constraint::Projector;
 use crate::error::{ModelError, SolveError};
 use crate::model::Model;
+
+/// When the loop restores a rule's nonlinear couplings (module docs,
+/// "Restoring the couplings"): Newton on c(q) = 0 over the dependent joints,
+/// to the rule's [`StepRule::constraint_tolerance`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Restoration {
+    /// Never (the paper's methods).
+    Never,
+    /// After every step (hard couplings: priority, `qp`, `hqp`). A step on
+    /// a nonlinear coupling always leaves a second-order residual above the
+    /// tolerance, so the loop restores without checking first.
+    AfterEachStep,
+    /// Only an evaluated iterate whose largest |c| is outside the holding
+    /// band, max(10 × tolerance, 1e-6), within which the best-iterate merit
+    /// counts the couplings as held (weighted couplings, `qp-soft`: beyond
+    /// the band the residual is a long step's linearisation error, not the
+    /// weight's give). Decided from the evaluation the loop makes anyway:
+    /// nothing is computed for an iterate within the band.
+    BeyondBand,
+}
 
 /// How one iteration's joint step is computed from the evaluated workspace.
 /// A rule owns its own settings, validated when it is built.
@@ -116,14 +142,11 @@ pub trait StepRule: Send {
         false
     }
 
-    /// True when the loop restores nonlinear couplings after each step
-    /// (module docs, "Restoring the couplings"): up to three Newton steps on
-    /// c(q) = 0 over the dependent joints at the stepped posture, to the
-    /// rule's [`StepRule::constraint_tolerance`]. Default false: the
-    /// paper's methods step as published, and a rule with soft couplings
-    /// leaves them to its own weights.
-    fn restores_couplings(&self) -> bool {
-        false
+    /// Whether and when the loop restores nonlinear couplings (module docs,
+    /// "Restoring the couplings"). Default [`Restoration::Never`]: the
+    /// paper's methods step as published.
+    fn restoration(&self) -> Restoration {
+        Restoration::Never
     }
 
     /// True when the loop judges this rule's steps (module docs,
@@ -206,6 +229,10 @@ const SAME: f64 = 1e-9;
 /// as held when choosing the best iterate.
 const BAND: f64 = 10.0;
 const BAND_FLOOR: f64 = 1e-6;
+/// The holding band of a coupling tolerance.
+fn band(tol: f64) -> f64 {
+    (BAND * tol).max(BAND_FLOOR)
+}
 /// Relative improvement of the best iterate that counts as progress.
 const PROGRESS: f64 = 1e-4;
 /// A step whose ∞-norm is below this (rad or m) does not move.
@@ -330,7 +357,7 @@ impl<R: StepRule> IkSolver<R> {
         self.progress = 0.0;
         if let Some(tol) = self.rule.constraint_tolerance() {
             let r = self.ws.max_residual();
-            let band = (BAND * tol).max(BAND_FLOOR);
+            let band = band(tol);
             self.merit[0] = if r <= band { 0.0 } else { r / tol };
             self.progress += r / band;
         }
@@ -447,28 +474,52 @@ impl<R: StepRule> IkSolver<R> {
         self.rule
             .compute(&self.model, &self.ws, q, &mut self.dtheta)?;
         let norm = self.apply_step(q);
-        if norm > STILL {
-            self.restore(q);
+        if norm > STILL && self.rule.restoration() == Restoration::AfterEachStep {
+            self.restore(q, false);
         }
         Ok(norm)
     }
 
-    /// Restores nonlinear couplings after a step (module docs, "Restoring
-    /// the couplings"), within the joint limits and the velocity box.
-    fn restore(&mut self, q: &mut [f64]) {
+    /// For [`Restoration::BeyondBand`]: restores the couplings of the iterate
+    /// just evaluated when its residual is beyond the rule's bound, and
+    /// evaluates the restored iterate. False when nothing moved.
+    fn restore_evaluated(
+        &mut self,
+        q: &mut [f64],
+        target: &Target,
+        jacobian: bool,
+    ) -> Result<bool, SolveError> {
+        let (Restoration::BeyondBand, Some(tol)) =
+            (self.rule.restoration(), self.rule.constraint_tolerance())
+        else {
+            return Ok(false);
+        };
+        if self.ws.max_residual() <= band(tol) || !self.restore(q, true) {
+            return Ok(false);
+        }
+        self.ws
+            .evaluate_with(&self.model, q, target, true, jacobian)?;
+        Ok(true)
+    }
+
+    /// Restores nonlinear couplings (module docs, "Restoring the
+    /// couplings"), within the joint limits and the velocity box; with
+    /// `evaluated`, the workspace's kinematics are those at q. True when q
+    /// moved. (Inlined at both calls: a call here cost ~100 instructions a
+    /// Harmony tracking point.)
+    #[inline(always)]
+    fn restore(&mut self, q: &mut [f64], evaluated: bool) -> bool {
         let (Some(restorer), Some(tol)) =
             (self.restorer.as_mut(), self.rule.constraint_tolerance())
         else {
-            return;
+            return false;
         };
-        if !self.rule.restores_couplings() {
-            return;
-        }
         let s = &self.settings;
         let (q_min, q_max, v_max, origin) = (&self.q_min, &self.q_max, &self.v_max, &self.origin);
-        for _ in 0..RESTORE_STEPS {
-            if self.ws.update_state(&self.model, q).is_err() {
-                return;
+        let mut moved = false;
+        for k in 0..RESTORE_STEPS {
+            if !(evaluated && k == 0) && self.ws.update_state(&self.model, q).is_err() {
+                return moved;
             }
             let started = restorer.newton_step(
                 self.model.chain(),
@@ -484,10 +535,16 @@ impl<R: StepRule> IkSolver<R> {
             // Newton from |c| < √tol lands at about tol: no FK to check it (the
             // loop's next evaluation does).
             match started {
-                Some(c) if c >= tol.sqrt() => {}
-                _ => return,
+                Some(c) => {
+                    moved = true;
+                    if c < tol.sqrt() {
+                        return true;
+                    }
+                }
+                None => return moved,
             }
         }
+        moved
     }
 
     /// Applies dθ to q: NaN guard, step cap, velocity bound, joint limits.
@@ -606,9 +663,13 @@ impl<R: StepRule> Solver for IkSolver<R> {
         let globalised = self.rule.globalised();
         let mut rejected = false;
         self.anchor.fill(f64::INFINITY);
+        let mut stepped = false;
         let status = loop {
             self.ws
                 .evaluate_with(&self.model, q, target, true, jacobian)?;
+            if stepped {
+                self.restore_evaluated(q, target, jacobian)?;
+            }
             if self.converged() {
                 break Status::Converged;
             }
@@ -638,9 +699,11 @@ impl<R: StepRule> Solver for IkSolver<R> {
                 rejected = self.judge(q, rejected);
                 if rejected {
                     iterations += 1;
+                    stepped = false;
                     continue;
                 }
             }
+            stepped = true;
             match self.advance(q) {
                 Err(status) => break status,
                 Ok(norm) if norm <= STILL => {

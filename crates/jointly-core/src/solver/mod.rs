@@ -25,7 +25,7 @@ mod workspace;
 use std::sync::Arc;
 
 pub use diff::{DiffIk, DiffMethod, DiffSettings, Differential, PgMode};
-pub use driver::{IkSolver, StepRule};
+pub use driver::{IkSolver, Restoration, StepRule};
 pub use global::{
     Budget, GlobalReport, GlobalSettings, GlobalSolver, Levenberg, LevenbergSettings, Neighbours,
     PostureTable, Seeds, SplitMix64, mid_range, random_reachable_targets, sample_within_limits,

@@ -49,7 +49,7 @@
 //! √`regularization` dropped), the configured [`Pinv`] (adaptive damped
 //! least squares by default) for the tasks.
 
-use super::driver::StepRule;
+use super::driver::{Restoration, StepRule};
 use super::linalg::{Pinv, dot};
 use super::newton::{Newton, NewtonInput};
 use super::report::{Infeasibility, Status};
@@ -241,8 +241,8 @@ impl StepRule for Priority {
         true
     }
 
-    fn restores_couplings(&self) -> bool {
-        true
+    fn restoration(&self) -> Restoration {
+        Restoration::AfterEachStep
     }
 
     fn reset(&mut self) {
