@@ -58,16 +58,8 @@ impl Projector {
                 return true;
             }
             if self.dependent_step() {
-                if self
-                    .deps
-                    .iter()
-                    .zip(&self.rhs)
-                    .any(|(&d, s)| !(q[d] - s).is_finite())
-                {
+                if !self.apply_dependent_step(q, |_, _| true) {
                     return false;
-                }
-                for (&d, s) in self.deps.iter().zip(&self.rhs) {
-                    q[d] -= s;
                 }
                 continue;
             }
@@ -101,7 +93,7 @@ impl Projector {
     /// One Newton step over the dependent joints at `state` (the kinematics
     /// at `q`, which the caller computed), the independent joints kept: the
     /// restoration of the couplings after a solver's step (see
-    /// [`crate::solver::StepRule::restores_couplings`]). Nothing is done when
+    /// [`crate::solver::StepRule::restoration`]). Nothing is done when
     /// every |c| < `tol` already, when the dependent block is singular, or
     /// when a moved joint's new value fails `keep(variable, value)` (a joint
     /// or velocity limit: then the next step restores the couplings within
@@ -121,21 +113,29 @@ impl Projector {
         }
         set.jacobian_into(chain, state, &mut self.res, &mut self.rows);
         let worst = self.res.iter().fold(0.0_f64, |m, r| m.max(r.abs()));
-        if worst < tol || !self.dependent_step() {
+        if worst < tol || !self.dependent_step() || !self.apply_dependent_step(q, keep) {
             return None;
         }
+        Some(worst)
+    }
+
+    /// Subtracts the dependent step in `rhs` from q when every new value is
+    /// finite and passes `keep(variable, value)`; false, q unchanged, when one
+    /// does not.
+    #[inline]
+    fn apply_dependent_step(&self, q: &mut [f64], keep: impl Fn(usize, f64) -> bool) -> bool {
         if self
             .deps
             .iter()
             .zip(&self.rhs)
             .any(|(&d, s)| !(q[d] - s).is_finite() || !keep(d, q[d] - s))
         {
-            return None;
+            return false;
         }
         for (&d, s) in self.deps.iter().zip(&self.rhs) {
             q[d] -= s;
         }
-        Some(worst)
+        true
     }
 
     /// The Newton step over the dependent joints, C_dep Δ = c, into `rhs`

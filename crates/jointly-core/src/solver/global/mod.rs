@@ -522,10 +522,12 @@ impl GlobalSolver {
                     *u = hi - q;
                 }
             }
-            let near = self.ws.link_errors.iter().all(|e| {
-                e.position < RESTORE_WITHIN * s.task_tolerance
-                    && e.orientation < RESTORE_WITHIN * s.orientation_tolerance
-            });
+            // (only where something would be restored: not for affine or no couplings)
+            let near = self.restores
+                && self.ws.link_errors.iter().all(|e| {
+                    e.position < RESTORE_WITHIN * s.task_tolerance
+                        && e.orientation < RESTORE_WITHIN * s.orientation_tolerance
+                });
             // The rule never fails (`Levenberg::compute` returns Ok).
             let _ = self.rule.compute(model, &self.ws, &self.q, &mut self.dq);
             *iterations += 1;
@@ -535,7 +537,7 @@ impl GlobalSolver {
             }
             // The couplings restored after a step from near the goal (`driver`
             // module docs, "Restoring the couplings").
-            if self.restores && near && self.ws.update_state(model, &self.q).is_ok() {
+            if near && self.ws.update_state(model, &self.q).is_ok() {
                 let (q_min, q_max) = (&self.q_min, &self.q_max);
                 let respect = s.respect_limits;
                 self.projector.newton_step(
