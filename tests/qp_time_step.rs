@@ -10,6 +10,7 @@
 use std::sync::{Arc, Mutex};
 
 use jointly::eval::experiment::{Experiment, ExperimentSpec, trajectory};
+use jointly::eval::metrics::Samples;
 use jointly::eval::runner::{SolverName, SolverSpec, time_step, track, track_with};
 use jointly::eval::trajectory::{Plane, Trajectory};
 use jointly::qp::QpKind;
@@ -42,7 +43,7 @@ fn fast_circle(model: &Model, speedup: f64) -> Trajectory {
 /// The largest ratio, over points and variables, of a variable's move between two
 /// consecutive points to what its velocity limit allows in one time step
 /// (`velocity × dt`): at most 1 when the bound holds.
-fn worst_speed_ratio(model: &Model, q: &[Vec<f64>], dt: f64) -> f64 {
+fn worst_speed_ratio(model: &Model, q: &Samples, dt: f64) -> f64 {
     let limits = model.chain().limits();
     let mut worst: f64 = 0.0;
     for k in 1..q.len() {

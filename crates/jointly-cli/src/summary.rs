@@ -197,6 +197,7 @@ pub fn shape_note(
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
+    use jointly::eval::metrics::Samples;
 
     #[test]
     fn counts_failures_by_status_and_names_the_first() {
@@ -275,7 +276,7 @@ mod tests {
         q1[0] = 0.5 * v[0] * 0.5;
         let data = RunData {
             t: vec![0.0, 0.5, 1.0],
-            q: vec![vec![0.0; n], q1.clone(), q1],
+            q: Samples::from_rows(&[vec![0.0; n], q1.clone(), q1]).unwrap(),
             statuses: vec!["converged".into(), "unreachable".into(), "converged".into()],
             ..Default::default()
         };

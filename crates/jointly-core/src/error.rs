@@ -6,7 +6,7 @@
 //!   length, a non-finite target, a target that does not fit the model's
 //!   tasks).
 //!
-//! Every variant names the item at fault. [`Error`] holds either, for code
+//! Every variant names the item at fault. [`Error`](enum@Error) holds either, for code
 //! that does both with one `?`.
 
 use thiserror::Error;

@@ -261,6 +261,10 @@ pub enum ExperimentError {
     /// The home tip position could not be computed.
     #[error(transparent)]
     Solve(#[from] jointly_core::SolveError),
+    /// A sample row of another width than the run's (internal: every row of a
+    /// run has the chain's width).
+    #[error("internal error: {0}")]
+    Samples(#[from] crate::metrics::SampleWidth),
     /// A result that is not a finite number (refused rather than written as
     /// `null`).
     #[error("internal error: the result '{key}' is not a finite number")]

@@ -25,6 +25,7 @@
 //!   spurious jerk at the joins — and the mean keeps the value comparable to a
 //!   single-plane run; multiply by the number of runs for the sum).
 
+use std::borrow::Cow;
 use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
@@ -165,16 +166,16 @@ fn nan_max(values: impl Iterator<Item = f64>) -> f64 {
 /// let q: Vec<Vec<f64>> = t.iter().map(|&t| vec![2.0 * t * t * t, 5.0 * t - 1.0]).collect();
 /// assert!((smoothness(&t, &q) - 12.0).abs() < 1e-9);
 /// ```
-pub fn smoothness(t: &[f64], q: &[Vec<f64>]) -> f64 {
-    if t.len() != q.len() {
+pub fn smoothness<Q: SampleRows + ?Sized>(t: &[f64], q: &Q) -> f64 {
+    if t.len() != q.rows() {
         return f64::NAN;
     }
     let n = t.len();
     if n < 4 {
         return 0.0;
     }
-    let joints = q[0].len();
-    if q.iter().any(|r| r.len() != joints) {
+    let joints = q.row(0).len();
+    if (0..n).any(|k| q.row(k).len() != joints) {
         return f64::NAN;
     }
     if t.windows(2)
@@ -197,8 +198,8 @@ pub fn smoothness(t: &[f64], q: &[Vec<f64>]) -> f64 {
     let mut dd = vec![0.0; n];
     for j in 0..joints {
         // In-place Newton divided differences up to order 3.
-        for (d, row) in dd.iter_mut().zip(q) {
-            *d = row[j];
+        for (k, d) in dd.iter_mut().enumerate() {
+            *d = q.row(k)[j];
         }
         for order in 1..=3 {
             for i in 0..n - order {
@@ -210,6 +211,201 @@ pub fn smoothness(t: &[f64], q: &[Vec<f64>]) -> f64 {
         }
     }
     total
+}
+
+/// Rows of samples, as [`smoothness`] reads them: a `[Vec<f64>]` (rows of
+/// any length) or [`Samples`] (one buffer).
+pub trait SampleRows {
+    /// Number of rows.
+    fn rows(&self) -> usize;
+    /// Row `k` (`k < rows()`).
+    fn row(&self, k: usize) -> &[f64];
+}
+
+impl SampleRows for [Vec<f64>] {
+    fn rows(&self) -> usize {
+        self.len()
+    }
+    fn row(&self, k: usize) -> &[f64] {
+        &self[k]
+    }
+}
+
+impl SampleRows for Vec<Vec<f64>> {
+    fn rows(&self) -> usize {
+        self.len()
+    }
+    fn row(&self, k: usize) -> &[f64] {
+        &self[k]
+    }
+}
+
+impl<const N: usize> SampleRows for [Vec<f64>; N] {
+    fn rows(&self) -> usize {
+        N
+    }
+    fn row(&self, k: usize) -> &[f64] {
+        &self[k]
+    }
+}
+
+impl SampleRows for Samples {
+    fn rows(&self) -> usize {
+        self.len()
+    }
+    fn row(&self, k: usize) -> &[f64] {
+        &self[k]
+    }
+}
+
+/// A row pushed into [`Samples`] whose length is not the rows' width.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("a sample row of {got} values where the rows have {width}")]
+pub struct SampleWidth {
+    /// The rows' width.
+    pub width: usize,
+    /// The offending row's length.
+    pub got: usize,
+}
+
+/// Samples of equal width in one row-major buffer (rows = samples, e.g. the
+/// joint values of each trajectory point): one allocation for a whole run
+/// instead of one per point. Indexing gives a row (`samples[k]`, a slice);
+/// serialised as a sequence of rows, as a `Vec<Vec<f64>>` would be.
+///
+/// # Examples
+/// ```
+/// use jointly_eval::metrics::Samples;
+/// let mut q = Samples::with_capacity(2, 3);
+/// q.push(&[0.0, 0.1, 0.2]).unwrap();
+/// q.push(&[1.0, 1.1, 1.2]).unwrap();
+/// assert!(q.push(&[1.0]).is_err()); // every row has the first row's width
+/// assert_eq!((q.len(), q.width()), (2, 3));
+/// assert_eq!(q[1], [1.0, 1.1, 1.2]);
+/// assert_eq!(q.iter().map(|row| row[0]).sum::<f64>(), 1.0);
+/// ```
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Samples {
+    width: usize,
+    rows: usize,
+    values: Vec<f64>,
+}
+
+impl Samples {
+    /// Empty, with room for `rows` rows of `width` values; the width is
+    /// that of the first row pushed.
+    pub fn with_capacity(rows: usize, width: usize) -> Self {
+        Self {
+            width,
+            rows: 0,
+            values: Vec::with_capacity(rows.saturating_mul(width)),
+        }
+    }
+
+    /// From rows of one length.
+    ///
+    /// # Errors
+    /// A row whose length differs from the first one's.
+    pub fn from_rows<R: AsRef<[f64]>>(rows: &[R]) -> Result<Self, SampleWidth> {
+        let width = rows.first().map_or(0, |r| r.as_ref().len());
+        let mut out = Self::with_capacity(rows.len(), width);
+        for r in rows {
+            out.push(r.as_ref())?;
+        }
+        Ok(out)
+    }
+
+    /// Appends a row. The first row sets the width (unless room was made for
+    /// another width and nothing is pushed yet: the first row's counts).
+    ///
+    /// # Errors
+    /// A row of another width than the first one's (nothing is appended).
+    pub fn push(&mut self, row: &[f64]) -> Result<(), SampleWidth> {
+        if self.rows == 0 {
+            self.width = row.len();
+        } else if row.len() != self.width {
+            return Err(SampleWidth {
+                width: self.width,
+                got: row.len(),
+            });
+        }
+        self.values.extend_from_slice(row);
+        self.rows += 1;
+        Ok(())
+    }
+
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.rows
+    }
+
+    /// No rows.
+    pub fn is_empty(&self) -> bool {
+        self.rows == 0
+    }
+
+    /// Values per row.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Row `k`, if any.
+    pub fn get(&self, k: usize) -> Option<&[f64]> {
+        (k < self.rows).then(|| &self.values[k * self.width..(k + 1) * self.width])
+    }
+
+    /// The rows in order.
+    pub fn iter(&self) -> impl ExactSizeIterator<Item = &[f64]> + Clone + '_ {
+        (0..self.rows).map(|k| &self.values[k * self.width..(k + 1) * self.width])
+    }
+
+    /// Every value, row after row.
+    pub fn as_slice(&self) -> &[f64] {
+        &self.values
+    }
+
+    /// The rows as vectors.
+    pub fn to_rows(&self) -> Vec<Vec<f64>> {
+        self.iter().map(<[f64]>::to_vec).collect()
+    }
+}
+
+impl std::ops::Index<usize> for Samples {
+    type Output = [f64];
+    /// Row `k`; panics when `k >= len()`, as a `Vec` index does.
+    fn index(&self, k: usize) -> &[f64] {
+        assert!(k < self.rows, "sample row {k} of {}", self.rows);
+        &self.values[k * self.width..(k + 1) * self.width]
+    }
+}
+
+impl std::ops::IndexMut<usize> for Samples {
+    /// Row `k`, to change in place; panics when `k >= len()`.
+    fn index_mut(&mut self, k: usize) -> &mut [f64] {
+        assert!(k < self.rows, "sample row {k} of {}", self.rows);
+        &mut self.values[k * self.width..(k + 1) * self.width]
+    }
+}
+
+impl<'a> IntoIterator for &'a Samples {
+    type Item = &'a [f64];
+    type IntoIter = Box<dyn ExactSizeIterator<Item = &'a [f64]> + 'a>;
+    fn into_iter(self) -> Self::IntoIter {
+        Box::new(self.iter())
+    }
+}
+
+impl Serialize for Samples {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq(self.iter())
+    }
+}
+
+impl<'de> Deserialize<'de> for Samples {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let rows = Vec::<Vec<f64>>::deserialize(d)?;
+        Self::from_rows(&rows).map_err(serde::de::Error::custom)
+    }
 }
 
 /// The series of one link task over a tracking run.
@@ -258,12 +454,12 @@ pub struct RunData {
     pub t: Vec<f64>,
     /// Joint values per sample (rows = samples, columns = joints), in the units
     /// the smoothness is to be reported in (radians for Table I).
-    pub q: Vec<Vec<f64>>,
+    pub q: Samples,
     /// How each sample's solve ended (`converged`, `max_iterations`, …, the
-    /// names of `jointly_core::solver::Status::as_str`); may be empty for
-    /// data that has none.
+    /// names of `jointly_core::solver::Status::as_str`, borrowed: nothing is
+    /// allocated per sample); may be empty for data that has none.
     #[serde(default)]
-    pub statuses: Vec<String>,
+    pub statuses: Vec<Cow<'static, str>>,
 }
 
 impl RunData {
@@ -285,11 +481,15 @@ impl RunData {
 
     /// Number of samples per status name (only the statuses that occur).
     pub fn status_counts(&self) -> BTreeMap<String, usize> {
-        let mut out = BTreeMap::new();
+        // Counted by name first: one String per status that occurs, not per sample.
+        let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
         for s in &self.statuses {
-            *out.entry(s.clone()).or_insert(0) += 1;
+            *counts.entry(s.as_ref()).or_insert(0) += 1;
         }
-        out
+        counts
+            .into_iter()
+            .map(|(k, v)| (k.to_string(), v))
+            .collect()
     }
 }
 
@@ -616,9 +816,9 @@ mod tests {
         r2.constraint_residuals.insert("b".into(), vec![-1.0]);
         let t: Vec<f64> = (0..10).map(|k| k as f64).collect();
         r1.t = t.clone();
-        r1.q = cubic_rows(&t, 1.0); // S_M = 54
+        r1.q = Samples::from_rows(&cubic_rows(&t, 1.0)).unwrap(); // S_M = 54
         r2.t = t.clone();
-        r2.q = cubic_rows(&t, 0.0); // S_M = 0
+        r2.q = Samples::from_rows(&cubic_rows(&t, 0.0)).unwrap(); // S_M = 0
         let m = aggregate(&[r1.clone(), r2.clone()]);
         // borrowed runs (what `ExperimentRuns::metrics` passes) give the same metrics
         assert_eq!(RunMetrics::from_runs(&[&r1, &r2]), m);

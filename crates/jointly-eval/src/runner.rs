@@ -5,6 +5,7 @@
 //! factory, so a user's own `StepRule` gets `track`, `compare`, metrics and
 //! plots like the built-in ones.
 
+use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
@@ -14,7 +15,7 @@ use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion};
 
 use crate::experiment::ExperimentError;
 
-use crate::metrics::{RunData, RunMetrics, TaskSeries};
+use crate::metrics::{RunData, RunMetrics, Samples, TaskSeries};
 use crate::trajectory::Trajectory;
 
 /// A solver's short name and its label in tables.
@@ -95,7 +96,7 @@ pub struct Run {
     /// The value of every movable joint of the chain at each point, in
     /// `model.chain().joints()` order: with `mimic = "eliminate"` this
     /// includes the eliminated joints, computed from their sources.
-    pub joints: Vec<Vec<f64>>,
+    pub joints: Samples,
 }
 
 impl Run {
@@ -108,7 +109,7 @@ impl Run {
         self.data.failed_points()
     }
     /// Status of each point's solve (`converged`, `max_iterations`, …).
-    pub fn statuses(&self) -> &[String] {
+    pub fn statuses(&self) -> &[Cow<'static, str>] {
         &self.data.statuses
     }
 }
@@ -330,7 +331,7 @@ fn track_from(
         return Ok(Run {
             solver: name,
             data: RunData::default(),
-            joints: Vec::new(),
+            joints: Samples::default(),
         });
     };
     let n = first.len();
@@ -347,10 +348,10 @@ fn track_from(
             .collect(),
         constraint_residuals: BTreeMap::new(),
         t: first.t.clone(),
-        q: Vec::with_capacity(n),
+        q: Samples::with_capacity(n, q.len()),
         statuses: Vec::with_capacity(n),
     };
-    let mut joints = Vec::with_capacity(n);
+    let mut joints = Samples::with_capacity(n, chain.joints().len());
     // One target for the run, its goals set point by point (no allocation per point).
     let mut target: Option<Target> = None;
     for k in 0..n {
@@ -417,9 +418,13 @@ fn track_from(
                 series.push(v * scale);
             }
         }
-        data.q.push(q.clone());
-        joints.push(state.joint_values().to_vec());
-        data.statuses.push(report.status.as_str().to_string());
+        // (one buffer per series: nothing allocated per point; every row has
+        // the chain's widths, so a push cannot fail)
+        data.q.push(&q).map_err(ExperimentError::from)?;
+        joints
+            .push(state.joint_values())
+            .map_err(ExperimentError::from)?;
+        data.statuses.push(Cow::Borrowed(report.status.as_str()));
         progress();
     }
     data.constraint_residuals = residuals;

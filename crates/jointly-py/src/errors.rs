@@ -121,14 +121,17 @@ pub fn core_error(e: &jointly::Error) -> PyErr {
 
 /// An error of jointly-eval's experiment runner (`track`): bad trajectory
 /// parameters and model or solve errors as `ValueError` (or the core
-/// mapping), a non-finite result as `RuntimeError`, a file as `OSError`.
+/// mapping), a non-finite result (or an internal sample-width error) as
+/// `RuntimeError`, a file as `OSError`.
 pub fn experiment_error(e: &ExperimentError) -> PyErr {
     match e {
         ExperimentError::Core(c) => core_error(c),
         ExperimentError::Solve(s) => solve_error(s),
         ExperimentError::Trajectory(t) => PyValueError::new_err(t.to_string()),
         ExperimentError::Trajectories { .. } => PyValueError::new_err(e.to_string()),
-        ExperimentError::NonFinite { .. } => PyRuntimeError::new_err(e.to_string()),
+        ExperimentError::NonFinite { .. } | ExperimentError::Samples(_) => {
+            PyRuntimeError::new_err(e.to_string())
+        }
         ExperimentError::Io { .. } => PyOSError::new_err(e.to_string()),
     }
 }

@@ -38,7 +38,7 @@ fn track_all(kind: QpKind, rule: &QpSettings) {
                 .iter()
                 .enumerate()
                 .filter(|(_, s)| *s != "converged")
-                .map(|(i, s)| (i, s.as_str()))
+                .map(|(i, s)| (i, s.as_ref()))
                 .collect();
             let paths = solver.rule().paths();
             eprintln!(

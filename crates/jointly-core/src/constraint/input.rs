@@ -12,7 +12,7 @@ use crate::error::{ModelError as Error, Result};
 /// rhythm is the elevation of GH → elbow from the downward vertical `[0,0,-1]`.
 ///
 /// β is computed as `atan2(|v × r|, v · r)` (an inlined `atan2` within 2 ulp
-/// of std, [`crate::fastmath`]), finite everywhere. Its gradient
+/// of std, the crate's `fastmath` module), finite everywhere. Its gradient
 /// has magnitude `1/|v|` and is undefined exactly at β = 0 and β = π (a cone
 /// tip, like |x| at 0): there the gradient returned is zero (a valid
 /// subgradient), and it is finite everywhere else.
