@@ -351,12 +351,20 @@ impl Samples {
 
     /// Row `k`, if any.
     pub fn get(&self, k: usize) -> Option<&[f64]> {
-        (k < self.rows).then(|| &self.values[k * self.width..(k + 1) * self.width])
+        (k < self.rows).then(|| &self.values[self.span(k)])
     }
 
     /// The rows in order.
-    pub fn iter(&self) -> impl ExactSizeIterator<Item = &[f64]> + Clone + '_ {
-        (0..self.rows).map(|k| &self.values[k * self.width..(k + 1) * self.width])
+    pub fn iter(&self) -> SampleIter<'_> {
+        SampleIter {
+            samples: self,
+            next: 0,
+        }
+    }
+
+    /// Where row `k` is in `values`.
+    fn span(&self, k: usize) -> std::ops::Range<usize> {
+        k * self.width..(k + 1) * self.width
     }
 
     /// Every value, row after row.
@@ -375,7 +383,7 @@ impl std::ops::Index<usize> for Samples {
     /// Row `k`; panics when `k >= len()`, as a `Vec` index does.
     fn index(&self, k: usize) -> &[f64] {
         assert!(k < self.rows, "sample row {k} of {}", self.rows);
-        &self.values[k * self.width..(k + 1) * self.width]
+        &self.values[self.span(k)]
     }
 }
 
@@ -383,15 +391,38 @@ impl std::ops::IndexMut<usize> for Samples {
     /// Row `k`, to change in place; panics when `k >= len()`.
     fn index_mut(&mut self, k: usize) -> &mut [f64] {
         assert!(k < self.rows, "sample row {k} of {}", self.rows);
-        &mut self.values[k * self.width..(k + 1) * self.width]
+        let span = self.span(k);
+        &mut self.values[span]
     }
 }
 
+/// The rows of [`Samples`] in order ([`Samples::iter`]; nothing allocated).
+#[derive(Debug, Clone)]
+pub struct SampleIter<'a> {
+    samples: &'a Samples,
+    next: usize,
+}
+
+impl<'a> Iterator for SampleIter<'a> {
+    type Item = &'a [f64];
+    fn next(&mut self) -> Option<&'a [f64]> {
+        let row = self.samples.get(self.next)?;
+        self.next += 1;
+        Some(row)
+    }
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        let left = self.samples.rows - self.next;
+        (left, Some(left))
+    }
+}
+
+impl ExactSizeIterator for SampleIter<'_> {}
+
 impl<'a> IntoIterator for &'a Samples {
     type Item = &'a [f64];
-    type IntoIter = Box<dyn ExactSizeIterator<Item = &'a [f64]> + 'a>;
-    fn into_iter(self) -> Self::IntoIter {
-        Box::new(self.iter())
+    type IntoIter = SampleIter<'a>;
+    fn into_iter(self) -> SampleIter<'a> {
+        self.iter()
     }
 }
 

@@ -72,8 +72,8 @@
 //! (10 × the tolerance, where the best-iterate merit counts them as held),
 //! which costs nothing within the band; far from the goal the step cap's
 //! linearisation error is far outside it, and without the restoration
-//! `qp-soft` too returned the seed. The global solver, which restarts a stalled attempt instead of
-//! returning a best iterate, restores only after a step that starts within
+//! `qp-soft` too returned the seed. The global solver, which restarts a
+//! stalled attempt instead of returning a best iterate, restores only after a step that starts within
 //! [`RESTORE_WITHIN`] tolerances of every goal (restoring after every step
 //! of Harmony's global pose solves cost 8% more instructions than none;
 //! near the goals 4% less).
@@ -481,25 +481,24 @@ impl<R: StepRule> IkSolver<R> {
     }
 
     /// For [`Restoration::BeyondBand`]: restores the couplings of the iterate
-    /// just evaluated when its residual is beyond the rule's bound, and
-    /// evaluates the restored iterate. False when nothing moved.
+    /// just evaluated when its residual is outside the holding band, and
+    /// evaluates the restored iterate.
     fn restore_evaluated(
         &mut self,
         q: &mut [f64],
         target: &Target,
         jacobian: bool,
-    ) -> Result<bool, SolveError> {
+    ) -> Result<(), SolveError> {
         let (Restoration::BeyondBand, Some(tol)) =
             (self.rule.restoration(), self.rule.constraint_tolerance())
         else {
-            return Ok(false);
+            return Ok(());
         };
-        if self.ws.max_residual() <= band(tol) || !self.restore(q, true) {
-            return Ok(false);
+        if self.ws.max_residual() > band(tol) && self.restore(q, true) {
+            self.ws
+                .evaluate_with(&self.model, q, target, true, jacobian)?;
         }
-        self.ws
-            .evaluate_with(&self.model, q, target, true, jacobian)?;
-        Ok(true)
+        Ok(())
     }
 
     /// Restores nonlinear couplings (module docs, "Restoring the
