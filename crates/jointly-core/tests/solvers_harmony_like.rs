@@ -193,3 +193,44 @@ fn regression_a_tracking_point_spent_a_second_iteration_on_the_shr_residual() {
     );
     assert!(e < 1e-5 && c < 1e-10, "task {e}, couplings {c}");
 }
+
+/// An evaluation without the Jacobian rows (a chord step's), then one with them at the same
+/// q, keeps the kinematic state and computes only the rows: every row, error and residual
+/// is bit for bit a fresh evaluation's; and at another q, or for another target, nothing
+/// stale is read.
+#[test]
+fn rows_computed_after_an_evaluation_without_them_equal_a_fresh_evaluation() {
+    use jointly_core::solver::Workspace;
+    let model = harmony_like();
+    let q: Vec<f64> = model.home().iter().map(|v| v + 0.05).collect();
+    let q2: Vec<f64> = q.iter().map(|v| v + 0.01).collect();
+    let (t1, t2) = (
+        Target::position([0.1, -0.3, -0.2]),
+        Target::position([0.12, -0.28, -0.21]),
+    );
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let snapshot = |ws: &Workspace| {
+        (
+            bits(ws.task_rows().as_slice()),
+            bits(ws.task_error()),
+            bits(ws.constraint_rows().as_slice()),
+            bits(&ws.residuals),
+        )
+    };
+    let fresh = |q: &[f64], t: &Target| {
+        let mut ws = Workspace::new(&model);
+        ws.evaluate(&model, q, t).unwrap();
+        snapshot(&ws)
+    };
+    let mut ws = Workspace::new(&model);
+    // Rows at q, then errors only at q2 (rows stale), then rows at q2.
+    ws.evaluate(&model, &q, &t1).unwrap();
+    ws.evaluate_with(&model, &q2, &t2, false, false).unwrap();
+    assert_eq!(bits(ws.task_error()), fresh(&q2, &t2).1);
+    ws.evaluate(&model, &q2, &t2).unwrap();
+    assert_eq!(snapshot(&ws), fresh(&q2, &t2));
+    // Errors only, then rows, at the same q for another target.
+    ws.evaluate_with(&model, &q, &t1, false, false).unwrap();
+    ws.evaluate(&model, &q, &t2).unwrap();
+    assert_eq!(snapshot(&ws), fresh(&q, &t2));
+}

@@ -423,6 +423,12 @@ impl Damping {
         self.steps += 1;
     }
 
+    /// The step just taken is not judged: it was not computed from the remembered
+    /// iterate's model (a chord step).
+    pub(crate) fn forget(&mut self) {
+        self.has_prev = false;
+    }
+
     /// Whether the second-order term is worth computing at the iterate just remembered:
     /// in second-order mode, and from the fifth step of a solve on (a solve that has not
     /// converged by then may have a large residual; tracking points take two or three).

@@ -74,6 +74,9 @@ pub struct PathCounts {
     pub polished: u64,
     /// Steps where Clarabel's solution was kept.
     pub interior: u64,
+    /// Chord steps: the previous closed-form step's factor with new right-hand sides
+    /// (`QpRule`'s second step of a solve, module docs of `solver.rs`).
+    pub chord: u64,
 }
 
 /// The three-stage solver of the module docs for one [`Layout`].
@@ -236,6 +239,29 @@ impl Engine {
         true
     }
 
+    /// Keep the factor of the next closed-form steps (while `on`) for [`Engine::chord`].
+    pub(crate) fn keep_next(&mut self, on: bool) {
+        self.kkt.keep_next(on);
+    }
+
+    /// A chord step: the last closed-form step's factor and rows (kept by
+    /// [`Engine::keep_next`]; the last step must have been [`QpPath::Exact`]) with the
+    /// right-hand sides of `data`. True when it is finite and lies within `data`'s box,
+    /// as a closed-form step must (then [`Engine::d`] holds it); nothing is factored.
+    pub(crate) fn chord(&mut self, data: &LiftedData<'_>) -> bool {
+        let dr = data.dense.rows().min(data.dense_rhs.len());
+        if self
+            .kkt
+            .resolve(data.sparse_rhs, &data.dense_rhs[..dr], &mut self.d)
+            .is_err()
+            || !self.clamp_if_inside(data)
+        {
+            return false;
+        }
+        self.counts.chord += 1;
+        true
+    }
+
     /// Solves one step (module docs); `exact_first = false` goes to Clarabel directly.
     ///
     /// # Errors
@@ -246,6 +272,16 @@ impl Engine {
         data: &LiftedData<'_>,
         exact_first: bool,
     ) -> Result<QpPath, QpError> {
+        let path = self.solve_path(data, exact_first);
+        if !matches!(path, Ok(QpPath::Exact)) {
+            // (the kept factor is of a closed-form solution that was not the step)
+            self.kkt.forget_kept();
+        }
+        path
+    }
+
+    /// [`Engine::solve`].
+    fn solve_path(&mut self, data: &LiftedData<'_>, exact_first: bool) -> Result<QpPath, QpError> {
         self.set_diag(data);
         self.kkt.load(data.sparse);
         self.crossed_known = false;

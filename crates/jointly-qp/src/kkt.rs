@@ -164,6 +164,63 @@ pub(crate) struct Kkt {
     /// the free part of the step.
     compact: Vec<f64>,
     d_compact: Vec<f64>,
+    /// The factor and rows of the last solve, kept for [`Kkt::resolve`].
+    kept: Kept,
+}
+
+/// What [`Kkt::resolve`] reads: the factor `L` of the last dense-path all-free solve
+/// (row-major `q × q`, dependent hard rows as identity rows, marked in `dropped`) and its
+/// `q` rows (couplings first, row-major `q × n`). Kept only when asked
+/// ([`Kkt::keep_next`]): copying them costs about 100 instructions a solve.
+#[derive(Debug, Clone, Default)]
+struct Kept {
+    /// Keep the next solve's factor and rows.
+    on: bool,
+    /// Whether `l` and `rows` are those of the last solve.
+    valid: bool,
+    q: usize,
+    p: usize,
+    /// The coupling rows are hard (projected back onto after the solve).
+    hard_sparse: bool,
+    l: Box<[[f64; SMALL_ROWS]; SMALL_ROWS]>,
+    rows: Vec<f64>,
+    dropped: [bool; SMALL_ROWS],
+}
+
+impl Kept {
+    /// For `n` variables and up to `q` rows of the dense path.
+    fn new(n: usize, q: usize) -> Self {
+        Self {
+            rows: vec![0.0; q.min(SMALL_ROWS) * n],
+            ..Self::default()
+        }
+    }
+
+    /// Keeps the factor `g` of [`fixed_kernel`] and `rows` (each at least `n` long;
+    /// their first `n` entries are kept).
+    fn store<const Q: usize, R: AsRef<[f64]>>(
+        &mut self,
+        g: &[[f64; Q]; Q],
+        dropped: &[bool; Q],
+        rows: &[R; Q],
+        n: usize,
+        p: usize,
+        hard_sparse: bool,
+    ) {
+        if Q > SMALL_ROWS || self.rows.len() < Q * n {
+            self.valid = false;
+            return;
+        }
+        for (a, row) in g.iter().enumerate() {
+            self.l[a][..Q].copy_from_slice(row);
+        }
+        for (a, row) in rows.iter().enumerate() {
+            self.rows[a * n..(a + 1) * n].copy_from_slice(&row.as_ref()[..n]);
+        }
+        self.dropped[..Q].copy_from_slice(dropped);
+        (self.q, self.p, self.hard_sparse) = (Q, p, hard_sparse);
+        self.valid = true;
+    }
 }
 
 impl Kkt {
@@ -218,7 +275,81 @@ impl Kkt {
             force_general: false,
             compact: vec![0.0; if small { q * n } else { 0 }],
             d_compact: vec![0.0; if small { n } else { 0 }],
+            kept: if small {
+                Kept::new(n, q)
+            } else {
+                Kept::default()
+            },
         }
+    }
+
+    /// Keep the factor and rows of the next solves (while `on`) for [`Kkt::resolve`].
+    /// Only the dense path's solves with every variable free keep them.
+    pub(crate) fn keep_next(&mut self, on: bool) {
+        self.kept.on = on;
+    }
+
+    /// Forgets the kept factor (the step it gave was not used as it was).
+    pub(crate) fn forget_kept(&mut self) {
+        self.kept.valid = false;
+    }
+
+    /// A chord step: the solution of the last kept solve's system (its factor and rows,
+    /// [`Kkt::keep_next`]) for the new right-hand sides `sparse_rhs` (p) and `dense_rhs`
+    /// (m), projected back onto the hard coupling rows of that system as the solve does,
+    /// into `d[..n]`. No factorisation: about 150 instructions for Harmony's 5 × 8.
+    ///
+    /// # Errors
+    /// [`KktFailure::Singular`] when nothing is kept, a right-hand side is too short or
+    /// the step is not finite.
+    pub(crate) fn resolve(
+        &self,
+        sparse_rhs: &[f64],
+        dense_rhs: &[f64],
+        d: &mut [f64],
+    ) -> Result<(), KktFailure> {
+        let k = &self.kept;
+        let (q, n) = (k.q.min(SMALL_ROWS), self.n);
+        let p = k.p.min(q);
+        if !k.valid || sparse_rhs.len() < p || dense_rhs.len() < q - p || d.len() < n {
+            return Err(KktFailure::Singular);
+        }
+        let mut lam = [0.0; SMALL_ROWS];
+        lam[..p].copy_from_slice(&sparse_rhs[..p]);
+        lam[p..q].copy_from_slice(&dense_rhs[..q - p]);
+        kept_solve(&k.l, &k.dropped, &mut lam, q);
+        let d = &mut d[..n];
+        let row = |a: usize| &k.rows[a * n..(a + 1) * n];
+        let add_row = |d: &mut [f64], a: usize, s: f64| {
+            for (dj, v) in d.iter_mut().zip(row(a)) {
+                *dj += v * s;
+            }
+        };
+        d.fill(0.0);
+        for (a, &la) in lam[..q].iter().enumerate() {
+            if la != 0.0 {
+                add_row(d, a, la);
+            }
+        }
+        if p > 0 && k.hard_sparse {
+            let mut y = [0.0; SMALL_ROWS];
+            for _ in 0..REFINE_STEPS {
+                let mut worst = 0.0_f64;
+                for a in 0..p {
+                    let r = sparse_rhs[a] - dot(row(a), d);
+                    worst = worst.max(r.abs() / (1.0 + sparse_rhs[a].abs()));
+                    y[a] = r;
+                }
+                if worst <= REFINE {
+                    break;
+                }
+                kept_solve(&k.l, &k.dropped, &mut y, p);
+                for (a, &ya) in y[..p].iter().enumerate() {
+                    add_row(d, a, ya);
+                }
+            }
+        }
+        all_finite(d)
     }
 
     /// Hard rows dropped as dependent in the last solve.
@@ -424,6 +555,7 @@ impl Kkt {
         self.dropped_rows = 0;
         self.sparse_dropped = 0;
         self.last_sparse_residual = None;
+        self.kept.valid = false;
         let all_free = free.iter().all(|f| *f);
 
         if self.small {
@@ -618,7 +750,8 @@ impl Kkt {
             for a in 0..Q {
                 f.rows[a][..n].copy_from_slice(full_row(a));
             }
-            let out = fixed_kernel(&f, &mut dp)?;
+            let keep = self.kept.on.then_some(&mut self.kept);
+            let out = fixed_kernel(&f, &mut dp, keep.map(|k| (k, n)))?;
             self.last_sparse_residual = out.residual;
             // (the padding stays 0, or not finite with the rest)
             all_finite(&dp)?;
@@ -630,7 +763,7 @@ impl Kkt {
         for a in 0..Q {
             f.rhs[a] = gather_free(full_row(a), &free[..n], d, &mut f.rows[a], f.rhs[a]);
         }
-        let out = fixed_kernel(&f, &mut dp)?;
+        let out = fixed_kernel(&f, &mut dp, None)?;
         scatter_free(&free[..n], &dp, d);
         all_finite(d)?;
         Ok(out)
@@ -678,7 +811,8 @@ impl Kkt {
                 }
             }
             let mut d = &mut *d;
-            let out = fixed_kernel(&f, &mut d)?;
+            let keep = self.kept.on.then_some(&mut self.kept);
+            let out = fixed_kernel(&f, &mut d, keep.map(|k| (k, n)))?;
             self.last_sparse_residual = out.residual;
             out
         } else {
@@ -695,7 +829,7 @@ impl Kkt {
                 f.rows[a] = &buf[a * nf..(a + 1) * nf];
             }
             let mut dc = &mut self.d_compact[..nf];
-            let out = fixed_kernel(&f, &mut dc)?;
+            let out = fixed_kernel(&f, &mut dc, None)?;
             scatter_free(&free[..n], dc, d);
             out
         };
@@ -1089,6 +1223,38 @@ fn dense_solve(l: &[f64], dropped: &[bool], b: &mut [f64], m: usize) {
     dense_solve_strided(l, m, dropped, b, m);
 }
 
+/// [`dense_solve`] on the leading `m × m` block of a kept factor ([`Kkt::resolve`]).
+fn kept_solve(
+    l: &[[f64; SMALL_ROWS]; SMALL_ROWS],
+    dropped: &[bool; SMALL_ROWS],
+    b: &mut [f64; SMALL_ROWS],
+    m: usize,
+) {
+    let m = m.min(SMALL_ROWS);
+    for k in 0..m {
+        if dropped[k] {
+            b[k] = 0.0;
+            continue;
+        }
+        let mut v = b[k];
+        for t in 0..k {
+            v -= l[k][t] * b[t];
+        }
+        b[k] = v / l[k][k];
+    }
+    for k in (0..m).rev() {
+        if dropped[k] {
+            b[k] = 0.0;
+            continue;
+        }
+        let mut v = b[k];
+        for i in k + 1..m {
+            v -= l[i][k] * b[i];
+        }
+        b[k] = v / l[k][k];
+    }
+}
+
 /// [`dense_solve`] on the leading `m × m` block of a factor stored with row stride
 /// `stride`.
 fn dense_solve_strided(l: &[f64], stride: usize, dropped: &[bool], b: &mut [f64], m: usize) {
@@ -1251,9 +1417,12 @@ struct FixedOut<const Q: usize> {
 
 /// The dense path's solve ([`Kkt::solve_small`]'s arithmetic) on fixed-size arrays, into
 /// `d` (the length of the rows).
+/// With `keep` (and the number of variables), the factor and the rows are kept there
+/// for [`Kkt::resolve`].
 fn fixed_kernel<const Q: usize, R: AsRef<[f64]>, D: AsMut<[f64]>>(
     f: &FixedRows<'_, Q, R>,
     d: &mut D,
+    keep: Option<(&mut Kept, usize)>,
 ) -> Result<FixedOut<Q>, KktFailure> {
     let d = d.as_mut();
     let p = f.p.min(Q);
@@ -1277,6 +1446,9 @@ fn fixed_kernel<const Q: usize, R: AsRef<[f64]>, D: AsMut<[f64]>>(
     });
     let mut dropped = [false; Q];
     let (rows_dropped, sparse_dropped) = fixed_cholesky(&mut g, p, &f.diag, &mut dropped)?;
+    if let Some((kept, n)) = keep {
+        kept.store(&g, &dropped, &f.rows, n, p, f.hard_sparse);
+    }
     let mut lam = f.rhs;
     fixed_solve(&g, &dropped, &mut lam, Q);
     // d = Rᵀ λ (row by row: the order of the general path).
@@ -1610,6 +1782,113 @@ mod tests {
                 d[a],
                 expected[a]
             );
+        }
+    }
+
+    /// The chord step of [`Kkt::resolve`] is the solution of the kept system for the new
+    /// right-hand sides: against the dense reference, hard and soft couplings, padded
+    /// (n ≤ 16) and in-place rows (n > 16), and with a dependent hard row dropped.
+    #[test]
+    fn a_resolve_solves_the_kept_system_for_new_right_hand_sides() {
+        for (n, p, m, soft, dependent) in [
+            (8, 2, 3, None, false),
+            (8, 2, 3, Some(1e4), false),
+            (7, 3, 6, None, false),
+            (20, 2, 3, None, false),
+            (8, 3, 3, None, true),
+        ] {
+            for seed in 1..8 {
+                let mut rng = Rng(seed);
+                let mu = 1e-3;
+                let mut c: Vec<f64> = (0..p * n).map(|_| rng.next()).collect();
+                if dependent {
+                    // row 2 = row 0 + row 1: dropped as dependent
+                    for j in 0..n {
+                        c[2 * n + j] = c[j] + c[n + j];
+                    }
+                }
+                let j: Vec<f64> = (0..m * n).map(|_| rng.next()).collect();
+                let j_diag = vec![mu; m];
+                let rhs = |rng: &mut Rng, k: usize| -> Vec<f64> {
+                    (0..k).map(|_| 0.01 * rng.next()).collect()
+                };
+                let (mut c1, j1) = (rhs(&mut rng, p), rhs(&mut rng, m));
+                let (mut c2, j2) = (rhs(&mut rng, p), rhs(&mut rng, m));
+                if dependent {
+                    c1[2] = c1[0] + c1[1];
+                    c2[2] = c2[0] + c2[1];
+                }
+                let diag = soft.map_or(0.0, |w| mu / w);
+                let c_rows = Rows::new(&c, p, n).unwrap();
+                fn dense<'a>(
+                    j: &'a [f64],
+                    m: usize,
+                    n: usize,
+                    rhs: &'a [f64],
+                    diag: &'a [f64],
+                ) -> DenseRows<'a> {
+                    DenseRows {
+                        rows: Rows::new(j, m, n).unwrap(),
+                        rhs,
+                        diag,
+                    }
+                }
+                let free = vec![true; n];
+                let mut kkt = Kkt::new(n, p, m);
+                kkt.keep_next(true);
+                let mut d = vec![0.0; n];
+                let sparse1 = SparseRows { rhs: &c1, diag };
+                kkt.solve(
+                    c_rows,
+                    sparse1,
+                    dense(&j, m, n, &j1, &j_diag),
+                    &free,
+                    &mut d,
+                )
+                .unwrap();
+                let mut chord = vec![0.0; n];
+                kkt.resolve(&c2, &j2, &mut chord).unwrap();
+                // (the dense reference cannot take a dependent row: the fresh solve below
+                // is the check there)
+                let expected: Vec<f64> = if dependent {
+                    Vec::new()
+                } else {
+                    reference(n, &c, &c2, soft, &j, &j2, &j_diag, mu, &[])
+                        .iter()
+                        .copied()
+                        .collect()
+                };
+                for a in 0..expected.len() {
+                    assert!(
+                        (chord[a] - expected[a]).abs() < 1e-9 * (1.0 + expected[a].abs()),
+                        "n {n} p {p} m {m} soft {soft:?} seed {seed}: d[{a}] = {} vs {}",
+                        chord[a],
+                        expected[a]
+                    );
+                }
+                // Not kept: nothing to resolve with.
+                let mut other = Kkt::new(n, p, m);
+                let sparse2 = SparseRows { rhs: &c2, diag };
+                other
+                    .solve(
+                        c_rows,
+                        sparse2,
+                        dense(&j, m, n, &j2, &j_diag),
+                        &free,
+                        &mut d,
+                    )
+                    .unwrap();
+                assert!(other.resolve(&c2, &j2, &mut chord).is_err());
+                // ... and the same step as that fresh solve (the same factor).
+                for a in 0..n {
+                    assert!(
+                        (chord[a] - d[a]).abs() < 1e-12 * (1.0 + d[a].abs()),
+                        "n {n} p {p} m {m} soft {soft:?} seed {seed}: chord d[{a}] = {} vs {}",
+                        chord[a],
+                        d[a]
+                    );
+                }
+            }
         }
     }
 

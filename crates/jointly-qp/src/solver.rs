@@ -16,6 +16,20 @@
 //! Every level is solved by the same engine (`engine.rs`): the closed-form KKT solution
 //! when it lies in the box (no Clarabel call, no allocation), else Clarabel on the lifted
 //! problem, polished to the exact optimum on the active bounds.
+//!
+//! ## Chord steps
+//! The first step of a solve keeps its closed-form factor. When it shrank the task error
+//! at least tenfold (the linear model was good, as in tracking, where a point is a few
+//! millimetres from the last), the second step reuses that factor with the new errors and
+//! residuals instead of new Jacobians (the chord method; `jointly_core::solver`, "Chord
+//! steps"): two triangular solves instead of the Jacobians, the Gram matrix and its
+//! factorisation. It must lie in the new box, as a closed-form step must; otherwise, or
+//! after any other first step (a bound active, a second-order step, `hqp` with more than
+//! one task level), the second step is computed as usual. On Harmony's tracking points
+//! the chord step converges where the full second step did (the same iterations in
+//! `reproduce harmony`, every point converged), and the steps after a chord are
+//! computed as usual. Only the second step of a solve may be a chord, so a long solve
+//! keeps the convergence of its fresh linearisations.
 
 use std::sync::Arc;
 
@@ -26,7 +40,7 @@ use jointly_core::{Model, ModelError};
 
 use crate::QpError;
 use crate::damping::{Damping, Snapshot, StepInput};
-use crate::engine::{Engine, PathCounts};
+use crate::engine::{Engine, PathCounts, QpPath};
 use crate::lifted::{Layout, LiftedData};
 use crate::step::{QpOptions, QpStats};
 use jointly_core::solver::newton::{Newton, NewtonInput};
@@ -51,6 +65,10 @@ pub struct QpSettings {
     /// Try the closed-form solution first and call Clarabel only when it leaves the box.
     /// Default true; false calls Clarabel on every step (for comparison).
     pub exact_first: bool,
+    /// Take the second step of a solve as a chord step when the first one, closed-form,
+    /// shrank the task error tenfold (module docs, "Chord steps"). Default true; false
+    /// computes every step from fresh Jacobians (for comparison).
+    pub chord_steps: bool,
     /// Options of the bounded solves (Clarabel).
     pub options: QpOptions,
 }
@@ -63,6 +81,7 @@ impl Default for QpSettings {
             coupling_weight: 1e6,
             soft_tolerance: 1e-6,
             exact_first: true,
+            chord_steps: true,
             options: QpOptions::default(),
         }
     }
@@ -128,6 +147,12 @@ impl QpSettings {
     /// Sets [`QpSettings::coupling_weight`].
     pub fn with_coupling_weight(mut self, weight: f64) -> Self {
         self.coupling_weight = weight;
+        self
+    }
+
+    /// Sets [`QpSettings::chord_steps`].
+    pub fn with_chord_steps(mut self, on: bool) -> Self {
+        self.chord_steps = on;
         self
     }
 
@@ -232,7 +257,17 @@ pub struct QpRule {
     hi: Vec<f64>,
     /// The last error of the QP, if the last step failed.
     last_error: Option<QpError>,
+    /// Steps computed in this solve.
+    steps: usize,
+    /// Whether the last step was a closed-form single-level step (`QpPath::Exact`).
+    last_exact: bool,
+    /// A chord step may follow (module docs, "Chord steps").
+    chord: bool,
 }
+
+/// A chord step needs the task error to have shrunk at least this much (as a norm)
+/// over the step before it: the linear model was good there.
+const CHORD_CONTRACTION: f64 = 0.1;
 
 /// A Gauss-Newton step shorter than this (rad or m) means a stationary point.
 const STATIONARY: f64 = 1e-9;
@@ -345,6 +380,9 @@ impl QpRule {
             hi: vec![0.0; n],
             settings,
             last_error: None,
+            steps: 0,
+            last_exact: false,
+            chord: false,
         })
     }
 
@@ -383,6 +421,7 @@ impl QpRule {
             c.active_set += t.active_set;
             c.polished += t.polished;
             c.interior += t.interior;
+            c.chord += t.chord;
         }
         c
     }
@@ -453,7 +492,8 @@ impl QpRule {
             damping: self.mu_now,
         };
         let engine = &mut self.engines[0];
-        engine.solve(&data, self.settings.exact_first)?;
+        let path = engine.solve(&data, self.settings.exact_first)?;
+        self.last_exact = path == QpPath::Exact;
         dtheta.copy_from_slice(engine.d());
         Ok(())
     }
@@ -511,7 +551,8 @@ impl QpRule {
                 damping: self.mu_now,
             };
             match self.engines[level].solve(&data, self.settings.exact_first) {
-                Ok(_) => {}
+                // (one level solved directly is `qp`'s step: a chord may follow it)
+                Ok(path) => self.last_exact = direct && !relaxed && path == QpPath::Exact,
                 Err(QpError::Infeasible { .. }) if !relaxed && crows.rows() > 0 => {
                     // The couplings cannot hold within the box: their least-squares best
                     // becomes the first level, and the task levels start again.
@@ -602,20 +643,8 @@ impl QpRule {
         out.map(|_| ())
     }
 
-    /// One step at `input` with the damping and box of `self.lm`; `Ok(true)` when it is
-    /// second order.
-    fn step_at(&mut self, input: &StepInput<'_>, d: &mut [f64]) -> Result<bool, QpError> {
-        for (r, c) in self.rhs_c.iter_mut().zip(input.residuals) {
-            *r = -c;
-        }
-        self.mu_now = self.lm.mu;
-        if self.lm.radius < MIN_RADIUS {
-            // The trust box has collapsed: no step of a nanoradian improves the merit, the
-            // iterate is a local optimum as far as the model can tell. A zero step ends the
-            // solve (the loop's vanishing step: `Unreachable`).
-            d.fill(0.0);
-            return Ok(false);
-        }
+    /// The step's box: the loop's, within the trust box of `self.lm`.
+    fn set_box(&mut self, input: &StepInput<'_>) {
         // The box always leaves room to restore the couplings.
         let c_max = inf_norm(input.residuals);
         let r = self.lm.radius.max(10.0 * c_max);
@@ -630,6 +659,24 @@ impl QpRule {
             *l = min(max(lo, -r), max(lo, 0.0));
             *h = max(min(hi, r), min(hi, 0.0));
         }
+    }
+
+    /// One step at `input` with the damping and box of `self.lm`; `Ok(true)` when it is
+    /// second order.
+    fn step_at(&mut self, input: &StepInput<'_>, d: &mut [f64]) -> Result<bool, QpError> {
+        self.last_exact = false;
+        for (r, c) in self.rhs_c.iter_mut().zip(input.residuals) {
+            *r = -c;
+        }
+        self.mu_now = self.lm.mu;
+        if self.lm.radius < MIN_RADIUS {
+            // The trust box has collapsed: no step of a nanoradian improves the merit, the
+            // iterate is a local optimum as far as the model can tell. A zero step ends the
+            // solve (the loop's vanishing step: `Unreachable`).
+            d.fill(0.0);
+            return Ok(false);
+        }
+        self.set_box(input);
         let soft = (self.kind == QpKind::QpSoft).then_some(self.settings.coupling_weight);
         if self.lm.newton
             && self.lm.w_known
@@ -700,6 +747,53 @@ impl StepRule for QpRule {
 
     fn reset(&mut self) {
         self.lm.reset();
+        self.steps = 0;
+        self.chord = false;
+    }
+
+    fn may_chord(&self) -> bool {
+        self.chord
+    }
+
+    fn chord(&mut self, ws: &Workspace, dtheta: &mut [f64]) -> bool {
+        if !std::mem::take(&mut self.chord) {
+            return false;
+        }
+        let phi = 0.5 * ws.task_error().iter().map(|v| v * v).sum::<f64>();
+        // (a NaN merit declines too)
+        let contracted = phi <= CHORD_CONTRACTION * CHORD_CONTRACTION * self.lm.phi_prev();
+        if !contracted {
+            return false;
+        }
+        let Some(input) = StepInput::of(ws) else {
+            return false;
+        };
+        for (r, c) in self.rhs_c.iter_mut().zip(input.residuals) {
+            *r = -c;
+        }
+        self.set_box(&input);
+        let r = input.rows.rows();
+        self.scaled_error(input.error);
+        let data = LiftedData {
+            dense: input.rows,
+            dense_rhs: &self.error[..r],
+            dense_weight: &self.ones,
+            sparse: input.crows,
+            sparse_rhs: &self.rhs_c,
+            sparse_weight: self.settings.coupling_weight,
+            lower: &self.lo,
+            upper: &self.hi,
+            damping: self.mu_now,
+        };
+        let engine = &mut self.engines[0];
+        if !engine.chord(&data) {
+            return false;
+        }
+        dtheta.copy_from_slice(engine.d());
+        // (the next step is judged from its own start, not over the chord step)
+        self.lm.forget();
+        self.lm.step_norm = inf_norm(dtheta);
+        true
     }
 
     /// The QP keeps every step within the loop's box, which then also holds the step cap
@@ -728,6 +822,7 @@ impl StepRule for QpRule {
         q: &[f64],
         dtheta: &mut [f64],
     ) -> Result<(), Status> {
+        self.chord = false;
         if self.lm.reject(ws, q) {
             // A new step from the remembered iterate, with more damping and a smaller box;
             // the loop goes there straight from this rejected point.
@@ -754,7 +849,13 @@ impl StepRule for QpRule {
         if self.lm.wants_second_order() {
             self.second_order(model, ws);
         }
-        match self.step_from_remembered(Some(ws), dtheta) {
+        // The first step of a solve keeps its factor for a chord step after it.
+        let first = self.steps == 0 && self.settings.chord_steps;
+        self.steps += 1;
+        self.engines[0].keep_next(first);
+        let out = self.step_from_remembered(Some(ws), dtheta);
+        self.chord = first && self.last_exact && out.is_ok();
+        match out {
             Ok(()) => {
                 self.last_error = None;
                 // Gauss-Newton sees a stationary point with the task unmet: it cannot tell
@@ -765,6 +866,7 @@ impl StepRule for QpRule {
                     && self.lm.phi_prev() > 0.0
                     && let Some(newton) = self.newton.as_mut()
                 {
+                    self.chord = false;
                     self.lm.newton = true;
                     newton.second_order(model, ws);
                     self.lm.w_prev.copy_from_slice(newton.w());

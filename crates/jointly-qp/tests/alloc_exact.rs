@@ -1,5 +1,6 @@
 //! The exact path allocates nothing: once a QP solver is built and has run once, a
-//! `solve_into` or `step` whose steps are all closed-form (no bound active) or settled by
+//! `solve_into` or `step` whose steps are all closed-form (no bound active; chord steps
+//! included) or settled by
 //! the active-set method makes no heap allocation, on Harmony's circles, on a 100-joint
 //! mimic chain, and on the mimic chains' bounded steps. Steps that reach Clarabel are
 //! measured and printed (`--nocapture`): Clarabel allocates inside.
@@ -29,6 +30,9 @@ fn tracking_harmony_on_the_exact_path_allocates_nothing() {
     );
     let spec = ExperimentSpec::default();
     for kind in QpKind::ALL {
+        // Chord steps (the second step of a point, from the first one's factor) are among
+        // the steps measured.
+        let mut chords = 0;
         for plane in [Plane::Frontal, Plane::Sagittal] {
             let traj = trajectory(&model, Experiment::CircleConstant, plane, &spec).unwrap();
             let settings = Settings::default().with_dt(time_step(&traj));
@@ -54,6 +58,7 @@ fn tracking_harmony_on_the_exact_path_allocates_nothing() {
                 s.solve_into(&mut q, t, &mut report).unwrap();
                 let used = counting_alloc::allocations() - a;
                 let after = s.rule().paths();
+                chords += after.chord - before_paths.chord;
                 if after.polished == before_paths.polished
                     && after.interior == before_paths.interior
                 {
@@ -72,6 +77,8 @@ fn tracking_harmony_on_the_exact_path_allocates_nothing() {
             assert!(exact_points > 150, "{kind} {plane:?}: {exact_points}");
             assert_eq!(exact_allocs, 0, "{kind} {plane:?}");
         }
+        println!("{kind}: {chords} chord steps among them");
+        assert!(chords > 20, "{kind}: {chords} chord steps");
     }
 }
 

@@ -78,6 +78,21 @@
 //! of Harmony's global pose solves cost 8% more instructions than none;
 //! near the goals 4% less).
 //!
+//! ## Chord steps
+//! A rule may take its next step from the linearisation of its last one
+//! ([`StepRule::may_chord`]: the QP rules after the first, closed-form step
+//! of a solve). The loop then evaluates the stepped iterate without the
+//! Jacobian rows (FK, task errors and coupling residuals only), and when it
+//! has not converged offers it to [`StepRule::chord`], which solves the last
+//! step's system, already factored, for the new errors (the simplified
+//! Newton, or chord, method). A rule that declines gets the rows computed
+//! at the same iterate, its kinematics reused, and steps as usual. The
+//! convergence test and the best iterate read the same errors and residuals
+//! either way; only the linearisation the step is computed from differs.
+//! The rows a converged solve did not compute are computed at the next
+//! solve's seed when it starts there (a tracking point), from the kinematic
+//! state kept.
+//!
 //! ## How a solve ends
 //! `Converged` when every link task is within tolerance and the couplings
 //! within the method's tolerance; `Unreachable` when the step vanishes or
@@ -175,6 +190,25 @@ pub trait StepRule: Send {
     /// forgets them here, so a new target never meets an old one's history. Default:
     /// nothing.
     fn reset(&mut self) {}
+
+    /// True when the rule may take its next step from the last step's
+    /// linearisation (a chord step, module docs "Chord steps"): the loop then
+    /// evaluates the next iterate without the Jacobian rows and offers it to
+    /// [`StepRule::chord`] first. Default false.
+    fn may_chord(&self) -> bool {
+        false
+    }
+
+    /// A chord step at the iterate `ws` was just evaluated at, whose errors,
+    /// residuals and box are current but whose Jacobian rows are those of
+    /// the last step: writes dθ and returns true, or returns false when the
+    /// rule needs the Jacobian rows (the loop then computes them, the
+    /// kinematics reused, and calls [`StepRule::compute`]). Called only after
+    /// [`StepRule::may_chord`] said true. Default false.
+    fn chord(&mut self, ws: &Workspace, dtheta: &mut [f64]) -> bool {
+        let _ = (ws, dtheta);
+        false
+    }
 
     /// Writes the step dθ for the evaluated `ws` at `q` into `dtheta`. The
     /// loop scales it to `max_step` and clamps q into the limits afterwards
@@ -464,15 +498,18 @@ impl<R: StepRule> IkSolver<R> {
         }
     }
 
-    /// Computes and applies one step at the evaluated workspace.
-    fn advance(&mut self, q: &mut [f64]) -> Result<f64, Status> {
-        self.set_bounds(q);
-        // Borrow the fields, never clone the Arc here: its reference count
-        // is shared by every thread solving with the same model, and an
-        // atomic write per iteration made two threads ~60% slower each
-        // (regression test `two_threads_do_not_share_a_written_cache_line`).
-        self.rule
-            .compute(&self.model, &self.ws, q, &mut self.dtheta)?;
+    /// Computes and applies one step at the evaluated workspace (`chorded`:
+    /// the bounds are set and dθ is the rule's chord step already).
+    fn advance(&mut self, q: &mut [f64], chorded: bool) -> Result<f64, Status> {
+        if !chorded {
+            self.set_bounds(q);
+            // Borrow the fields, never clone the Arc here: its reference count
+            // is shared by every thread solving with the same model, and an
+            // atomic write per iteration made two threads ~60% slower each
+            // (regression test `two_threads_do_not_share_a_written_cache_line`).
+            self.rule
+                .compute(&self.model, &self.ws, q, &mut self.dtheta)?;
+        }
         let norm = self.apply_step(q);
         if norm > STILL && self.rule.restoration() == Restoration::AfterEachStep {
             self.restore(q, false);
@@ -487,6 +524,7 @@ impl<R: StepRule> IkSolver<R> {
         &mut self,
         q: &mut [f64],
         target: &Target,
+        rows: bool,
         jacobian: bool,
     ) -> Result<(), SolveError> {
         let (Restoration::BeyondBand, Some(tol)) =
@@ -496,7 +534,7 @@ impl<R: StepRule> IkSolver<R> {
         };
         if self.ws.max_residual() > band(tol) && self.restore(q, true) {
             self.ws
-                .evaluate_with(&self.model, q, target, true, jacobian)?;
+                .evaluate_with(&self.model, q, target, rows, rows && jacobian)?;
         }
         Ok(())
     }
@@ -630,7 +668,7 @@ impl<R: StepRule> Solver for IkSolver<R> {
             .evaluate_with(&self.model, q, target, true, jacobian)?;
         self.rule.reset();
         self.origin.copy_from_slice(q);
-        let step_norm = self.advance(q).unwrap_or(0.0);
+        let step_norm = self.advance(q, false).unwrap_or(0.0);
         Ok(StepInfo {
             position_error: self.ws.position_error,
             orientation_error: self.ws.orientation_error,
@@ -664,10 +702,12 @@ impl<R: StepRule> Solver for IkSolver<R> {
         self.anchor.fill(f64::INFINITY);
         let mut stepped = false;
         let status = loop {
+            // Without the Jacobian rows when the rule may take a chord step.
+            let rows = !(stepped && self.rule.may_chord());
             self.ws
-                .evaluate_with(&self.model, q, target, true, jacobian)?;
+                .evaluate_with(&self.model, q, target, rows, rows && jacobian)?;
             if stepped {
-                self.restore_evaluated(q, target, jacobian)?;
+                self.restore_evaluated(q, target, rows, jacobian)?;
             }
             if self.converged() {
                 break Status::Converged;
@@ -703,7 +743,17 @@ impl<R: StepRule> Solver for IkSolver<R> {
                 }
             }
             stepped = true;
-            match self.advance(q) {
+            let mut chorded = false;
+            if !rows {
+                self.set_bounds(q);
+                chorded = self.rule.chord(&self.ws, &mut self.dtheta);
+                if !chorded {
+                    // (the kinematics at q are reused: only the rows are computed)
+                    self.ws
+                        .evaluate_with(&self.model, q, target, true, jacobian)?;
+                }
+            }
+            match self.advance(q, chorded) {
                 Err(status) => break status,
                 Ok(norm) if norm <= STILL => {
                     iterations += 1;

@@ -197,8 +197,9 @@ impl Workspace {
         model.chain().update(&mut self.state, q)
     }
 
-    /// Whether an evaluation at `q` for `target` can reuse the kinematics of
-    /// the last one (module docs, "Warm start").
+    /// Whether an evaluation at `q` for `target` can reuse everything the
+    /// last one computed (module docs, "Warm start"), and whether it can
+    /// reuse its kinematic state at least.
     fn reusable(
         &self,
         model: &Model,
@@ -206,15 +207,17 @@ impl Workspace {
         target: &Target,
         jacobians: bool,
         constraint_jacobian: bool,
-    ) -> bool {
-        let Some(at) = self.at else { return false };
-        if jacobians && (!at.task_rows || (constraint_jacobian && !at.constraint_rows)) {
-            return false;
-        }
+    ) -> (bool, bool) {
+        let Some(at) = self.at else {
+            return (false, false);
+        };
         if !self.evaluated_at(q) {
-            return false;
+            return (false, false);
         }
-        !jacobians
+        if jacobians && (!at.task_rows || (constraint_jacobian && !at.constraint_rows)) {
+            return (false, true);
+        }
+        let rows = !jacobians
             || self.slots.iter().all(|slot| {
                 let kind = model.tasks()[slot.task].kind();
                 if !matches!(
@@ -225,7 +228,8 @@ impl Workspace {
                 }
                 let now = target.goal(slot.goal).map(|g| active_rows(kind, g));
                 self.layout.get(slot.goal).is_some_and(|l| *l == now)
-            })
+            });
+        (rows, true)
     }
 
     /// Largest |c|.
@@ -342,8 +346,10 @@ impl Workspace {
         constraint_jacobian: bool,
     ) -> Result<(), SolveError> {
         let chain = model.chain();
-        let reuse = self.reusable(model, q, target, jacobians, constraint_jacobian);
-        if !reuse {
+        let (reuse, state_at_q) = self.reusable(model, q, target, jacobians, constraint_jacobian);
+        // The state at q (FK) is kept when only rows are missing (an evaluation
+        // without them before, at the same q, or for other goals).
+        if !state_at_q {
             self.at = None;
             chain.update(&mut self.state, q)?;
         }
