@@ -751,7 +751,7 @@ impl Kkt {
                 f.rows[a][..n].copy_from_slice(full_row(a));
             }
             let keep = self.kept.on.then_some(&mut self.kept);
-            let out = fixed_kernel(&f, &mut dp, keep.map(|k| (k, n)))?;
+            let out = fixed_kernel::<Q, false, _, _>(&f, &mut dp, keep.map(|k| (k, n)))?;
             self.last_sparse_residual = out.residual;
             // (the padding stays 0, or not finite with the rest)
             all_finite(&dp)?;
@@ -763,7 +763,7 @@ impl Kkt {
         for a in 0..Q {
             f.rhs[a] = gather_free(full_row(a), &free[..n], d, &mut f.rows[a], f.rhs[a]);
         }
-        let out = fixed_kernel(&f, &mut dp, None)?;
+        let out = fixed_kernel::<Q, false, _, _>(&f, &mut dp, None)?;
         scatter_free(&free[..n], &dp, d);
         all_finite(d)?;
         Ok(out)
@@ -812,7 +812,7 @@ impl Kkt {
             }
             let mut d = &mut *d;
             let keep = self.kept.on.then_some(&mut self.kept);
-            let out = fixed_kernel(&f, &mut d, keep.map(|k| (k, n)))?;
+            let out = fixed_kernel::<Q, true, _, _>(&f, &mut d, keep.map(|k| (k, n)))?;
             self.last_sparse_residual = out.residual;
             out
         } else {
@@ -829,7 +829,7 @@ impl Kkt {
                 f.rows[a] = &buf[a * nf..(a + 1) * nf];
             }
             let mut dc = &mut self.d_compact[..nf];
-            let out = fixed_kernel(&f, &mut dc, None)?;
+            let out = fixed_kernel::<Q, false, _, _>(&f, &mut dc, None)?;
             scatter_free(&free[..n], dc, d);
             out
         };
@@ -1419,7 +1419,7 @@ struct FixedOut<const Q: usize> {
 /// `d` (the length of the rows).
 /// With `keep` (and the number of variables), the factor and the rows are kept there
 /// for [`Kkt::resolve`].
-fn fixed_kernel<const Q: usize, R: AsRef<[f64]>, D: AsMut<[f64]>>(
+fn fixed_kernel<const Q: usize, const SPARSE: bool, R: AsRef<[f64]>, D: AsMut<[f64]>>(
     f: &FixedRows<'_, Q, R>,
     d: &mut D,
     keep: Option<(&mut Kept, usize)>,
@@ -1428,7 +1428,7 @@ fn fixed_kernel<const Q: usize, R: AsRef<[f64]>, D: AsMut<[f64]>>(
     let p = f.p.min(Q);
     // `row · x` by the row's non-zeros or densely (the same sum up to the sign of a zero).
     let row_dot = |k: usize, x: &[f64]| {
-        if f.sparse_row[k] {
+        if SPARSE && f.sparse_row[k] {
             sparse_dot(f.nz[k].0, f.nz[k].1, x)
         } else {
             dot(f.rows[k].as_ref(), x)
@@ -1437,7 +1437,7 @@ fn fixed_kernel<const Q: usize, R: AsRef<[f64]>, D: AsMut<[f64]>>(
     let mut g = [[0.0; Q]; Q];
     for_each_row!(Q, a => {
         for b in 0..=a {
-            g[a][b] = if f.sparse_row[b] {
+            g[a][b] = if SPARSE && f.sparse_row[b] {
                 row_dot(b, f.rows[a].as_ref())
             } else {
                 row_dot(a, f.rows[b].as_ref())
@@ -1453,7 +1453,7 @@ fn fixed_kernel<const Q: usize, R: AsRef<[f64]>, D: AsMut<[f64]>>(
     fixed_solve(&g, &dropped, &mut lam, Q);
     // d = Rᵀ λ (row by row: the order of the general path).
     let add_row = |d: &mut [f64], k: usize, s: f64| {
-        if f.sparse_row[k] {
+        if SPARSE && f.sparse_row[k] {
             for (&j, &v) in f.nz[k].0.iter().zip(f.nz[k].1) {
                 d[j] += v * s;
             }

@@ -17,6 +17,17 @@
 //! when it lies in the box (no Clarabel call, no allocation), else Clarabel on the lifted
 //! problem, polished to the exact optimum on the active bounds.
 //!
+//! ## Damping
+//! The damping is error-scaled (Yamashita and Fukushima 2001, the rule priority's damped
+//! least squares follows with its damping capped at ‖e‖): a step uses
+//! μ · min(1, ‖e‖²/μ₀), never below μ · 1e-6, where μ is the Levenberg-Marquardt damping
+//! of `damping.rs` (μ₀ at the start of a solve). Far from a target (‖e‖ ≥ 1 cm at μ₀ =
+//! 1e-4) it is μ; near it the step is Gauss-Newton, whose convergence is quadratic even
+//! at a singular posture where the error bound holds. With a fixed μ₀ a tracking point a
+//! few millimetres from the last kept μ₀/σ² of its error after one step, and a third of
+//! some of Table I's circles' points took a second step that priority does not take
+//! (`tests/harmony_tracking.rs`).
+//!
 //! ## Chord steps
 //! The first step of a solve keeps its closed-form factor. When it shrank the task error
 //! at least tenfold (the linear model was good, as in tracking, where a point is a few
@@ -48,9 +59,11 @@ use jointly_core::solver::newton::{Newton, NewtonInput};
 /// Settings of the QP rules.
 #[derive(Debug, Clone, PartialEq)]
 pub struct QpSettings {
-    /// Damping μ of the objective ½μ‖dθ‖² (> 0). Default 1e-4: small enough that a task
-    /// converges by about μ/σ² per iteration, large enough to keep steps bounded near
-    /// singularities. It does not move the solution a solve converges to (a step of zero
+    /// Damping μ₀ of the objective ½μ‖dθ‖² (> 0), scaled down near the target: a step
+    /// uses μ · min(1, ‖e‖²/μ₀), which is min(μ₀, ‖e‖²) before the damping adapts
+    /// (module docs, "Damping"). Default 1e-4: far from the target it keeps steps bounded
+    /// near singularities; within 1 cm the damping gives way, so the last steps are
+    /// Gauss-Newton. It does not move the solution a solve converges to (a step of zero
     /// is optimal exactly where the task gradient vanishes on the couplings).
     pub damping: f64,
     /// Largest |c| (rad or m) at convergence. Default 1e-10.
@@ -264,6 +277,10 @@ pub struct QpRule {
     /// A chord step may follow (module docs, "Chord steps").
     chord: bool,
 }
+
+/// The error scaling takes the damping down to μ times this at most (at μ₀ = 1e-4, 1e-10,
+/// where ‖e‖ is at the 1e-5 m task tolerance).
+const MIN_DAMPING_SCALE: f64 = 1e-6;
 
 /// A chord step needs the task error to have shrunk at least this much (as a norm)
 /// over the step before it: the linear model was good there.
@@ -668,7 +685,17 @@ impl QpRule {
         for (r, c) in self.rhs_c.iter_mut().zip(input.residuals) {
             *r = -c;
         }
-        self.mu_now = self.lm.mu;
+        // Error-scaled damping (module docs): μ · min(1, ‖e‖² / μ₀), which is min(μ₀, ‖e‖²)
+        // before the damping adapts.
+        let e2: f64 = input.error.iter().map(|v| v * v).sum();
+        let ratio = e2 / self.settings.damping;
+        // (a NaN error keeps μ: the step's own checks reject it)
+        let scale = if ratio < 1.0 {
+            ratio.max(MIN_DAMPING_SCALE)
+        } else {
+            1.0
+        };
+        self.mu_now = self.lm.mu * scale;
         if self.lm.radius < MIN_RADIUS {
             // The trust box has collapsed: no step of a nanoradian improves the merit, the
             // iterate is a local optimum as far as the model can tell. A zero step ends the

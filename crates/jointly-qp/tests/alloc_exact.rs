@@ -33,8 +33,13 @@ fn tracking_harmony_on_the_exact_path_allocates_nothing() {
         // Chord steps (the second step of a point, from the first one's factor) are among
         // the steps measured.
         let mut chords = 0;
-        for plane in [Plane::Frontal, Plane::Sagittal] {
-            let traj = trajectory(&model, Experiment::CircleConstant, plane, &spec).unwrap();
+        // (the square's corners take two steps: chord steps)
+        for (experiment, plane) in [
+            (Experiment::CircleConstant, Plane::Frontal),
+            (Experiment::CircleConstant, Plane::Sagittal),
+            (Experiment::SquareConstant, Plane::Frontal),
+        ] {
+            let traj = trajectory(&model, experiment, plane, &spec).unwrap();
             let settings = Settings::default().with_dt(time_step(&traj));
             let mut s =
                 qp_solver_of(kind, Arc::clone(&model), QpSettings::default(), settings).unwrap();
@@ -70,8 +75,9 @@ fn tracking_harmony_on_the_exact_path_allocates_nothing() {
                 }
             }
             println!(
-                "{kind} {plane:?}: {exact_points} closed-form points, {exact_allocs} allocations; \
+                "{kind} {} {plane:?}: {exact_points} closed-form points, {exact_allocs} allocations; \
                  {bounded_points} points through Clarabel, {:.1} allocations each",
+                experiment.as_str(),
                 bounded_allocs as f64 / bounded_points.max(1) as f64
             );
             assert!(exact_points > 150, "{kind} {plane:?}: {exact_points}");

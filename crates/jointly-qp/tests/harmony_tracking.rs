@@ -79,3 +79,42 @@ fn hqp_converges_at_every_point() {
 fn qp_through_clarabel_only_converges_at_every_point() {
     track_all(QpKind::Qp, &QpSettings::default().with_exact_first(false));
 }
+
+/// With a fixed damping μ₀ = 1e-4 a tracking point a few millimetres from the last kept
+/// about μ₀/σ² of its error after the first step, and 67 and 69 of the 201 points of Table
+/// I's sagittal and horizontal constant-speed circles took a second step that priority
+/// (whose damping is capped at ‖e‖) did not take. Error-scaled damping, min(μ₀, ‖e‖²): every point of those circles
+/// converges in the steps priority takes.
+#[test]
+fn regression_a_fixed_damping_gave_tracking_points_a_second_step() {
+    use jointly_core::solver::{PriorityIk, PrioritySettings};
+    let model = harmony();
+    for plane in Plane::ALL {
+        let traj = trajectory(
+            &model,
+            Experiment::CircleConstant,
+            plane,
+            &ExperimentSpec::default(),
+        )
+        .unwrap();
+        let settings = Settings::default().with_dt(time_step(&traj));
+        let mut priority =
+            PriorityIk::new(Arc::clone(&model), PrioritySettings::default(), settings).unwrap();
+        let name = SolverName::new("priority", "Priority");
+        let reference = track_with(&model, &mut priority, name, &traj, &mut || {}).unwrap();
+        let expected: usize = reference.data.iterations.iter().sum();
+        for kind in [QpKind::Qp, QpKind::Hqp] {
+            let mut solver =
+                qp_solver_of(kind, Arc::clone(&model), QpSettings::default(), settings).unwrap();
+            let name = SolverName::new(kind.as_str(), kind.label());
+            let run = track_with(&model, &mut solver, name, &traj, &mut || {}).unwrap();
+            let got: usize = run.data.iterations.iter().sum();
+            eprintln!("{kind} {plane:?}: {got} iterations, priority {expected}");
+            assert_eq!(run.failed_points(), 0, "{kind} {plane:?}");
+            assert!(
+                got <= expected,
+                "{kind} {plane:?}: {got} iterations, priority {expected}"
+            );
+        }
+    }
+}
