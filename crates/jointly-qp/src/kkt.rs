@@ -317,7 +317,7 @@ impl Kkt {
         let mut lam = [0.0; SMALL_ROWS];
         lam[..p].copy_from_slice(&sparse_rhs[..p]);
         lam[p..q].copy_from_slice(&dense_rhs[..q - p]);
-        kept_solve(&k.l, &k.dropped, &mut lam, q);
+        fixed_solve(&k.l, &k.dropped, &mut lam, q);
         let d = &mut d[..n];
         let row = |a: usize| &k.rows[a * n..(a + 1) * n];
         let add_row = |d: &mut [f64], a: usize, s: f64| {
@@ -343,7 +343,7 @@ impl Kkt {
                 if worst <= REFINE {
                     break;
                 }
-                kept_solve(&k.l, &k.dropped, &mut y, p);
+                fixed_solve(&k.l, &k.dropped, &mut y, p);
                 for (a, &ya) in y[..p].iter().enumerate() {
                     add_row(d, a, ya);
                 }
@@ -1221,38 +1221,6 @@ impl Kkt {
 /// Solves `L Lᵀ x = b` in place with the dense factor of [`Kkt::factor_dense`].
 fn dense_solve(l: &[f64], dropped: &[bool], b: &mut [f64], m: usize) {
     dense_solve_strided(l, m, dropped, b, m);
-}
-
-/// [`dense_solve`] on the leading `m × m` block of a kept factor ([`Kkt::resolve`]).
-fn kept_solve(
-    l: &[[f64; SMALL_ROWS]; SMALL_ROWS],
-    dropped: &[bool; SMALL_ROWS],
-    b: &mut [f64; SMALL_ROWS],
-    m: usize,
-) {
-    let m = m.min(SMALL_ROWS);
-    for k in 0..m {
-        if dropped[k] {
-            b[k] = 0.0;
-            continue;
-        }
-        let mut v = b[k];
-        for t in 0..k {
-            v -= l[k][t] * b[t];
-        }
-        b[k] = v / l[k][k];
-    }
-    for k in (0..m).rev() {
-        if dropped[k] {
-            b[k] = 0.0;
-            continue;
-        }
-        let mut v = b[k];
-        for i in k + 1..m {
-            v -= l[i][k] * b[i];
-        }
-        b[k] = v / l[k][k];
-    }
 }
 
 /// [`dense_solve`] on the leading `m × m` block of a factor stored with row stride

@@ -495,6 +495,17 @@ impl QpRule {
 
     /// qp and qp-soft: one level.
     fn single(&mut self, input: &StepInput<'_>, dtheta: &mut [f64]) -> Result<(), QpError> {
+        self.one_level(input, dtheta, false).map(|_| ())
+    }
+
+    /// The one-level QP at `input` into `dtheta`: solved, or with `chord` the chord step
+    /// from the kept factor (`Ok(false)` when that declines, `dtheta` untouched).
+    fn one_level(
+        &mut self,
+        input: &StepInput<'_>,
+        dtheta: &mut [f64],
+        chord: bool,
+    ) -> Result<bool, QpError> {
         let r = input.rows.rows();
         self.scaled_error(input.error);
         let data = LiftedData {
@@ -509,10 +520,16 @@ impl QpRule {
             damping: self.mu_now,
         };
         let engine = &mut self.engines[0];
-        let path = engine.solve(&data, self.settings.exact_first)?;
-        self.last_exact = path == QpPath::Exact;
+        if chord {
+            if !engine.chord(&data) {
+                return Ok(false);
+            }
+        } else {
+            let path = engine.solve(&data, self.settings.exact_first)?;
+            self.last_exact = path == QpPath::Exact;
+        }
         dtheta.copy_from_slice(engine.d());
-        Ok(())
+        Ok(true)
     }
 
     /// hqp: the levels in turn (module docs).
@@ -799,24 +816,9 @@ impl StepRule for QpRule {
             *r = -c;
         }
         self.set_box(&input);
-        let r = input.rows.rows();
-        self.scaled_error(input.error);
-        let data = LiftedData {
-            dense: input.rows,
-            dense_rhs: &self.error[..r],
-            dense_weight: &self.ones,
-            sparse: input.crows,
-            sparse_rhs: &self.rhs_c,
-            sparse_weight: self.settings.coupling_weight,
-            lower: &self.lo,
-            upper: &self.hi,
-            damping: self.mu_now,
-        };
-        let engine = &mut self.engines[0];
-        if !engine.chord(&data) {
+        if !matches!(self.one_level(&input, dtheta, true), Ok(true)) {
             return false;
         }
-        dtheta.copy_from_slice(engine.d());
         // (the next step is judged from its own start, not over the chord step)
         self.lm.forget();
         self.lm.step_norm = inf_norm(dtheta);
