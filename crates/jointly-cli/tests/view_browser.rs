@@ -634,7 +634,7 @@ fn pages_work_in_headless_chromium() {
             );
             shot_stats.push(format!("variance {v:.0}, {:.1}% drawn", 100.0 * far));
         }
-        // Play at 4x for ~0.6 s, then pause: the run advanced in its own
+        // Play at 2x for ~0.6 s, then pause: the run advanced in its own
         // time, scaled, and holds still once paused.
         if let Some(p) = r.get("play").filter(|p| !p.is_null()) {
             assert_eq!(p["wasPlaying"], true, "{name}: {p}");
@@ -653,10 +653,13 @@ fn pages_work_in_headless_chromium() {
             let t: f64 = rows[k][0].parse().unwrap();
             let elapsed = p["elapsed"].as_f64().unwrap();
             assert!(
-                t >= 1.2 && t <= 4.0 * elapsed + 0.1,
-                "{name}: played to t = {t} s in {elapsed} s at 4x"
+                t >= 1.2 && t <= 2.0 * elapsed + 0.1,
+                "{name}: played to t = {t} s in {elapsed} s at 2x"
             );
-            shot_stats.push(format!("played to t = {t:.2} s in {elapsed:.2} s at 4x"));
+            shot_stats.push(format!(
+                "played to t = {t:.2} s in {elapsed:.2} s at 2x (attempt {})",
+                p["attempt"]
+            ));
         }
         // Every "Show" toggle (robot, joint axes, base & tip frames, tip
         // traces, target path, grid) changes the picture when unticked.

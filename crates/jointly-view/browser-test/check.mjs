@@ -112,22 +112,33 @@ for (const p of spec.pages) {
         }, p.slider);
       }
       if (p.play) {
-        // Play at 4x from the start for ~0.6 s, pause, and check it holds.
-        await page.evaluate(() => window.jointlyViewer.seek(0));
-        await page.locator('#panel select').selectOption('4');
+        // Play at 2x from the start for ~0.6 s, pause, and check it holds. On a stalled
+        // machine the run can play to its end (5 s at 2x) before the pause click, which
+        // then starts it again (seen once in CI at 4x: 3.1 s between the clicks, 2.3 s on a
+        // good run): such an attempt says nothing about pausing, so it is stopped and tried
+        // again, three times at most.
+        await page.locator('#panel select').selectOption('2');
         const button = page.locator('#panel button');
-        const started = Date.now(); // before the click: the page starts on it
-        await button.click();
-        await page.waitForTimeout(600);
-        const playingLabel = await button.textContent();
-        const wasPlaying = await page.evaluate(() => window.jointlyViewer.playing());
-        await button.click();
-        const elapsed = (Date.now() - started) / 1000;
-        const paused = await page.evaluate(() => window.jointlyViewer.sample);
-        await page.waitForTimeout(300);
-        const later = await page.evaluate(() => window.jointlyViewer.sample);
-        r.play = { playingLabel, wasPlaying, elapsed, paused, later, pausedLabel: await button.textContent(),
-                   stillPlaying: await page.evaluate(() => window.jointlyViewer.playing()) };
+        for (let attempt = 1; attempt <= 3; attempt++) {
+          await page.evaluate(() => window.jointlyViewer.seek(0));
+          const started = Date.now(); // before the click: the page starts on it
+          await button.click();
+          await page.waitForTimeout(600);
+          const playingLabel = await button.textContent();
+          const wasPlaying = await page.evaluate(() => window.jointlyViewer.playing());
+          const before = await page.evaluate(() => window.jointlyViewer.sample);
+          await button.click();
+          const elapsed = (Date.now() - started) / 1000;
+          const paused = await page.evaluate(() => window.jointlyViewer.sample);
+          await page.waitForTimeout(300);
+          const later = await page.evaluate(() => window.jointlyViewer.sample);
+          r.play = { attempt, playingLabel, wasPlaying, elapsed, paused, later, pausedLabel: await button.textContent(),
+                     stillPlaying: await page.evaluate(() => window.jointlyViewer.playing()) };
+          // (played to its end before the click: the click rewound it to 0 and played)
+          const ranOut = r.play.stillPlaying && paused < before;
+          if (!ranOut) break;
+          await button.click(); // (stop the restarted run before the next attempt)
+        }
         await page.locator('#panel select').selectOption('1');
       }
       r.shots = [];
