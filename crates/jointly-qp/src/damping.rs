@@ -276,7 +276,7 @@ impl Damping {
     /// out: with the large weight it takes, the couplings' curvature over one tracking step
     /// dwarfs the task's decrease and the test would throttle every step, as a penalty
     /// method does; the test runs there while the couplings are within `soft_tolerance`.)
-    fn merit(error: &[f64]) -> f64 {
+    pub(crate) fn merit(error: &[f64]) -> f64 {
         0.5 * error.iter().map(|v| v * v).sum::<f64>()
     }
 

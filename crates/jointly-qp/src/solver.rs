@@ -704,7 +704,7 @@ impl QpRule {
         }
         // Error-scaled damping (module docs): μ · min(1, ‖e‖² / μ₀), which is min(μ₀, ‖e‖²)
         // before the damping adapts.
-        let e2: f64 = input.error.iter().map(|v| v * v).sum();
+        let e2 = 2.0 * Damping::merit(input.error);
         let ratio = e2 / self.settings.damping;
         // (a NaN error keeps μ: the step's own checks reject it)
         let scale = if ratio < 1.0 {
@@ -803,7 +803,7 @@ impl StepRule for QpRule {
         if !std::mem::take(&mut self.chord) {
             return false;
         }
-        let phi = 0.5 * ws.task_error().iter().map(|v| v * v).sum::<f64>();
+        let phi = Damping::merit(ws.task_error());
         // (a NaN merit declines too)
         let contracted = phi <= CHORD_CONTRACTION * CHORD_CONTRACTION * self.lm.phi_prev();
         if !contracted {
