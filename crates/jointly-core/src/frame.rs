@@ -190,7 +190,9 @@ pub fn rotation_log(r: &Matrix3<f64>) -> Vector3<f64> {
     );
     let sin_t = s.norm();
     let cos_t = (0.5 * (r.trace() - 1.0)).clamp(-1.0, 1.0);
-    let theta = sin_t.atan2(cos_t);
+    // (the inlined atan2, within 2 ulp of std's: every solver iteration
+    // takes a log)
+    let theta = crate::fastmath::atan2(sin_t, cos_t);
     if cos_t > -0.5 {
         // θ < 120°: s = sin θ · axis is well conditioned.
         if sin_t < 1e-15 {

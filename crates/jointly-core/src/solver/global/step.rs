@@ -19,8 +19,6 @@
 //! When `C_d` is singular (a dependent joint the couplings cannot move), the
 //! caller falls back to the prioritised stack.
 
-use nalgebra::{SMatrix, SVector};
-
 use crate::model::Model;
 use crate::solver::linalg::{Rows, cholesky_apply, cholesky_factor};
 
@@ -367,38 +365,136 @@ fn damped_solve(
     x.iter().all(|v| v.is_finite())
 }
 
+/// `$body` for `$k` = 0, 1, …, `$s` − 1 (or downwards with `rev`), each
+/// `$k` a literal: loops bounded by `$k` inside have constant lengths and
+/// unroll. `$s` ≤ 10, the sizes of [`dispatch_fixed`].
+macro_rules! for_each {
+    ($s:expr, $k:ident => $body:block) => {
+        for_each!(@ $s, $k, $body; 0 1 2 3 4 5 6 7 8 9)
+    };
+    (rev $s:expr, $k:ident => $body:block) => {
+        for_each!(@ $s, $k, $body; 9 8 7 6 5 4 3 2 1 0)
+    };
+    (@ $s:expr, $k:ident, $body:block; $($n:literal)*) => {
+        $(if $n < $s {
+            let $k: usize = $n;
+            $body
+        })*
+    };
+}
+
 /// `x = Bᵀ (BBᵀ + λI)⁻¹ r` (M ≤ K) or `x = (BᵀB + λI)⁻¹ Bᵀ r` (M > K)
-/// for the row-major M × K `b`, in nalgebra's fixed-size types (no heap,
-/// loops unrolled). False when not positive definite.
+/// for the row-major M × K `b`, on stack arrays whose loops have constant
+/// lengths (unrolled by the compiler). False when not positive definite.
+///
+/// Written out rather than through nalgebra's fixed-size Cholesky: that
+/// one is not inlined and moves its matrices by value (a `memcpy` each),
+/// which made a third of a UR5 global solve's step (measured under
+/// callgrind: 1.17 k of 2.0 k instructions per step).
+#[allow(clippy::needless_range_loop)]
 fn fixed_solve<const M: usize, const K: usize>(
     b: &[f64],
     r: &[f64],
     lambda: f64,
     x: &mut [f64],
 ) -> bool {
-    let a = SMatrix::<f64, M, K>::from_row_slice(&b[..M * K]);
-    let r = SVector::<f64, M>::from_column_slice(&r[..M]);
-    let out = if M <= K {
-        let mut g = a * a.transpose();
-        for i in 0..M {
-            g[(i, i)] += lambda;
-        }
-        let Some(ch) = g.cholesky() else {
+    let b = &b[..M * K];
+    let x = &mut x[..K];
+    if M <= K {
+        // (BBᵀ + λI) w = r, x = Bᵀ w: the lower triangle only.
+        let mut g = [[0.0; M]; M];
+        let mut w = [0.0; M];
+        for_each!(M, i => {
+            let bi = &b[i * K..(i + 1) * K];
+            for j in 0..=i {
+                let bj = &b[j * K..(j + 1) * K];
+                let mut s = 0.0;
+                for c in 0..K {
+                    s += bi[c] * bj[c];
+                }
+                g[i][j] = s;
+            }
+            g[i][i] += lambda;
+            w[i] = r[i];
+        });
+        if !cholesky_solve_fixed(&mut g, &mut w) {
             return false;
-        };
-        a.transpose() * ch.solve(&r)
+        }
+        for c in 0..K {
+            let mut s = 0.0;
+            for i in 0..M {
+                s += b[i * K + c] * w[i];
+            }
+            x[c] = s;
+        }
     } else {
-        let mut g = a.transpose() * a;
-        for i in 0..K {
-            g[(i, i)] += lambda;
+        // (BᵀB + λI) x = Bᵀ r.
+        let mut g = [[0.0; K]; K];
+        let mut h = [0.0; K];
+        for i in 0..M {
+            let bi = &b[i * K..(i + 1) * K];
+            for a in 0..K {
+                h[a] += bi[a] * r[i];
+                for c in 0..=a {
+                    g[a][c] += bi[a] * bi[c];
+                }
+            }
         }
-        let Some(ch) = g.cholesky() else {
+        for a in 0..K {
+            g[a][a] += lambda;
+        }
+        if !cholesky_solve_fixed(&mut g, &mut h) {
             return false;
-        };
-        ch.solve(&(a.transpose() * r))
-    };
-    x[..K].copy_from_slice(out.as_slice());
-    out.iter().all(|v| v.is_finite())
+        }
+        x.copy_from_slice(&h);
+    }
+    x.iter().all(|v| v.is_finite())
+}
+
+/// Solves `G y = w` in place for the symmetric S × S `g` (S ≤ 10) whose
+/// lower triangle is filled: Cholesky `G = L Lᵀ` (L over g's lower
+/// triangle), then the two triangular substitutions. False when a pivot
+/// is not positive (or NaN).
+#[allow(clippy::needless_range_loop)]
+fn cholesky_solve_fixed<const S: usize>(g: &mut [[f64; S]; S], w: &mut [f64; S]) -> bool {
+    let mut inv = [0.0; S];
+    let mut ok = true;
+    for_each!(S, j => {
+        let mut d = g[j][j];
+        for k in 0..j {
+            d -= g[j][k] * g[j][k];
+        }
+        ok &= d > 0.0;
+        let l = d.sqrt();
+        let il = 1.0 / l;
+        g[j][j] = l;
+        inv[j] = il;
+        for i in j + 1..S {
+            let mut s = g[i][j];
+            for k in 0..j {
+                s -= g[i][k] * g[j][k];
+            }
+            g[i][j] = s * il;
+        }
+    });
+    if !ok {
+        return false;
+    }
+    for_each!(S, i => {
+        let mut s = w[i];
+        for k in 0..i {
+            s -= g[i][k] * w[k];
+        }
+        w[i] = s * inv[i];
+    });
+    for_each!(rev S, i => {
+        let mut s = w[i];
+        for k in i + 1..S {
+            s -= g[k][i] * w[k];
+        }
+        w[i] = s * inv[i];
+    });
+    true
 }
 
 /// [`fixed_solve`] for the sizes of the usual tasks (3 or 6 rows) and
@@ -469,8 +565,12 @@ mod tests {
     #[test]
     fn uncoupled_step_is_damped_least_squares_for_every_shape() {
         let mut rng = SplitMix64::new(3);
-        // fixed sizes (3 or 6 rows, up to 10 joints) and the general path
-        for (m, n) in [(6, 7), (6, 6), (6, 4), (3, 7), (6, 12), (4, 3), (9, 5)] {
+        // every fixed size (3 or 6 rows, 1 to 10 joints) and the general path
+        let fixed = [3, 6]
+            .into_iter()
+            .flat_map(|m| (1..=10).map(move |n| (m, n)));
+        let general = [(6, 12), (4, 3), (9, 5), (2, 7)];
+        for (m, n) in fixed.chain(general) {
             let mut step = ReducedStep::with_dependents(n, Vec::new(), m);
             let a = random(&mut rng, m * n);
             let e = random(&mut rng, m);
@@ -487,6 +587,36 @@ mod tests {
             for (x, w) in dq.iter().zip(want.iter()) {
                 assert!((x - w).abs() < 1e-9, "{m}x{n}: {x} vs {w}");
             }
+        }
+    }
+
+    #[test]
+    fn a_singular_gram_matrix_without_damping_is_refused_in_every_fixed_size() {
+        let mut rng = SplitMix64::new(11);
+        for (m, n) in [3, 6]
+            .into_iter()
+            .flat_map(|m| (1..=10).map(move |n| (m, n)))
+        {
+            let mut b = random(&mut rng, m * n);
+            // a zero last row (m ≤ n: BBᵀ singular, its last pivot exactly 0)
+            // or a zero first column (m > n: BᵀB, its first pivot)
+            if m <= n {
+                b[(m - 1) * n..].fill(0.0);
+            } else {
+                for row in b.chunks_exact_mut(n) {
+                    row[0] = 0.0;
+                }
+            }
+            let r = random(&mut rng, m);
+            let mut x = vec![f64::NAN; n];
+            let ok = dispatch_fixed(&b, &r, m, n, 0.0, &mut x);
+            assert_eq!(ok, Some(false), "{m}x{n}");
+            // damped, the same rows solve
+            assert_eq!(
+                dispatch_fixed(&b, &r, m, n, 1e-6, &mut x),
+                Some(true),
+                "{m}x{n}"
+            );
         }
     }
 
