@@ -149,14 +149,17 @@ impl ReducedStep {
             if round == lock_rounds {
                 break;
             }
+            // (without branches: the signs of steps and bounds are not
+            // predictable)
             let mut locked_now = false;
-            for (i, &j) in self.ind.iter().enumerate() {
-                let x = self.step[i];
-                let out = (x < 0.0 && bounds.lo[j] >= 0.0) || (x > 0.0 && bounds.hi[j] <= 0.0);
-                if out && !self.locked[i] {
-                    self.locked[i] = true;
-                    locked_now = true;
-                }
+            let joints = self.ind.iter().zip(&self.step).zip(self.locked.iter_mut());
+            for ((&j, &x), locked) in joints {
+                let (Some(&lo), Some(&hi)) = (bounds.lo.get(j), bounds.hi.get(j)) else {
+                    continue;
+                };
+                let out = ((x < 0.0) & (lo >= 0.0)) | ((x > 0.0) & (hi <= 0.0));
+                locked_now |= out & !*locked;
+                *locked |= out;
             }
             if !locked_now {
                 break;
@@ -417,7 +420,7 @@ fn fixed_solve<const M: usize, const K: usize>(
             g[i][i] += lambda;
             w[i] = r[i];
         });
-        if !cholesky_solve_fixed(&mut g, &mut w) {
+        if !ldlt_solve_fixed(&mut g, &mut w) {
             return false;
         }
         for c in 0..K {
@@ -443,7 +446,7 @@ fn fixed_solve<const M: usize, const K: usize>(
         for a in 0..K {
             g[a][a] += lambda;
         }
-        if !cholesky_solve_fixed(&mut g, &mut h) {
+        if !ldlt_solve_fixed(&mut g, &mut h) {
             return false;
         }
         x.copy_from_slice(&h);
@@ -452,29 +455,35 @@ fn fixed_solve<const M: usize, const K: usize>(
 }
 
 /// Solves `G y = w` in place for the symmetric S × S `g` (S ≤ 10) whose
-/// lower triangle is filled: Cholesky `G = L Lᵀ` (L over g's lower
-/// triangle), then the two triangular substitutions. False when a pivot
-/// is not positive (or NaN).
-#[allow(clippy::needless_range_loop)]
-fn cholesky_solve_fixed<const S: usize>(g: &mut [[f64; S]; S], w: &mut [f64; S]) -> bool {
+/// lower triangle is filled: `G = L D Lᵀ` (unit L over g's strict lower
+/// triangle, D positive), then the two unit triangular substitutions. No
+/// square roots: one division per pivot, where Cholesky's L Lᵀ waits for a
+/// square root and a division in turn. False when a pivot is not positive
+/// (or NaN).
+// (unused_assignments: unrolled, the last pivot's d is stored but not read)
+#[allow(clippy::needless_range_loop, unused_assignments)]
+fn ldlt_solve_fixed<const S: usize>(g: &mut [[f64; S]; S], w: &mut [f64; S]) -> bool {
+    let mut d = [0.0; S];
     let mut inv = [0.0; S];
     let mut ok = true;
     for_each!(S, j => {
-        let mut d = g[j][j];
+        // u = L[j][..j] · D
+        let mut u = [0.0; S];
+        let mut dj = g[j][j];
         for k in 0..j {
-            d -= g[j][k] * g[j][k];
+            u[k] = g[j][k] * d[k];
+            dj -= g[j][k] * u[k];
         }
-        ok &= d > 0.0;
-        let l = d.sqrt();
-        let il = 1.0 / l;
-        g[j][j] = l;
-        inv[j] = il;
+        ok &= dj > 0.0;
+        let ij = 1.0 / dj;
+        d[j] = dj;
+        inv[j] = ij;
         for i in j + 1..S {
             let mut s = g[i][j];
             for k in 0..j {
-                s -= g[i][k] * g[j][k];
+                s -= g[i][k] * u[k];
             }
-            g[i][j] = s * il;
+            g[i][j] = s * ij;
         }
     });
     if !ok {
@@ -485,14 +494,17 @@ fn cholesky_solve_fixed<const S: usize>(g: &mut [[f64; S]; S], w: &mut [f64; S])
         for k in 0..i {
             s -= g[i][k] * w[k];
         }
-        w[i] = s * inv[i];
+        w[i] = s;
     });
+    for i in 0..S {
+        w[i] *= inv[i];
+    }
     for_each!(rev S, i => {
         let mut s = w[i];
         for k in i + 1..S {
             s -= g[k][i] * w[k];
         }
-        w[i] = s * inv[i];
+        w[i] = s;
     });
     true
 }
