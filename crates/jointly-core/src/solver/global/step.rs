@@ -411,11 +411,13 @@ fn fixed_solve<const M: usize, const K: usize>(
             let bi = &b[i * K..(i + 1) * K];
             for j in 0..=i {
                 let bj = &b[j * K..(j + 1) * K];
-                let mut s = 0.0;
+                // two sums, of the even and the odd columns: one chain of
+                // pairs, which the compiler computes two wide
+                let mut s = [0.0; 2];
                 for c in 0..K {
-                    s += bi[c] * bj[c];
+                    s[c % 2] += bi[c] * bj[c];
                 }
-                g[i][j] = s;
+                g[i][j] = s[0] + s[1];
             }
             g[i][i] += lambda;
             w[i] = r[i];
