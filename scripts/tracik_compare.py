@@ -16,10 +16,16 @@ which brings numpy) and a release build of the CLI (`cargo build --release
    (an independent FK: KDL's) and prints the success rates, the medians and
    the ratio of the medians.
 
+Steps 2-4 are repeated `--rounds` times (default 5), each round timing
+TRAC-IK and then jointly, so that the two medians of a round are minutes
+apart at most. The row printed is the median round by ratio, with the
+range of the rounds' ratios: the machine's speed drifts by tens of percent
+between minutes, which one round cannot tell from a difference.
+
 TRAC-IK's times include the Python call (about a microsecond); jointly's
 are measured inside the solver. Both are single-threaded.
 
-Usage: scripts/tracik_compare.py [--n 10000] [--jointly target/release/jointly]
+Usage: scripts/tracik_compare.py [--n 10000] [--rounds 5] [--jointly target/release/jointly]
 """
 
 import argparse
@@ -108,7 +114,7 @@ def median(v):
     return v[len(v) // 2] if v else float("nan")
 
 
-def compare(name, rel, tip, n, jointly, seed):
+def compare(name, rel, tip, n, n_rounds, jointly, seed):
     path = os.path.join(ROOT, rel)
     text = open(path).read()
     base = root_link(text)
@@ -126,7 +132,30 @@ def compare(name, rel, tip, n, jointly, seed):
         m = np.array(pytracik.fk(ik, q))
         targets.append((m[:3, 3].copy(), m[:3, :3].copy()))
     mid = (lo + hi) / 2.0
-    # TRAC-IK
+    rounds = []
+    with tempfile.TemporaryDirectory() as d:
+        csv = os.path.join(d, "targets.csv")
+        with open(csv, "w") as f:
+            for p, r in targets:
+                w, x, y, z = quat_wxyz(r)
+                f.write(",".join(repr(float(v)) for v in [*p, w, x, y, z]) + "\n")
+        for _ in range(n_rounds):
+            rounds.append(one_round(name, path, tip, ik, mid, targets, csv, jointly))
+    # the median round by ratio: its row is printed, with the range of the ratios
+    rounds.sort(key=lambda x: x["ratio"])
+    m = rounds[len(rounds) // 2]
+    lo_r, hi_r = rounds[0]["ratio"], rounds[-1]["ratio"]
+    worst = max(x["worst"] for x in rounds)
+    print(f"| {name} | {n} | {100 * m['t_ok'] / n:.2f}% | {m['t_med']:.1f} µs | "
+          f"{100 * m['j_reported'] / n:.2f}% / {100 * m['j_ok'] / n:.2f}% | {m['j_med']:.1f} µs | "
+          f"{m['fkj']:.0f} t_FKJ (t_FKJ {m['t_fkj_ns']:.0f} ns) | {m['ratio']:.0f}× "
+          f"({lo_r:.0f}–{hi_r:.0f}×) | {worst:.1e} |")
+
+
+def one_round(name, path, tip, ik, mid, targets, csv, jointly):
+    """TRAC-IK on every target, then jointly on the same targets: the two
+    medians of one round, close in time (the machine's speed drifts)."""
+    n = len(targets)
     t_times, t_ok = [], 0
     for p, r in targets:
         w, x, y, z = quat_wxyz(r)
@@ -135,20 +164,14 @@ def compare(name, rel, tip, n, jointly, seed):
         t_times.append((time.perf_counter() - t0) * 1e6)
         t_ok += out[0] >= 0
     # jointly, same targets, same seed (the middle of the ranges)
-    with tempfile.TemporaryDirectory() as d:
-        csv = os.path.join(d, "targets.csv")
-        with open(csv, "w") as f:
-            for p, r in targets:
-                w, x, y, z = quat_wxyz(r)
-                f.write(",".join(repr(float(v)) for v in [*p, w, x, y, z]) + "\n")
-        run = subprocess.run(
-            [jointly, "bench", path, "--tip", tip, "--task", "pose", "--targets", csv,
-             "--threads", "1", "--json", "--allow-failures"],
-            capture_output=True, text=True, check=False)
-        # unsolved targets are counted below (--allow-failures), not an exit 3
-        if run.returncode != 0:
-            sys.exit(f"{name}: jointly bench failed: {run.stderr}")
-        v = json.loads(run.stdout)
+    run = subprocess.run(
+        [jointly, "bench", path, "--tip", tip, "--task", "pose", "--targets", csv,
+         "--threads", "1", "--json", "--allow-failures"],
+        capture_output=True, text=True, check=False)
+    # unsolved targets are counted below (--allow-failures), not an exit 3
+    if run.returncode != 0:
+        sys.exit(f"{name}: jointly bench failed: {run.stderr}")
+    v = json.loads(run.stdout)
     j_ok, j_reported, worst = 0, 0, 0.0
     for (p, r), s in zip(targets, v["solutions"]):
         if not s["success"]:
@@ -162,23 +185,26 @@ def compare(name, rel, tip, n, jointly, seed):
             print(f"  {name}: a reported success misses by KDL's FK: "
                   f"{dp:.3e} m, {da:.3e} rad", file=sys.stderr)
         j_ok += dp < 1e-5 + 1e-9 and da < 1e-5 + 1e-7
+    assert len(v["solutions"]) == n
     t_med, j_med = median(t_times), v["time_us"]["p50"]
-    print(f"| {name} | {n} | {100 * t_ok / n:.2f}% | {t_med:.1f} µs | "
-          f"{100 * j_reported / n:.2f}% / {100 * j_ok / n:.2f}% | {j_med:.1f} µs | {v['time_fkj']['p50']:.0f} t_FKJ "
-          f"(t_FKJ {v['t_fkj_ns']:.0f} ns) | {t_med / j_med:.0f}× | {worst:.1e} |")
+    return {"t_ok": t_ok, "t_med": t_med, "j_ok": j_ok, "j_reported": j_reported,
+            "j_med": j_med, "fkj": v["time_fkj"]["p50"], "t_fkj_ns": v["t_fkj_ns"],
+            "ratio": t_med / j_med, "worst": worst}
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=10000)
     ap.add_argument("--seed", type=int, default=15)
+    ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--jointly", default=os.path.join(ROOT, "target/release/jointly"))
     a = ap.parse_args()
     print("| robot | targets | TRAC-IK success | TRAC-IK p50 | jointly success "
-          "(reported / confirmed by KDL's FK) | jointly p50 | jointly p50 | median ratio | worst error |")
+          "(reported / confirmed by KDL's FK) | jointly p50 | jointly p50 | ratio of the medians "
+          "(median round, range) | worst error |")
     print("|---|---|---|---|---|---|---|---|---|")
     for name, rel, tip in ROBOTS:
-        compare(name, rel, tip, a.n, a.jointly, a.seed)
+        compare(name, rel, tip, a.n, a.rounds, a.jointly, a.seed)
 
 
 if __name__ == "__main__":
