@@ -401,6 +401,8 @@ fn fixed_solve<const M: usize, const K: usize>(
     lambda: f64,
     x: &mut [f64],
 ) -> bool {
+    // (`for_each!` unrolls up to 10 rows)
+    const { assert!(M <= 10) };
     let b = &b[..M * K];
     let x = &mut x[..K];
     if M <= K {
@@ -465,6 +467,8 @@ fn fixed_solve<const M: usize, const K: usize>(
 // (unused_assignments: unrolled, the last pivot's d is stored but not read)
 #[allow(clippy::needless_range_loop, unused_assignments)]
 fn ldlt_solve_fixed<const S: usize>(g: &mut [[f64; S]; S], w: &mut [f64; S]) -> bool {
+    // (`for_each!` unrolls up to 10 rows)
+    const { assert!(S <= 10) };
     let mut d = [0.0; S];
     let mut inv = [0.0; S];
     let mut ok = true;
