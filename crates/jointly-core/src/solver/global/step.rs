@@ -471,10 +471,10 @@ fn ldlt_solve_fixed<const S: usize>(g: &mut [[f64; S]; S], w: &mut [f64; S]) -> 
     const { assert!(S <= 10) };
     let mut d = [0.0; S];
     let mut inv = [0.0; S];
+    // u[..j] = L[j][..j] · D, written for each column before it is read
+    let mut u = [0.0; S];
     let mut ok = true;
     for_each!(S, j => {
-        // u = L[j][..j] · D
-        let mut u = [0.0; S];
         let mut dj = g[j][j];
         for k in 0..j {
             u[k] = g[j][k] * d[k];
