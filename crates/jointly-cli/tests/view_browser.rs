@@ -718,8 +718,8 @@ fn pages_work_in_headless_chromium() {
             // round trips and is reported, not judged. The page is loaded
             // again (three loads at most) while it is over the budget, and
             // the fastest load is judged: CI failed once at 2 364 ms while
-            // every test binary was competing for the VM's two cores, where
-            // a quiet load takes well under the budget.
+            // every test binary was competing for the VM's two cores. Quiet
+            // loads on that VM took 1.0-2.0 s: the budget is close there.
             let loads = &r["loadsMs"];
             assert!(
                 load_ms < LOAD_BUDGET_MS,
